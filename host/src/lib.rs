@@ -1,0 +1,6 @@
+//! The `arnie` host program as a library: everything the binary does, callable from tests.
+//!
+//! Data flows capture → vision → stereo (the `calibration` crate) → strategy → robot → tracking →
+//! strategy (feedback) → putt log; `session` is the only module that knows the order.
+
+pub mod cli;
