@@ -3,4 +3,13 @@
 //! Data flows capture → vision → stereo (the `calibration` crate) → strategy → robot → tracking →
 //! strategy (feedback) → putt log; `session` is the only module that knows the order.
 
+pub mod capture;
 pub mod cli;
+pub mod clock;
+pub mod putt_log;
+pub mod robot;
+pub mod session;
+pub mod sim_rig;
+pub mod strategy;
+pub mod tracking;
+pub mod vision;

@@ -5,6 +5,16 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod arm;
+pub mod base;
+pub mod calibrate_cameras;
+pub mod calibrate_putter;
+pub mod detect;
+pub mod log;
+pub mod play;
+pub mod sim;
+pub mod triangulate;
+
 /// How a job ended, mapped onto the documented exit codes.
 #[derive(Debug)]
 pub enum Failure {
@@ -23,7 +33,11 @@ impl From<anyhow::Error> for Failure {
 pub type JobResult = Result<(), Failure>;
 
 #[derive(Debug, Parser)]
-#[command(name = "arnie", version, about = "ARNIE, a putting robot with binocular stereo vision")]
+#[command(
+    name = "arnie",
+    version,
+    about = "ARNIE, a putting robot with binocular stereo vision"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -32,7 +46,30 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Play a putting session (simulated rig by default, real hardware with --rig).
-    Play,
+    Play(play::Args),
+    /// Drive the arm controller directly: home, step, status.
+    Arm(arm::Args),
+    /// Drive the mobile base controller directly: rotate, translate, status.
+    Base(base::Args),
+    /// Calibrate the cameras or the putter.
+    #[command(subcommand)]
+    Calibrate(Calibrate),
+    /// Triangulate stereo pixel pairs into 3D points with a calibrated rig.
+    Triangulate(triangulate::Args),
+    /// Find the cup or the ball in grey frames.
+    Detect(detect::Args),
+    /// Analyse putt logs: stats, plots, export.
+    Log(log::Args),
+    /// Monte Carlo putting on the simulated rig.
+    Sim(sim::Args),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Calibrate {
+    /// Calibrate both cameras from known 3D points and their pixels.
+    Cameras(calibrate_cameras::Args),
+    /// Build the putter table from putts on a flat green.
+    Putter(calibrate_putter::Args),
 }
 
 /// Parse the process arguments, run the job, and return the exit code.
@@ -41,14 +78,23 @@ pub fn run() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
         }
     };
     let result = match cli.command {
-        Command::Play => {
-            println!("arnie play: the session is not built yet");
-            Ok(())
-        }
+        Command::Play(a) => play::run(a),
+        Command::Arm(a) => arm::run(a),
+        Command::Base(a) => base::run(a),
+        Command::Calibrate(Calibrate::Cameras(a)) => calibrate_cameras::run(a),
+        Command::Calibrate(Calibrate::Putter(a)) => calibrate_putter::run(a),
+        Command::Triangulate(a) => triangulate::run(a),
+        Command::Detect(a) => detect::run(a),
+        Command::Log(a) => log::run(a),
+        Command::Sim(a) => sim::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

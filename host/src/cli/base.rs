@@ -1,0 +1,12 @@
+//! `arnie base`.
+
+use super::JobResult;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> JobResult {
+    Err(super::Failure::Job(anyhow::anyhow!(
+        "`arnie base` is not built yet"
+    )))
+}

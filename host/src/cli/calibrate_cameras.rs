@@ -1,0 +1,12 @@
+//! `arnie calibrate cameras`.
+
+use super::JobResult;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> JobResult {
+    Err(super::Failure::Job(anyhow::anyhow!(
+        "`arnie calibrate cameras` is not built yet"
+    )))
+}

@@ -1,0 +1,12 @@
+//! `arnie play`.
+
+use super::JobResult;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> JobResult {
+    Err(super::Failure::Job(anyhow::anyhow!(
+        "`arnie play` is not built yet"
+    )))
+}

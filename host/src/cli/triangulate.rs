@@ -1,0 +1,12 @@
+//! `arnie triangulate`.
+
+use super::JobResult;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> JobResult {
+    Err(super::Failure::Job(anyhow::anyhow!(
+        "`arnie triangulate` is not built yet"
+    )))
+}

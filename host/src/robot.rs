@@ -1,0 +1,1 @@
+//! Host-side drivers for the arm and base controllers over a byte transport.

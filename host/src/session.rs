@@ -1,0 +1,1 @@
+//! Putting sessions: the closed loop of find cup, aim, stroke, track, learn.

@@ -1,0 +1,1 @@
+//! The simulated rig in-process: the world, both controllers and the cameras on a virtual clock.

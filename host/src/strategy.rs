@@ -1,0 +1,1 @@
+//! Aim, stroke planning from the putter table, and feedback after a miss.

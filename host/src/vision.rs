@@ -1,0 +1,1 @@
+//! Finding the cup and the ball in grey frames.
