@@ -1,0 +1,330 @@
+//! The putt log record: what one line of the log says about one putt, or about a hole that
+//! ended before its tries were used up. Every field names its unit; positions are in the
+//! robot-base frame (origin at the base centre on the green, +Y forward, +X right, +Z up).
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+use time::format_description::well_known::Rfc3339;
+use time::OffsetDateTime;
+
+/// The schema version this build writes. Readers accept this version and older ones and refuse
+/// newer ones, whose meaning they cannot know.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// One line of the putt log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PuttRecord {
+    /// Schema version of this record ([`SCHEMA_VERSION`] when written by this build).
+    pub schema_version: u32,
+    /// When the event was recorded, RFC 3339 in UTC (e.g. `2026-12-13T08:15:00.123Z`).
+    pub time_utc: LogTime,
+    /// Identifies the session (one `arnie play` or `arnie sim` run); holes are keyed by
+    /// (session id, hole).
+    pub session_id: String,
+    /// Hole number within the session, from 1.
+    pub hole: u32,
+    /// Identifies the camera calibration in use (e.g. the rig file's name and creation time).
+    pub calibration_id: String,
+    /// What happened: a putt, or a hole that ended abnormally.
+    #[serde(flatten)]
+    pub event: PuttEvent,
+}
+
+/// The two kinds of record, tagged in JSON by `"kind": "putt" | "hole_aborted"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PuttEvent {
+    /// A putt was struck and tracked.
+    Putt(Putt),
+    /// The hole ended before it was holed or its tries were used up.
+    HoleAborted(HoleAborted),
+}
+
+/// A putt that was struck, tracked and judged.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Putt {
+    /// Try number at this hole, from 1.
+    #[serde(rename = "try")]
+    pub try_number: u32,
+    /// Tries allowed per hole in this session (the hole is finished after this many).
+    pub max_tries: u32,
+    /// Cup centre as measured by stereo before this putt, mm, robot frame.
+    pub cup_mm: PointMm,
+    /// Horizontal distance from the robot base to the cup, inches (the seed's D).
+    pub distance_in: f64,
+    /// The same distance D in millimetres.
+    pub distance_mm: f64,
+    /// The putting policy driving the session (the `--strategy` name, e.g. `arnie`).
+    pub policy: String,
+    /// The stroke strategy for this putt: `approach` (stop near the cup) or `hit_hard`.
+    pub strategy: String,
+    /// Arm speed code of the forward swing (247–252).
+    pub speed_code: u8,
+    /// Backswing pitch, wrist motor steps (20–280).
+    pub pitch_steps: u16,
+    /// Base rotation θ3 = θ1 + θ2 used to aim this putt, radians (seed §7).
+    pub theta3_rad: f64,
+    /// Feedback rotation added to the aim for this putt relative to the geometric θ3
+    /// (half-difference rule, seed §9), radians; 0 on a first try.
+    pub adjustment_rad: f64,
+    /// The tracked 3D path of the ball, in time order.
+    pub path: Vec<PathSample>,
+    /// Point of the tracked path closest to the cup, mm, robot frame.
+    pub closest_mm: PointMm,
+    /// Horizontal distance from that point to the cup centre, mm.
+    pub closest_distance_mm: f64,
+    /// Where the ball came to rest (or vanished, if holed), mm, robot frame.
+    pub rest_mm: PointMm,
+    /// How the ball missed; `None` when holed.
+    pub miss: Option<Miss>,
+    /// Whether the ball went in.
+    pub holed: bool,
+    /// Grey-level thresholds the vision used for this putt.
+    pub thresholds: Thresholds,
+}
+
+/// A hole that ended abnormally, with the operator-facing message.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HoleAborted {
+    /// The try that was under way when the hole ended, from 1.
+    #[serde(rename = "try")]
+    pub try_number: u32,
+    /// Why the hole ended.
+    pub reason: AbortReason,
+    /// Human-readable detail, e.g. the controller's fault text.
+    pub message: String,
+    /// Cup centre if it had been measured, mm, robot frame.
+    pub cup_mm: Option<PointMm>,
+    /// Distance D to the cup if known, inches.
+    pub distance_in: Option<f64>,
+}
+
+/// Why a hole ended abnormally.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AbortReason {
+    /// A controller reported a fault.
+    Fault,
+    /// A serial link stopped answering.
+    LinkLost,
+    /// No cup was found in one or both cameras.
+    CupNotFound,
+    /// The ball was never seen crossing the trigger line.
+    BallNeverSeen,
+    /// The operator stopped the session (Ctrl-C).
+    OperatorStop,
+}
+
+impl AbortReason {
+    /// The snake_case name used in the log and in exports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AbortReason::Fault => "fault",
+            AbortReason::LinkLost => "link_lost",
+            AbortReason::CupNotFound => "cup_not_found",
+            AbortReason::BallNeverSeen => "ball_never_seen",
+            AbortReason::OperatorStop => "operator_stop",
+        }
+    }
+}
+
+impl fmt::Display for AbortReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A point in the robot-base frame, millimetres.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PointMm {
+    /// +X to the robot's right, mm.
+    pub x_mm: f64,
+    /// +Y forward, mm.
+    pub y_mm: f64,
+    /// +Z up, mm.
+    pub z_mm: f64,
+}
+
+impl PointMm {
+    pub fn new(x_mm: f64, y_mm: f64, z_mm: f64) -> Self {
+        PointMm { x_mm, y_mm, z_mm }
+    }
+
+    /// Distance to `other` in the green's plane (X, Y), mm.
+    pub fn horizontal_distance_mm(&self, other: &PointMm) -> f64 {
+        (self.x_mm - other.x_mm).hypot(self.y_mm - other.y_mm)
+    }
+}
+
+/// One sample of the tracked ball path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PathSample {
+    /// Time since the trigger line was crossed, seconds.
+    pub t_s: f64,
+    /// Ball centre X, mm, robot frame.
+    pub x_mm: f64,
+    /// Ball centre Y, mm, robot frame.
+    pub y_mm: f64,
+    /// Ball centre Z, mm, robot frame.
+    pub z_mm: f64,
+}
+
+/// How a putt missed, seen from the robot looking at the cup.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Miss {
+    /// Which side of the cup the ball passed.
+    pub side: Side,
+    /// Sideways distance of the closest-approach point from the cup centre, measured
+    /// perpendicular to the robot→cup line, mm (≥ 0).
+    pub lateral_mm: f64,
+    /// Whether the ball stopped past the cup or short of it.
+    pub length: Length,
+    /// How far past or short of the cup the ball stopped, along the robot→cup line, mm (≥ 0).
+    pub along_mm: f64,
+}
+
+/// Side of the cup the ball passed, as the robot sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    Left,
+    Right,
+    /// Dead on line (lateral offset below the tracker's resolution).
+    Centre,
+}
+
+/// Whether the ball stopped past (long) or before (short) the cup.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Length {
+    Long,
+    Short,
+}
+
+/// Grey-level thresholds used by the vision for a putt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Thresholds {
+    /// Optimal cup threshold in the left camera, grey level 0–255.
+    pub cup_left: u8,
+    /// Optimal cup threshold in the right camera, grey level 0–255.
+    pub cup_right: u8,
+    /// Ball threshold (ball = grey above this), grey level 0–255; the seed uses 250.
+    pub ball: u8,
+}
+
+/// A UTC instant written as RFC 3339.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct LogTime(OffsetDateTime);
+
+impl LogTime {
+    /// The current time, UTC.
+    pub fn now() -> Self {
+        LogTime(OffsetDateTime::now_utc())
+    }
+
+    /// Wrap an instant, converting it to UTC.
+    pub fn from_datetime(t: OffsetDateTime) -> Self {
+        LogTime(t.to_offset(time::UtcOffset::UTC))
+    }
+
+    /// Seconds since the Unix epoch (UTC); handy for deterministic timestamps in simulation.
+    pub fn from_unix_seconds(s: i64) -> Option<Self> {
+        OffsetDateTime::from_unix_timestamp(s).ok().map(LogTime)
+    }
+
+    pub fn datetime(&self) -> OffsetDateTime {
+        self.0
+    }
+
+    /// RFC 3339 text, e.g. `2026-12-13T08:15:00.123Z`.
+    pub fn to_rfc3339(&self) -> String {
+        // Formatting a UTC OffsetDateTime as RFC 3339 only fails for years outside 0–9999,
+        // which `from_*` cannot produce from a clock; fall back to the Unix time if it does.
+        self.0
+            .format(&Rfc3339)
+            .unwrap_or_else(|_| format!("@{}", self.0.unix_timestamp()))
+    }
+
+    /// Parse RFC 3339 text, converting to UTC.
+    pub fn parse(s: &str) -> Result<Self, time::error::Parse> {
+        OffsetDateTime::parse(s, &Rfc3339).map(Self::from_datetime)
+    }
+}
+
+impl fmt::Display for LogTime {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.to_rfc3339())
+    }
+}
+
+impl Serialize for LogTime {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let text = self.0.format(&Rfc3339).map_err(serde::ser::Error::custom)?;
+        s.serialize_str(&text)
+    }
+}
+
+impl<'de> Deserialize<'de> for LogTime {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(d)?;
+        LogTime::parse(&text)
+            .map_err(|e| serde::de::Error::custom(format!("time `{text}` is not RFC 3339: {e}")))
+    }
+}
+
+impl PuttRecord {
+    /// A record of a putt, stamped now with the current schema version.
+    pub fn putt(session_id: &str, hole: u32, calibration_id: &str, putt: Putt) -> Self {
+        PuttRecord {
+            schema_version: SCHEMA_VERSION,
+            time_utc: LogTime::now(),
+            session_id: session_id.to_owned(),
+            hole,
+            calibration_id: calibration_id.to_owned(),
+            event: PuttEvent::Putt(putt),
+        }
+    }
+
+    /// A record of a hole that ended abnormally, stamped now.
+    pub fn hole_aborted(
+        session_id: &str,
+        hole: u32,
+        calibration_id: &str,
+        aborted: HoleAborted,
+    ) -> Self {
+        PuttRecord {
+            schema_version: SCHEMA_VERSION,
+            time_utc: LogTime::now(),
+            session_id: session_id.to_owned(),
+            hole,
+            calibration_id: calibration_id.to_owned(),
+            event: PuttEvent::HoleAborted(aborted),
+        }
+    }
+
+    /// The putt, if this record is one.
+    pub fn as_putt(&self) -> Option<&Putt> {
+        match &self.event {
+            PuttEvent::Putt(p) => Some(p),
+            PuttEvent::HoleAborted(_) => None,
+        }
+    }
+}
+
+impl Putt {
+    /// θ3 in degrees, for people.
+    pub fn theta3_deg(&self) -> f64 {
+        self.theta3_rad.to_degrees()
+    }
+
+    /// The feedback adjustment in degrees, for people.
+    pub fn adjustment_deg(&self) -> f64 {
+        self.adjustment_rad.to_degrees()
+    }
+
+    /// Horizontal distance from the rest point to the cup centre, mm.
+    pub fn rest_distance_mm(&self) -> f64 {
+        self.rest_mm.horizontal_distance_mm(&self.cup_mm)
+    }
+}
