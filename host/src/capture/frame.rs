@@ -1,0 +1,205 @@
+//! The grey frame: row-major 8-bit pixels, loaded from and saved to image files.
+
+use std::path::Path;
+
+use super::CaptureError;
+
+/// An 8-bit grey image, row-major: pixel (i, j) — column i, row j — is `pixels[j * width + i]`.
+/// Row 0 is the top of the image; the bottom row sees the green nearest the robot.
+#[derive(Clone, PartialEq, Eq)]
+pub struct GreyFrame {
+    width: u32,
+    height: u32,
+    pixels: Vec<u8>,
+}
+
+impl std::fmt::Debug for GreyFrame {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GreyFrame")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .finish_non_exhaustive()
+    }
+}
+
+impl GreyFrame {
+    /// The hardware's frame size (seed §3).
+    pub const DEFAULT_WIDTH: u32 = 640;
+    pub const DEFAULT_HEIGHT: u32 = 480;
+
+    /// A frame from its pixels; the length must be exactly width × height and both non-zero.
+    pub fn from_pixels(width: u32, height: u32, pixels: Vec<u8>) -> Result<Self, CaptureError> {
+        let bad = |why| CaptureError::BadFrameSize {
+            width,
+            height,
+            len: pixels.len(),
+            why,
+        };
+        if width == 0 || height == 0 {
+            return Err(bad("width and height must be non-zero"));
+        }
+        let n = (width as u64) * (height as u64);
+        if n > (1 << 31) {
+            return Err(bad("frame too large"));
+        }
+        if pixels.len() as u64 != n {
+            return Err(bad("pixel count is not width × height"));
+        }
+        Ok(GreyFrame {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// A frame of one grey level.
+    pub fn filled(width: u32, height: u32, value: u8) -> Result<Self, CaptureError> {
+        let n = (width as usize).saturating_mul(height as usize);
+        if n > (1 << 31) {
+            return Err(CaptureError::BadFrameSize {
+                width,
+                height,
+                len: 0,
+                why: "frame too large",
+            });
+        }
+        Self::from_pixels(width, height, vec![value; n])
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    pub fn pixels(&self) -> &[u8] {
+        &self.pixels
+    }
+
+    pub fn pixels_mut(&mut self) -> &mut [u8] {
+        &mut self.pixels
+    }
+
+    pub fn into_pixels(self) -> Vec<u8> {
+        self.pixels
+    }
+
+    /// Pixel at column i, row j, or None outside the frame.
+    pub fn get(&self, i: u32, j: u32) -> Option<u8> {
+        if i < self.width && j < self.height {
+            Some(self.pixels[(j * self.width + i) as usize])
+        } else {
+            None
+        }
+    }
+
+    /// One row of pixels (row 0 at the top). Panics only on a row index out of range, which is
+    /// a programming error, never data.
+    pub fn row(&self, j: u32) -> &[u8] {
+        let w = self.width as usize;
+        let s = j as usize * w;
+        &self.pixels[s..s + w]
+    }
+
+    /// Load a PNG or PGM (any format the `image` crate reads with the enabled features); colour
+    /// and 16-bit images are converted to 8-bit grey.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, CaptureError> {
+        let path = path.as_ref();
+        let img = image::ImageReader::open(path)
+            .map_err(|e| CaptureError::io(path, e))?
+            .with_guessed_format()
+            .map_err(|e| CaptureError::io(path, e))?
+            .decode()
+            .map_err(|source| CaptureError::ImageRead {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        let grey = img.into_luma8();
+        let (w, h) = grey.dimensions();
+        Self::from_pixels(w, h, grey.into_raw())
+    }
+
+    /// Decode an image held in memory (PNG or PGM).
+    pub fn decode(bytes: &[u8], name: &Path) -> Result<Self, CaptureError> {
+        let img = image::load_from_memory(bytes).map_err(|source| CaptureError::ImageRead {
+            path: name.to_path_buf(),
+            source,
+        })?;
+        let grey = img.into_luma8();
+        let (w, h) = grey.dimensions();
+        Self::from_pixels(w, h, grey.into_raw())
+    }
+
+    /// Save as an 8-bit grey PNG (whatever the file name's extension says).
+    pub fn save_png(&self, path: impl AsRef<Path>) -> Result<(), CaptureError> {
+        let path = path.as_ref();
+        let werr = |source| CaptureError::ImageWrite {
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = std::fs::File::create(path).map_err(|e| CaptureError::io(path, e))?;
+        let mut out = std::io::BufWriter::new(file);
+        image::write_buffer_with_format(
+            &mut out,
+            &self.pixels,
+            self.width,
+            self.height,
+            image::ExtendedColorType::L8,
+            image::ImageFormat::Png,
+        )
+        .map_err(werr)?;
+        use std::io::Write;
+        out.flush().map_err(|e| CaptureError::io(path, e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_are_validated() {
+        assert!(GreyFrame::from_pixels(4, 3, vec![0; 12]).is_ok());
+        assert!(matches!(
+            GreyFrame::from_pixels(4, 3, vec![0; 11]),
+            Err(CaptureError::BadFrameSize { .. })
+        ));
+        assert!(matches!(
+            GreyFrame::from_pixels(0, 3, vec![]),
+            Err(CaptureError::BadFrameSize { .. })
+        ));
+    }
+
+    #[test]
+    fn png_and_pgm_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let px: Vec<u8> = (0..(7 * 5)).map(|k| (k * 7) as u8).collect();
+        let f = GreyFrame::from_pixels(7, 5, px).unwrap();
+        let p = dir.path().join("f.png");
+        f.save_png(&p).unwrap();
+        assert_eq!(GreyFrame::load(&p).unwrap(), f);
+        // A PGM written by hand (P5, binary).
+        let mut pgm = b"P5\n7 5\n255\n".to_vec();
+        pgm.extend_from_slice(f.pixels());
+        let q = dir.path().join("f.pgm");
+        std::fs::write(&q, pgm).unwrap();
+        assert_eq!(GreyFrame::load(&q).unwrap(), f);
+    }
+
+    #[test]
+    fn bad_files_are_clear_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("nope.png");
+        assert!(matches!(
+            GreyFrame::load(&missing),
+            Err(CaptureError::Io { .. })
+        ));
+        let junk = dir.path().join("junk.png");
+        std::fs::write(&junk, b"this is not an image").unwrap();
+        let e = GreyFrame::load(&junk).unwrap_err();
+        assert!(matches!(e, CaptureError::ImageRead { .. }), "{e}");
+        assert!(e.to_string().contains("junk.png"));
+    }
+}
