@@ -1,3 +1,34 @@
 //! The camera model of Kak (C, a, H, V), calibration of a camera from known 3D points, and
 //! binocular stereo triangulation. Knows nothing of robots: points are millimetres in whatever
 //! frame the calibration points were measured in (ARNIE uses the robot-base frame).
+//!
+//! - [`KakCamera`]: the pinhole, seed §4, with projection-matrix and K/R/t conversions.
+//! - [`calibrate`]: one camera from [`Correspondence`]s by [`Method::Yc`] (seed §5),
+//!   [`Method::Dlt`] or [`Method::Lm`] (default, with lens [`Distortion`]).
+//! - [`StereoRig`]: two [`CalibratedCamera`]s, [`StereoRig::triangulate`] (seed §6), and the
+//!   TOML rig file ([`StereoRig::load`], [`StereoRig::save`]).
+//! - [`csv_input`]: the CSV files the command-line tools read.
+//! - [`synthetic`]: the seed's hardware as a known scene, for tests and simulated rigs.
+
+mod calibrate;
+mod camera;
+pub mod csv_input;
+mod dlt;
+mod lens;
+mod lm;
+mod points;
+mod rig_file;
+mod stereo;
+pub mod synthetic;
+mod yc;
+
+pub use calibrate::{calibrate, CalibrationError, Method, UnknownMethod};
+pub use camera::{CameraModelError, Extrinsics, Intrinsics, KakCamera};
+pub use lens::{CalibratedCamera, Distortion, UndistortError};
+pub use lm::MIN_POINTS_FOR_DISTORTION;
+pub use points::{check_correspondences, Correspondence, DUPLICATE_TOLERANCE_MM, FLATNESS_RATIO};
+pub use rig_file::{RigError, RigFileError, RIG_FORMAT, RIG_FORMAT_VERSION};
+pub use stereo::{Side, StereoRig, Triangulation, TriangulationError, TriangulationMethod};
+
+pub use nalgebra;
+pub use time;

@@ -1,0 +1,181 @@
+//! Levenberg–Marquardt refinement of a camera on reprojection error, with the
+//! radial–tangential lens model. Parameters: fx, fy, cx, cy (zero skew, as for any
+//! square-grid sensor), a rotation increment, the focal centre C, and k1, k2, p1, p2, k3.
+
+use nalgebra::{DMatrix, DVector, Point3, Rotation3, Vector3};
+
+use crate::camera::{Extrinsics, Intrinsics, KakCamera};
+use crate::lens::Distortion;
+use crate::points::Correspondence;
+use crate::CalibrationError;
+
+/// Below this many points the five distortion terms are not estimated: 2N residuals would
+/// barely outnumber the 15 parameters and the lens terms would fit the noise.
+pub const MIN_POINTS_FOR_DISTORTION: usize = 10;
+
+const MAX_ITERATIONS: usize = 200;
+
+#[derive(Debug, Clone, Copy)]
+struct State {
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    rotation: Rotation3<f64>,
+    c: Vector3<f64>,
+    dist: [f64; 5],
+}
+
+impl State {
+    fn residuals(&self, points: &[Correspondence], out: &mut DVector<f64>) -> bool {
+        let d = Distortion::from_array(self.dist);
+        for (m, p) in points.iter().enumerate() {
+            let xc = self.rotation * (p.world_mm.coords - self.c);
+            if !(xc.z > 0.0) {
+                return false;
+            }
+            let (x, y) = d.distort((xc.x / xc.z, xc.y / xc.z));
+            out[2 * m] = self.fx * x + self.cx - p.pixel.0;
+            out[2 * m + 1] = self.fy * y + self.cy - p.pixel.1;
+        }
+        out.iter().all(|r| r.is_finite())
+    }
+
+    /// The state moved by `delta` (the first `n` parameters; the rest stay put).
+    fn step(&self, delta: &[f64]) -> State {
+        let mut s = *self;
+        s.fx += delta[0];
+        s.fy += delta[1];
+        s.cx += delta[2];
+        s.cy += delta[3];
+        let omega = Vector3::new(delta[4], delta[5], delta[6]);
+        s.rotation = Rotation3::new(omega) * self.rotation;
+        s.c += Vector3::new(delta[7], delta[8], delta[9]);
+        for (k, d) in delta.iter().skip(10).enumerate() {
+            s.dist[k] += d;
+        }
+        s
+    }
+}
+
+/// Central-difference step per parameter, sized to each one's natural scale.
+const STEPS: [f64; 15] = [
+    1e-3, 1e-3, 1e-3, 1e-3, 1e-7, 1e-7, 1e-7, 1e-4, 1e-4, 1e-4, 1e-7, 1e-7, 1e-7, 1e-7, 1e-7,
+];
+
+/// Refine `initial` (with no distortion) on `points`. Returns the refined camera and lens.
+pub(crate) fn refine(
+    initial: &KakCamera,
+    points: &[Correspondence],
+) -> Result<(KakCamera, Distortion), CalibrationError> {
+    let (k, e) = initial.intrinsics_extrinsics()?;
+    let mut state = State {
+        fx: k.fx_px,
+        fy: k.fy_px,
+        cx: k.cx_px,
+        cy: k.cy_px,
+        rotation: e.rotation,
+        c: initial.c,
+        dist: [0.0; 5],
+    };
+    let n_params = if points.len() >= MIN_POINTS_FOR_DISTORTION {
+        15
+    } else {
+        10
+    };
+    let n_res = 2 * points.len();
+    let mut r = DVector::<f64>::zeros(n_res);
+    if !state.residuals(points, &mut r) {
+        return Err(CalibrationError::PointsBehindCamera {
+            count: points.len(),
+            total: points.len(),
+        });
+    }
+    let mut cost = r.norm_squared();
+    let mut lambda = 1e-3;
+    let mut jac = DMatrix::<f64>::zeros(n_res, n_params);
+    let mut r_plus = DVector::<f64>::zeros(n_res);
+    let mut r_minus = DVector::<f64>::zeros(n_res);
+    let mut delta = [0.0; 15];
+    for _ in 0..MAX_ITERATIONS {
+        if cost == 0.0 {
+            break;
+        }
+        for j in 0..n_params {
+            delta.fill(0.0);
+            delta[j] = STEPS[j];
+            let ok_p = state.step(&delta).residuals(points, &mut r_plus);
+            delta[j] = -STEPS[j];
+            let ok_m = state.step(&delta).residuals(points, &mut r_minus);
+            if !(ok_p && ok_m) {
+                return Err(CalibrationError::Singular {
+                    step: "Levenberg–Marquardt Jacobian (points at the camera plane)",
+                });
+            }
+            let col = (&r_plus - &r_minus) / (2.0 * STEPS[j]);
+            jac.set_column(j, &col);
+        }
+        let jtj = jac.transpose() * &jac;
+        let jtr = jac.transpose() * &r;
+        let max_diag = (0..n_params).map(|i| jtj[(i, i)]).fold(0.0, f64::max);
+        let mut improved = false;
+        let mut converged = false;
+        while lambda < 1e16 {
+            let mut a = jtj.clone();
+            for i in 0..n_params {
+                a[(i, i)] += lambda * jtj[(i, i)].max(1e-12 * max_diag);
+            }
+            let Some(chol) = a.cholesky() else {
+                lambda *= 10.0;
+                continue;
+            };
+            let step = chol.solve(&(-&jtr));
+            delta.fill(0.0);
+            delta[..n_params].copy_from_slice(step.as_slice());
+            let candidate = state.step(&delta);
+            let mut r_new = DVector::<f64>::zeros(n_res);
+            if candidate.residuals(points, &mut r_new) {
+                let new_cost = r_new.norm_squared();
+                if new_cost < cost {
+                    converged = (cost - new_cost) <= 1e-14 * cost;
+                    state = candidate;
+                    r = r_new;
+                    cost = new_cost;
+                    lambda = (lambda / 10.0).max(1e-12);
+                    improved = true;
+                    break;
+                }
+            }
+            lambda *= 10.0;
+        }
+        if !improved || converged {
+            break;
+        }
+    }
+    let intrinsics = Intrinsics {
+        fx_px: state.fx,
+        fy_px: state.fy,
+        skew_px: 0.0,
+        cx_px: state.cx,
+        cy_px: state.cy,
+    };
+    let extrinsics = Extrinsics {
+        rotation: state.rotation,
+        translation_mm: -(state.rotation * state.c),
+    };
+    let camera = KakCamera::from_intrinsics_extrinsics(&intrinsics, &extrinsics)?;
+    Ok((camera, Distortion::from_array(state.dist)))
+}
+
+/// Root-mean-square reprojection distance, pixels, of `points` through a projector.
+pub(crate) fn rms_px(
+    points: &[Correspondence],
+    project: impl Fn(&Point3<f64>) -> Option<(f64, f64)>,
+) -> Option<f64> {
+    let mut sum = 0.0;
+    for p in points {
+        let (i, j) = project(&p.world_mm)?;
+        sum += (i - p.pixel.0).powi(2) + (j - p.pixel.1).powi(2);
+    }
+    Some((sum / points.len() as f64).sqrt())
+}

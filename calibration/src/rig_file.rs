@@ -1,0 +1,317 @@
+//! The rig file: both calibrated cameras as TOML, with units in the field names, the method,
+//! RMS errors, creation time and id. Loading checks everything; saving never leaves a
+//! half-written file in place of a good one.
+//!
+//! ```toml
+//! format = "arnie-stereo-rig"
+//! format_version = 1
+//! id = "20261213T081500Z-3fa2c1d9"
+//! created_utc = "2026-12-13T08:15:00Z"
+//! method = "lm"
+//!
+//! [left]
+//! points = 20
+//! rms_px = 0.29
+//! c_mm = [-76.2, 0.0, 900.0]        # focal centre C, robot-base frame
+//! a_unit = [0.0, 0.97, -0.22]       # optic axis a, |a| = 1
+//! h_px = [909.1, 71.0, -16.0]       # the seed's H = (f/Δs)·h + I0·a
+//! v_px = [0.0, 258.0, -1085.0]      # the seed's V = (f/Δt)·v + J0·a
+//! [left.distortion]                  # dimensionless, on normalised coordinates
+//! k1 = -0.12
+//! k2 = 0.03
+//! p1 = 0.0
+//! p2 = 0.0
+//! k3 = 0.0
+//!
+//! [right]
+//! # ... the same fields
+//! ```
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use time::format_description::well_known::Rfc3339;
+use time::OffsetDateTime;
+
+use crate::camera::KakCamera;
+use crate::lens::{CalibratedCamera, Distortion};
+use crate::stereo::StereoRig;
+use crate::Method;
+
+/// The `format` value every rig file carries.
+pub const RIG_FORMAT: &str = "arnie-stereo-rig";
+/// The `format_version` this build reads and writes.
+pub const RIG_FORMAT_VERSION: u32 = 1;
+
+/// What is wrong with a rig's contents.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RigError {
+    /// Not TOML, or missing/unknown/mistyped fields.
+    #[error("not a valid rig file: {0}")]
+    Toml(String),
+    /// The `format` field names something else.
+    #[error("not a rig file: format is {0:?}, expected \"arnie-stereo-rig\"")]
+    WrongFormat(String),
+    /// A `format_version` this build does not know.
+    #[error("rig file format_version {0} is not supported (this build reads version 1)")]
+    UnsupportedVersion(u32),
+    /// A field has a value no real rig can have.
+    #[error("rig file field `{field}`: {reason}")]
+    Invalid { field: String, reason: String },
+    /// The two cameras were calibrated with different methods.
+    #[error("left camera was calibrated with {left}, right with {right}: a rig needs one method")]
+    MixedMethods { left: Method, right: Method },
+}
+
+/// Reading or writing a rig file failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RigFileError {
+    /// The file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The file was read but its contents are wrong.
+    #[error("{}: {source}", path.display())]
+    Contents { path: PathBuf, source: RigError },
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RigToml {
+    format: String,
+    format_version: u32,
+    id: String,
+    created_utc: String,
+    method: String,
+    left: CameraToml,
+    right: CameraToml,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraToml {
+    points: usize,
+    rms_px: f64,
+    c_mm: [f64; 3],
+    a_unit: [f64; 3],
+    h_px: [f64; 3],
+    v_px: [f64; 3],
+    distortion: DistortionToml,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DistortionToml {
+    k1: f64,
+    k2: f64,
+    p1: f64,
+    p2: f64,
+    k3: f64,
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> RigError {
+    RigError::Invalid {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+impl CameraToml {
+    fn from_camera(c: &CalibratedCamera) -> Self {
+        let d = c.distortion;
+        Self {
+            points: c.points,
+            rms_px: c.rms_px,
+            c_mm: arr(&c.model.c),
+            a_unit: arr(&c.model.a),
+            h_px: arr(&c.model.h),
+            v_px: arr(&c.model.v),
+            distortion: DistortionToml {
+                k1: d.k1,
+                k2: d.k2,
+                p1: d.p1,
+                p2: d.p2,
+                k3: d.k3,
+            },
+        }
+    }
+
+    fn to_camera(&self, side: &str, method: Method) -> Result<CalibratedCamera, RigError> {
+        let model = KakCamera::new(
+            Vector3::from(self.c_mm),
+            Vector3::from(self.a_unit),
+            Vector3::from(self.h_px),
+            Vector3::from(self.v_px),
+        )
+        .map_err(|e| invalid(format!("{side}"), e.to_string()))?;
+        if !(self.rms_px.is_finite() && self.rms_px >= 0.0) {
+            return Err(invalid(
+                format!("{side}.rms_px"),
+                format!("must be a finite number ≥ 0, found {}", self.rms_px),
+            ));
+        }
+        if self.points < method.min_points() {
+            return Err(invalid(
+                format!("{side}.points"),
+                format!(
+                    "{} points cannot calibrate a camera by {method} (needs {})",
+                    self.points,
+                    method.min_points()
+                ),
+            ));
+        }
+        let d = &self.distortion;
+        let distortion = Distortion {
+            k1: d.k1,
+            k2: d.k2,
+            p1: d.p1,
+            p2: d.p2,
+            k3: d.k3,
+        };
+        if !distortion.is_finite() {
+            return Err(invalid(
+                format!("{side}.distortion"),
+                "coefficients must be finite numbers",
+            ));
+        }
+        if matches!(method, Method::Yc | Method::Dlt) && !distortion.is_none() {
+            return Err(invalid(
+                format!("{side}.distortion"),
+                format!("method {method} has no lens model, but coefficients are not zero"),
+            ));
+        }
+        Ok(CalibratedCamera {
+            model,
+            distortion,
+            rms_px: self.rms_px,
+            method,
+            points: self.points,
+        })
+    }
+}
+
+impl StereoRig {
+    /// The rig as TOML text.
+    pub fn to_toml_string(&self) -> Result<String, RigError> {
+        let created_utc = self
+            .created
+            .format(&Rfc3339)
+            .map_err(|e| invalid("created_utc", e.to_string()))?;
+        let doc = RigToml {
+            format: RIG_FORMAT.to_owned(),
+            format_version: RIG_FORMAT_VERSION,
+            id: self.id.clone(),
+            created_utc,
+            method: self.method.as_str().to_owned(),
+            left: CameraToml::from_camera(&self.left),
+            right: CameraToml::from_camera(&self.right),
+        };
+        let body = toml::to_string(&doc).map_err(|e| RigError::Toml(e.to_string()))?;
+        Ok(format!(
+            "# ARNIE stereo rig: two calibrated cameras in the robot-base frame (mm, pixels).\n{body}"
+        ))
+    }
+
+    /// Parse and check TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, RigError> {
+        let doc: RigToml = toml::from_str(text).map_err(|e| RigError::Toml(e.to_string()))?;
+        if doc.format != RIG_FORMAT {
+            return Err(RigError::WrongFormat(doc.format));
+        }
+        if doc.format_version != RIG_FORMAT_VERSION {
+            return Err(RigError::UnsupportedVersion(doc.format_version));
+        }
+        let method: Method = doc
+            .method
+            .parse()
+            .map_err(|e: crate::calibrate::UnknownMethod| invalid("method", e.to_string()))?;
+        let created = OffsetDateTime::parse(&doc.created_utc, &Rfc3339).map_err(|e| {
+            invalid(
+                "created_utc",
+                format!("{:?} is not an RFC 3339 time: {e}", doc.created_utc),
+            )
+        })?;
+        let id = doc.id.trim();
+        if id.is_empty() || id.chars().any(|c| c.is_control() || c.is_whitespace()) {
+            return Err(invalid(
+                "id",
+                "must be a non-empty word without spaces or control characters",
+            ));
+        }
+        let left = doc.left.to_camera("left", method)?;
+        let right = doc.right.to_camera("right", method)?;
+        if (left.model.c - right.model.c).norm() < 1e-6 {
+            return Err(invalid(
+                "right.c_mm",
+                "both cameras have the same focal centre: no baseline to triangulate with",
+            ));
+        }
+        Ok(StereoRig {
+            left,
+            right,
+            method,
+            created: created.to_offset(time::UtcOffset::UTC),
+            id: id.to_owned(),
+        })
+    }
+
+    /// Read and check a rig file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, RigFileError> {
+        let path = path.as_ref();
+        let text = fs::read_to_string(path).map_err(|source| RigFileError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_toml_str(&text).map_err(|source| RigFileError::Contents {
+            path: path.to_owned(),
+            source,
+        })
+    }
+
+    /// Write the rig file: to a temporary file beside `path`, flushed to disk, then renamed
+    /// over `path`, so an existing file is either replaced whole or left untouched.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), RigFileError> {
+        let path = path.as_ref();
+        let text = self
+            .to_toml_string()
+            .map_err(|source| RigFileError::Contents {
+                path: path.to_owned(),
+                source,
+            })?;
+        let io_err = |source| RigFileError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        let file_name = path.file_name().ok_or_else(|| {
+            io_err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "rig path has no file name",
+            ))
+        })?;
+        let mut tmp_name = std::ffi::OsString::from(".");
+        tmp_name.push(file_name);
+        tmp_name.push(format!(".tmp-{}", std::process::id()));
+        let tmp = path.with_file_name(tmp_name);
+        let write = || -> std::io::Result<()> {
+            let mut f = fs::File::create(&tmp)?;
+            f.write_all(text.as_bytes())?;
+            f.sync_all()?;
+            fs::rename(&tmp, path)
+        };
+        write().map_err(|e| {
+            let _ = fs::remove_file(&tmp);
+            io_err(e)
+        })
+    }
+}

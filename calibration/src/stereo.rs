@@ -1,0 +1,314 @@
+//! A calibrated stereo pair and triangulation of one pixel pair into a 3D point: Kak's
+//! method as the seed prints it (eq. 21–27) and linear least squares on all four projection
+//! equations, each with its reprojection residual and epipolar error.
+
+use std::fmt;
+
+use nalgebra::{Matrix3, Matrix4x3, Point3, Vector3, Vector4};
+use time::OffsetDateTime;
+
+use crate::camera::KakCamera;
+use crate::lens::{CalibratedCamera, UndistortError};
+use crate::rig_file::RigError;
+use crate::Method;
+
+/// One camera of the pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+impl Side {
+    /// `left` or `right`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+        }
+    }
+}
+
+impl fmt::Display for Side {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// How to intersect the two rays.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum TriangulationMethod {
+    /// The seed's method (eq. 21–27): the direction of D_L from the left pixel, its length
+    /// from the right pixel's I coordinate. Ignores jr.
+    Kak,
+    /// Linear least squares on the four equations (H − I·a)·(P − C) = 0,
+    /// (V − J·a)·(P − C) = 0 of both cameras.
+    #[default]
+    Lsq,
+}
+
+impl TriangulationMethod {
+    /// `kak` or `lsq`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TriangulationMethod::Kak => "kak",
+            TriangulationMethod::Lsq => "lsq",
+        }
+    }
+}
+
+impl fmt::Display for TriangulationMethod {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A triangulated point and how well the pair agreed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Triangulation {
+    /// The point in the world (robot-base) frame, mm.
+    pub point_mm: Point3<f64>,
+    /// RMS over both cameras of the distance between each observed pixel and the point's
+    /// reprojection (distortion included), pixels.
+    pub residual_px: f64,
+    /// Distance of the right pixel from the epipolar line of the left pixel, in the right
+    /// image (ideal pixels). Large for a mismatched pair, whatever the method.
+    pub epipolar_px: f64,
+}
+
+/// Why a pixel pair could not be triangulated.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TriangulationError {
+    /// A pixel could not be undistorted (non-finite, or outside the lens model's range).
+    #[error("{camera} pixel: {source}")]
+    Undistort {
+        camera: Side,
+        source: UndistortError,
+    },
+    /// The rays are parallel or the equations singular (e.g. a point at infinity).
+    #[error("the two rays do not determine a point (parallel rays or singular equations)")]
+    Singular,
+    /// The solved point is not in front of a camera: the pixels cannot be the same point.
+    #[error("triangulated point lies behind the {camera} camera: the pixels do not match")]
+    BehindCamera { camera: Side },
+}
+
+/// Two calibrated cameras in one world frame, and where they came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StereoRig {
+    pub left: CalibratedCamera,
+    pub right: CalibratedCamera,
+    /// The method both cameras were calibrated with.
+    pub method: Method,
+    /// When the calibration was made (UTC).
+    pub created: OffsetDateTime,
+    /// Short identifier of this calibration (creation time and a hash of the cameras), to
+    /// quote in putt logs, e.g. `20261213T081500Z-3fa2c1d9`.
+    pub id: String,
+}
+
+impl StereoRig {
+    /// A rig from two cameras calibrated with the same method.
+    pub fn new(
+        left: CalibratedCamera,
+        right: CalibratedCamera,
+        created: OffsetDateTime,
+    ) -> Result<Self, RigError> {
+        if left.method != right.method {
+            return Err(RigError::MixedMethods {
+                left: left.method,
+                right: right.method,
+            });
+        }
+        let created = created.to_offset(time::UtcOffset::UTC);
+        let id = rig_id(&left, &right, created);
+        Ok(Self {
+            left,
+            right,
+            method: left.method,
+            created,
+            id,
+        })
+    }
+
+    /// The camera on one side.
+    pub fn camera(&self, side: Side) -> &CalibratedCamera {
+        match side {
+            Side::Left => &self.left,
+            Side::Right => &self.right,
+        }
+    }
+
+    /// Triangulate one observed pixel pair (as the cameras delivered them; distortion is
+    /// removed first).
+    pub fn triangulate(
+        &self,
+        left_px: (f64, f64),
+        right_px: (f64, f64),
+        method: TriangulationMethod,
+    ) -> Result<Triangulation, TriangulationError> {
+        let il = self
+            .left
+            .undistort_pixel(left_px)
+            .map_err(|source| TriangulationError::Undistort {
+                camera: Side::Left,
+                source,
+            })?;
+        let ir = self
+            .right
+            .undistort_pixel(right_px)
+            .map_err(|source| TriangulationError::Undistort {
+                camera: Side::Right,
+                source,
+            })?;
+        let (l, r) = (&self.left.model, &self.right.model);
+        let point = match method {
+            TriangulationMethod::Kak => kak(l, r, il, ir)?,
+            TriangulationMethod::Lsq => least_squares(l, r, il, ir)?,
+        };
+        if !point.iter().all(|c| c.is_finite()) {
+            return Err(TriangulationError::Singular);
+        }
+        let pl = self
+            .left
+            .project(&point)
+            .ok_or(TriangulationError::BehindCamera { camera: Side::Left })?;
+        let pr = self
+            .right
+            .project(&point)
+            .ok_or(TriangulationError::BehindCamera {
+                camera: Side::Right,
+            })?;
+        let el2 = (pl.0 - left_px.0).powi(2) + (pl.1 - left_px.1).powi(2);
+        let er2 = (pr.0 - right_px.0).powi(2) + (pr.1 - right_px.1).powi(2);
+        Ok(Triangulation {
+            point_mm: point,
+            residual_px: ((el2 + er2) / 2.0).sqrt(),
+            epipolar_px: epipolar_distance(l, r, il, ir).unwrap_or(f64::NAN),
+        })
+    }
+}
+
+/// seed eq. 21–27, on ideal pixels.
+fn kak(
+    l: &KakCamera,
+    r: &KakCamera,
+    (il, jl): (f64, f64),
+    (ir, _jr): (f64, f64),
+) -> Result<Point3<f64>, TriangulationError> {
+    // seed eq. 24, with DL·aL = 1 (eq. 22). The printed middle row reads
+    // DL_x·VL_x + DL_y·VL_y + DL_z·aL_z = jl; it is DL·VL = jl (eq. 23).
+    let m = Matrix3::from_rows(&[l.a.transpose(), l.v.transpose(), l.h.transpose()]);
+    let dl = m
+        .lu()
+        .solve(&Vector3::new(1.0, jl, il))
+        .ok_or(TriangulationError::Singular)?;
+    // seed eq. 27: k = {ir (CR − CL)·aR − (CR − CL)·HR} / (DL·HR − ir DL·aR)
+    let base = r.c - l.c;
+    let denominator = dl.dot(&r.h) - ir * dl.dot(&r.a);
+    let numerator = ir * base.dot(&r.a) - base.dot(&r.h);
+    if !(denominator.abs() > 1e-12 * dl.norm() * r.h.norm()) {
+        return Err(TriangulationError::Singular);
+    }
+    let k = numerator / denominator;
+    // seed eq. 26: P = CL + k·DL
+    Ok(Point3::from(l.c + dl * k))
+}
+
+/// Linear least squares on all four projection equations.
+fn least_squares(
+    l: &KakCamera,
+    r: &KakCamera,
+    (il, jl): (f64, f64),
+    (ir, jr): (f64, f64),
+) -> Result<Point3<f64>, TriangulationError> {
+    // Solve for Q = P − O with O midway between the focal centres, so the right-hand side
+    // stays small next to the matrix and the solve keeps its precision.
+    let origin = (l.c + r.c) / 2.0;
+    let rows = [
+        (l.h - l.a * il, l.c),
+        (l.v - l.a * jl, l.c),
+        (r.h - r.a * ir, r.c),
+        (r.v - r.a * jr, r.c),
+    ];
+    let mut a = Matrix4x3::<f64>::zeros();
+    let mut b = Vector4::<f64>::zeros();
+    for (k, (n, c)) in rows.iter().enumerate() {
+        // Unit rows: each equation then measures a distance in mm off its plane.
+        let len = n.norm();
+        if !(len > 0.0) {
+            return Err(TriangulationError::Singular);
+        }
+        let n = n / len;
+        a.set_row(k, &n.transpose());
+        b[k] = n.dot(&(c - origin));
+    }
+    let svd = a.svd(true, true);
+    let smax = svd.singular_values.max();
+    let smin = svd.singular_values.min();
+    if !(smin > 1e-12 * smax) {
+        return Err(TriangulationError::Singular);
+    }
+    let q = svd
+        .solve(&b, 0.0)
+        .map_err(|_| TriangulationError::Singular)?;
+    Ok(Point3::from(origin + q))
+}
+
+/// Distance of the right ideal pixel from the epipolar line of the left one, right-image
+/// pixels. Works with the epipole at infinity (parallel cameras): the line is spanned by
+/// the images of the left focal centre and of the left ray's point at infinity.
+fn epipolar_distance(
+    l: &KakCamera,
+    r: &KakCamera,
+    il: (f64, f64),
+    ir: (f64, f64),
+) -> Option<f64> {
+    let dir = l.ray_direction(il)?;
+    let pr = r.to_projection_matrix();
+    let epipole = pr * l.c.push(1.0);
+    let vanishing = pr * dir.push(0.0);
+    let line = epipole.cross(&vanishing);
+    let norm = line.x.hypot(line.y);
+    if !(norm > 0.0) {
+        return None;
+    }
+    Some((line.dot(&Vector3::new(ir.0, ir.1, 1.0)) / norm).abs())
+}
+
+/// `YYYYMMDDTHHMMSSZ-xxxxxxxx`: the creation time, then 32 bits of an FNV-1a hash over
+/// every camera parameter and the exact creation instant.
+fn rig_id(left: &CalibratedCamera, right: &CalibratedCamera, created: OffsetDateTime) -> String {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            hash ^= u64::from(*b);
+            hash = hash.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for cam in [left, right] {
+        let m = &cam.model;
+        for v in [m.c, m.a, m.h, m.v] {
+            for x in v.iter() {
+                eat(&x.to_bits().to_le_bytes());
+            }
+        }
+        for x in cam.distortion.as_array() {
+            eat(&x.to_bits().to_le_bytes());
+        }
+        eat(&cam.rms_px.to_bits().to_le_bytes());
+    }
+    eat(&created.unix_timestamp_nanos().to_le_bytes());
+    let folded = (hash >> 32) ^ (hash & 0xffff_ffff);
+    format!(
+        "{:04}{:02}{:02}T{:02}{:02}{:02}Z-{:08x}",
+        created.year(),
+        u8::from(created.month()),
+        created.day(),
+        created.hour(),
+        created.minute(),
+        created.second(),
+        folded
+    )
+}
