@@ -6,13 +6,21 @@
 
 use std::path::PathBuf;
 
+pub mod export;
+pub mod holes;
+pub mod plot;
+pub mod reader;
 pub mod record;
+pub mod stats;
 pub mod writer;
 
+pub use holes::{group_holes, Hole, HoleOutcome};
+pub use reader::{read_log, LoadedLog, LogWarning, LoggedRecord};
 pub use record::{
     AbortReason, HoleAborted, Length, LogTime, Miss, PathSample, PointMm, Putt, PuttEvent,
     PuttRecord, Side, Thresholds, SCHEMA_VERSION,
 };
+pub use stats::{parse_bands, Band, StatsTable};
 pub use writer::PuttLog;
 
 /// What can go wrong writing or reading a putt log.

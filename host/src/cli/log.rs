@@ -1,12 +1,141 @@
-//! `arnie log`.
+//! `arnie log`: what the operator does with a putt log after a session — the seed paper's
+//! success table (`stats`), figures per hole and by distance band (`plot`), and a flat CSV
+//! (`export`). Every subcommand only reads its logs; warnings about skipped lines go to stderr.
 
-use super::JobResult;
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::Context;
+
+use super::{Failure, JobResult};
+use crate::putt_log::plot::{self, ImageFormat};
+use crate::putt_log::stats::{self, PAPER_BANDS};
+use crate::putt_log::{export, group_holes, read_log, LoadedLog};
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(subcommand)]
+    pub command: LogCommand,
+}
 
-pub fn run(_args: Args) -> JobResult {
-    Err(super::Failure::Job(anyhow::anyhow!(
-        "`arnie log` is not built yet"
-    )))
+#[derive(Debug, clap::Subcommand)]
+pub enum LogCommand {
+    /// Success by distance band and try (the seed paper's table), and mean miss distance by try.
+    Stats(StatsArgs),
+    /// One top-view figure per hole and a success-rate chart.
+    Plot(PlotArgs),
+    /// One CSV row per record.
+    Export(ExportArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct StatsArgs {
+    /// Putt log files (JSON Lines).
+    #[arg(required = true)]
+    pub logs: Vec<PathBuf>,
+    /// Distance bands in whole inches, both ends included.
+    #[arg(long, default_value = PAPER_BANDS)]
+    pub bands: String,
+    /// Print the table as JSON.
+    #[arg(long, conflicts_with = "csv")]
+    pub json: bool,
+    /// Print the table as CSV.
+    #[arg(long)]
+    pub csv: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// Putt log files (JSON Lines).
+    #[arg(required = true)]
+    pub logs: Vec<PathBuf>,
+    /// Directory for the figures (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write SVG instead of PNG.
+    #[arg(long)]
+    pub svg: bool,
+    /// Distance bands for the success chart, whole inches.
+    #[arg(long, default_value = PAPER_BANDS)]
+    pub bands: String,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// Putt log files (JSON Lines).
+    #[arg(required = true)]
+    pub logs: Vec<PathBuf>,
+    /// Write CSV (one row per putt or aborted hole) to stdout.
+    #[arg(long, required = true)]
+    pub csv: bool,
+}
+
+pub fn run(args: Args) -> JobResult {
+    match args.command {
+        LogCommand::Stats(a) => run_stats(a),
+        LogCommand::Plot(a) => run_plot(a),
+        LogCommand::Export(a) => run_export(a),
+    }
+}
+
+/// Read every log, printing skipped-line warnings to stderr.
+pub fn load_logs(paths: &[PathBuf]) -> Result<Vec<LoadedLog>, Failure> {
+    let mut logs = Vec::with_capacity(paths.len());
+    for p in paths {
+        let log = read_log(p).map_err(|e| Failure::Job(anyhow::Error::new(e)))?;
+        for w in &log.warnings {
+            eprintln!("arnie: warning: {w}");
+        }
+        logs.push(log);
+    }
+    Ok(logs)
+}
+
+fn bands(s: &str) -> Result<Vec<stats::Band>, Failure> {
+    stats::parse_bands(s)
+        .context("--bands")
+        .map_err(Failure::Config)
+}
+
+fn run_stats(a: StatsArgs) -> JobResult {
+    let bands = bands(&a.bands)?;
+    let logs = load_logs(&a.logs)?;
+    let holes = group_holes(&logs);
+    let table = stats::compute(&holes, &bands);
+    let out = if a.json {
+        table.to_json() + "\n"
+    } else if a.csv {
+        table.to_csv()
+    } else {
+        table.to_text()
+    };
+    std::io::stdout()
+        .write_all(out.as_bytes())
+        .context("writing to stdout")?;
+    Ok(())
+}
+
+fn run_plot(a: PlotArgs) -> JobResult {
+    let bands = bands(&a.bands)?;
+    let logs = load_logs(&a.logs)?;
+    let holes = group_holes(&logs);
+    let table = stats::compute(&holes, &bands);
+    let format = if a.svg {
+        ImageFormat::Svg
+    } else {
+        ImageFormat::Png
+    };
+    let written = plot::plot_all(&holes, &table, &a.out, format).map_err(anyhow::Error::new)?;
+    for p in &written {
+        println!("{}", p.display());
+    }
+    Ok(())
+}
+
+fn run_export(a: ExportArgs) -> JobResult {
+    debug_assert!(a.csv);
+    let logs = load_logs(&a.logs)?;
+    let stdout = std::io::stdout();
+    export::write_csv(&logs, stdout.lock()).map_err(anyhow::Error::new)?;
+    Ok(())
 }

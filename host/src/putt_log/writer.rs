@@ -119,6 +119,7 @@ fn sync_parent_dir(path: &Path) -> std::io::Result<()> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::putt_log::record::*;

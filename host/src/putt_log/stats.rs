@@ -1,0 +1,376 @@
+//! The seed paper's results table (§9): for each distance band and overall, the number of
+//! holes and the share made on the first try, within two and within three tries; and, by try,
+//! how far the misses were. Rendered as text, JSON or CSV.
+//!
+//! Conventions: a hole's distance is its first putt's D rounded to the nearest inch, and a band
+//! `lo-hi` holds the holes with lo ≤ D ≤ hi (the paper's bands are whole inches). Only finished
+//! holes (made, or every try used) count in the shares; aborted and unfinished holes are
+//! counted beside them. Miss distances are averaged over the putts that missed.
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use super::holes::{Hole, HoleOutcome};
+
+/// Tries shown in the table: the paper's first / within two / within three.
+pub const TRIES_SHOWN: usize = 3;
+
+/// The seed paper's bands, inches.
+pub const PAPER_BANDS: &str = "120-150,151-170,171-220";
+
+/// A distance band, whole inches, both ends included.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Band {
+    pub lo_in: u32,
+    pub hi_in: u32,
+}
+
+impl Band {
+    pub fn contains(&self, distance_in: f64) -> bool {
+        let d = distance_in.round();
+        d >= f64::from(self.lo_in) && d <= f64::from(self.hi_in)
+    }
+
+    pub fn label(&self) -> String {
+        format!("{}-{}", self.lo_in, self.hi_in)
+    }
+}
+
+/// A `--bands` list that does not make sense.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BandsError {
+    #[error("band `{0}` is not LO-HI in whole inches (e.g. 120-150)")]
+    Syntax(String),
+    #[error("band `{0}` has its low end above its high end")]
+    Reversed(String),
+    #[error("bands {0} and {1} overlap")]
+    Overlap(String, String),
+    #[error("no bands given")]
+    Empty,
+}
+
+/// Parse `120-150,151-170,171-220`.
+pub fn parse_bands(s: &str) -> Result<Vec<Band>, BandsError> {
+    let mut bands = Vec::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (lo, hi) = part
+            .split_once('-')
+            .ok_or_else(|| BandsError::Syntax(part.to_owned()))?;
+        let lo: u32 = lo
+            .trim()
+            .parse()
+            .map_err(|_| BandsError::Syntax(part.to_owned()))?;
+        let hi: u32 = hi
+            .trim()
+            .parse()
+            .map_err(|_| BandsError::Syntax(part.to_owned()))?;
+        if lo > hi {
+            return Err(BandsError::Reversed(part.to_owned()));
+        }
+        bands.push(Band {
+            lo_in: lo,
+            hi_in: hi,
+        });
+    }
+    if bands.is_empty() {
+        return Err(BandsError::Empty);
+    }
+    let mut sorted = bands.clone();
+    sorted.sort_by_key(|b| b.lo_in);
+    for w in sorted.windows(2) {
+        if w[1].lo_in <= w[0].hi_in {
+            return Err(BandsError::Overlap(w[0].label(), w[1].label()));
+        }
+    }
+    Ok(bands)
+}
+
+/// One row of the success table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BandRow {
+    /// `120-150`, `outside bands` or `all`.
+    pub label: String,
+    /// The band, if the row is one.
+    pub band: Option<Band>,
+    /// Finished holes in the row (the denominator of the shares).
+    pub holes: usize,
+    /// Holes made within k tries, k = 1..=3.
+    pub made_within: [usize; TRIES_SHOWN],
+    /// `made_within / holes`, as fractions 0–1; `None` when there are no holes.
+    pub share_within: [Option<f64>; TRIES_SHOWN],
+    /// Holes that ended abnormally.
+    pub aborted: usize,
+    /// Holes the log stops in the middle of.
+    pub unfinished: usize,
+}
+
+/// Miss statistics for one try number.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TryRow {
+    #[serde(rename = "try")]
+    pub try_number: u32,
+    pub putts: usize,
+    pub holed: usize,
+    pub missed: usize,
+    /// Mean distance from the closest approach to the cup centre over missed putts, mm.
+    pub mean_closest_mm: Option<f64>,
+    /// Mean distance from the rest point to the cup centre over missed putts, mm.
+    pub mean_rest_mm: Option<f64>,
+}
+
+/// The whole table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StatsTable {
+    pub putts: usize,
+    pub holes_seen: usize,
+    pub bands: Vec<BandRow>,
+    /// Holes whose distance falls in no band (or is unknown); omitted from output when empty.
+    pub outside: BandRow,
+    pub all: BandRow,
+    pub by_try: Vec<TryRow>,
+}
+
+fn row(label: String, band: Option<Band>, holes: &[&Hole]) -> BandRow {
+    let finished: Vec<&&Hole> = holes.iter().filter(|h| h.finished()).collect();
+    let mut made_within = [0usize; TRIES_SHOWN];
+    let mut share_within = [None; TRIES_SHOWN];
+    for k in 0..TRIES_SHOWN {
+        let tries = k as u32 + 1;
+        made_within[k] = finished.iter().filter(|h| h.made_within(tries)).count();
+        if !finished.is_empty() {
+            share_within[k] = Some(made_within[k] as f64 / finished.len() as f64);
+        }
+    }
+    BandRow {
+        label,
+        band,
+        holes: finished.len(),
+        made_within,
+        share_within,
+        aborted: holes
+            .iter()
+            .filter(|h| h.outcome == HoleOutcome::Aborted)
+            .count(),
+        unfinished: holes
+            .iter()
+            .filter(|h| h.outcome == HoleOutcome::Unfinished)
+            .count(),
+    }
+}
+
+fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {
+    let (sum, n) = xs.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// Compute the table for `holes` over `bands`.
+pub fn compute(holes: &[Hole], bands: &[Band]) -> StatsTable {
+    let all: Vec<&Hole> = holes.iter().collect();
+    let band_rows = bands
+        .iter()
+        .map(|b| {
+            let in_band: Vec<&Hole> = holes
+                .iter()
+                .filter(|h| h.distance_in.is_some_and(|d| b.contains(d)))
+                .collect();
+            row(b.label(), Some(*b), &in_band)
+        })
+        .collect();
+    let outside: Vec<&Hole> = holes
+        .iter()
+        .filter(|h| {
+            !h.distance_in
+                .is_some_and(|d| bands.iter().any(|b| b.contains(d)))
+        })
+        .collect();
+    let max_try = holes
+        .iter()
+        .flat_map(|h| h.putts.iter().map(|p| p.try_number))
+        .max()
+        .unwrap_or(0);
+    let by_try = (1..=max_try)
+        .map(|t| {
+            let putts: Vec<_> = holes
+                .iter()
+                .flat_map(|h| h.putts.iter())
+                .filter(|p| p.try_number == t)
+                .collect();
+            let missed: Vec<_> = putts.iter().filter(|p| !p.holed).collect();
+            TryRow {
+                try_number: t,
+                putts: putts.len(),
+                holed: putts.len() - missed.len(),
+                missed: missed.len(),
+                mean_closest_mm: mean(missed.iter().map(|p| p.closest_distance_mm)),
+                mean_rest_mm: mean(missed.iter().map(|p| p.rest_distance_mm())),
+            }
+        })
+        .collect();
+    StatsTable {
+        putts: holes.iter().map(|h| h.putts.len()).sum(),
+        holes_seen: holes.len(),
+        bands: band_rows,
+        outside: row("outside bands".into(), None, &outside),
+        all: row("all".into(), None, &all),
+        by_try,
+    }
+}
+
+fn pct(s: Option<f64>) -> String {
+    s.map_or_else(|| "-".into(), |v| format!("{:.1}%", v * 100.0))
+}
+
+fn mm(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v:.1}"))
+}
+
+impl StatsTable {
+    fn rows(&self) -> Vec<&BandRow> {
+        let mut rows: Vec<&BandRow> = self.bands.iter().collect();
+        if self.outside.holes + self.outside.aborted + self.outside.unfinished > 0 {
+            rows.push(&self.outside);
+        }
+        rows.push(&self.all);
+        rows
+    }
+
+    /// The operator's table.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{} putts, {} holes ({} finished, {} aborted, {} unfinished)",
+            self.putts, self.holes_seen, self.all.holes, self.all.aborted, self.all.unfinished
+        );
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "{:<15} {:>6} {:>9} {:>9} {:>9} {:>8} {:>11}",
+            "distance (in)", "holes", "1st try", "within 2", "within 3", "aborted", "unfinished"
+        );
+        for r in self.rows() {
+            let _ = writeln!(
+                s,
+                "{:<15} {:>6} {:>9} {:>9} {:>9} {:>8} {:>11}",
+                r.label,
+                r.holes,
+                pct(r.share_within[0]),
+                pct(r.share_within[1]),
+                pct(r.share_within[2]),
+                r.aborted,
+                r.unfinished
+            );
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "{:<4} {:>6} {:>6} {:>7} {:>20} {:>18}",
+            "try", "putts", "holed", "missed", "mean closest (mm)", "mean rest (mm)"
+        );
+        for t in &self.by_try {
+            let _ = writeln!(
+                s,
+                "{:<4} {:>6} {:>6} {:>7} {:>20} {:>18}",
+                t.try_number,
+                t.putts,
+                t.holed,
+                t.missed,
+                mm(t.mean_closest_mm),
+                mm(t.mean_rest_mm)
+            );
+        }
+        let _ = writeln!(
+            s,
+            "(mean closest / rest: distance from the cup centre over missed putts)"
+        );
+        s
+    }
+
+    /// Pretty JSON of the whole table.
+    pub fn to_json(&self) -> String {
+        // Serializing plain structs of numbers and strings into a String cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// One CSV: `table=band` rows for the success table, `table=try` rows for misses by try.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from(
+            "table,label,holes,made_first_try,made_within_2,made_within_3,share_first_try,\
+             share_within_2,share_within_3,aborted,unfinished,try,putts,holed,missed,\
+             mean_closest_mm,mean_rest_mm\n",
+        );
+        let f = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v:.6}"));
+        for r in self.rows() {
+            let _ = writeln!(
+                s,
+                "band,{},{},{},{},{},{},{},{},{},{},,,,,,",
+                r.label,
+                r.holes,
+                r.made_within[0],
+                r.made_within[1],
+                r.made_within[2],
+                f(r.share_within[0]),
+                f(r.share_within[1]),
+                f(r.share_within[2]),
+                r.aborted,
+                r.unfinished
+            );
+        }
+        for t in &self.by_try {
+            let _ = writeln!(
+                s,
+                "try,,,,,,,,,,,{},{},{},{},{},{}",
+                t.try_number,
+                t.putts,
+                t.holed,
+                t.missed,
+                f(t.mean_closest_mm),
+                f(t.mean_rest_mm)
+            );
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bands_parse_and_reject_nonsense() {
+        let b = parse_bands(PAPER_BANDS).unwrap();
+        assert_eq!(b.len(), 3);
+        assert_eq!(
+            b[1],
+            Band {
+                lo_in: 151,
+                hi_in: 170
+            }
+        );
+        assert!(matches!(parse_bands("120"), Err(BandsError::Syntax(_))));
+        assert!(matches!(parse_bands("a-b"), Err(BandsError::Syntax(_))));
+        assert!(matches!(
+            parse_bands("150-120"),
+            Err(BandsError::Reversed(_))
+        ));
+        assert!(matches!(
+            parse_bands("120-150,150-170"),
+            Err(BandsError::Overlap(_, _))
+        ));
+        assert_eq!(parse_bands(" , "), Err(BandsError::Empty));
+    }
+
+    #[test]
+    fn band_membership_rounds_to_the_inch() {
+        let b = Band {
+            lo_in: 120,
+            hi_in: 150,
+        };
+        assert!(b.contains(150.4));
+        assert!(!b.contains(150.5));
+        assert!(b.contains(119.5));
+        assert!(!b.contains(119.4));
+    }
+}
