@@ -1,4 +1,22 @@
 //! ARNIE's wire contract: the messages both controllers understand, how they are framed on a
 //! serial line, and the link state machine that makes every command run exactly once, in order.
-//! The byte layout is specified in `SPEC.md` beside this crate.
+//! The byte layout is specified in `SPEC.md` beside this crate; golden-byte tests pin it.
+//!
+//! - [`messages`]: commands and replies (postcard payloads) and the schema fingerprint.
+//! - [`frame`]: header, CRC-32, COBS, 0x00 delimiter, bounded size, the resynchronising decoder.
+//! - [`link`]: sequence/ack, bounded window, adaptive retransmission, heartbeat.
+//! - [`limits`] and [`motion`]: soft limits and speed-code timing, shared by host and firmware.
 #![no_std]
+
+pub mod cobs;
+pub mod crc;
+pub mod frame;
+pub mod limits;
+pub mod link;
+pub mod messages;
+pub mod motion;
+
+pub use crc::{crc32, Crc32};
+pub use frame::{Frame, FrameDecoder, FrameError, Kind, MAX_PAYLOAD, MAX_WIRE};
+pub use link::{Link, LinkConfig, LinkError, Role, Rx};
+pub use messages::*;
