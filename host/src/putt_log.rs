@@ -21,7 +21,7 @@ pub use record::{
     PuttRecord, Side, Thresholds, SCHEMA_VERSION,
 };
 pub use stats::{parse_bands, Band, StatsTable};
-pub use writer::PuttLog;
+pub use writer::{PuttLog, PuttSink};
 
 /// What can go wrong writing or reading a putt log.
 #[derive(Debug, thiserror::Error)]

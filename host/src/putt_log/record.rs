@@ -176,11 +176,11 @@ pub struct Miss {
     /// Which side of the cup the ball passed.
     pub side: Side,
     /// Sideways distance of the closest-approach point from the cup centre, measured
-    /// perpendicular to the robot→cup line, mm (≥ 0).
+    /// perpendicular to the putt line (ball start → cup) on the green, mm (≥ 0).
     pub lateral_mm: f64,
     /// Whether the ball stopped past the cup or short of it.
     pub length: Length,
-    /// How far past or short of the cup the ball stopped, along the robot→cup line, mm (≥ 0).
+    /// How far past or short of the cup the ball stopped, along the putt line, mm (≥ 0).
     pub along_mm: f64,
 }
 

@@ -87,6 +87,26 @@ impl PuttLog {
     }
 }
 
+/// Where a session puts its records: the durable log file for a real session, or memory for
+/// simulations that collect a hole's records on a worker thread and write them in hole order.
+pub trait PuttSink {
+    /// Take one record. For a [`PuttLog`], `Ok` means it is on stable storage.
+    fn record(&mut self, record: &PuttRecord) -> Result<(), LogError>;
+}
+
+impl PuttSink for PuttLog {
+    fn record(&mut self, record: &PuttRecord) -> Result<(), LogError> {
+        self.append(record)
+    }
+}
+
+impl PuttSink for Vec<PuttRecord> {
+    fn record(&mut self, record: &PuttRecord) -> Result<(), LogError> {
+        self.push(record.clone());
+        Ok(())
+    }
+}
+
 /// Whether the file's last byte is something other than a newline. Reads only the last byte;
 /// the file stays in append mode, so the read position does not affect where writes go.
 fn ends_mid_line(file: &mut File) -> std::io::Result<bool> {
