@@ -6,4 +6,11 @@
 //! the `firmware-sim` binary that serves both controllers on pseudo-terminals.
 #![cfg_attr(not(feature = "std"), no_std)]
 
+pub mod arm;
+pub mod base;
+pub mod controller;
 pub mod hal;
+pub mod ideal;
+pub mod link;
+#[cfg(feature = "std")]
+pub mod world;

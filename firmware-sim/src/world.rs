@@ -1,0 +1,588 @@
+//! The simulated world the firmware's motors act on and the cameras look at.
+//!
+//! [`World`] holds the green, the cup, the ball, the robot's body and the putter, all on one
+//! virtual clock in microseconds. It implements the firmware's [`ArmHardware`] and
+//! [`BaseHardware`] traits: wrist steps swing the club (and strike the ball when the face passes
+//! the address pitch), velocity commands turn and drive the base. Between firmware ticks the
+//! caller advances time with [`World::advance_to`], which integrates the ball with a fixed small
+//! step. Everything random — the green, strike errors, base slip, sensor noise — is drawn from
+//! generators seeded from [`WorldConfig::seed`], so a seed fixes every outcome and every frame.
+//!
+//! Frames: the world frame is the robot-base frame at power-on (+Y forward, +X right, +Z up,
+//! origin at the base centre on the green). Ground truth is available in both frames.
+
+pub mod ball;
+pub mod cup;
+pub mod green;
+pub mod putter;
+pub mod robot;
+pub mod scripted;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
+use ball::{BallConfig, BallEvent, BallPhase, BallState, Hole};
+use cup::CupConfig;
+use green::{Green, GreenConfig, GreenConfigError};
+use putter::{PutterConfig, Strike, WristTracker};
+use robot::{Robot, RobotConfig};
+
+/// Everything that defines a world. `Default` is the standard simulated green of the rig.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldConfig {
+    /// One seed for the green, the strike errors, the base's slip and the sensor noise.
+    pub seed: u64,
+    pub green: GreenConfig,
+    pub ball: BallConfig,
+    pub cup: CupConfig,
+    pub putter: PutterConfig,
+    pub robot: RobotConfig,
+    /// Ground-truth path sampling interval, µs.
+    pub path_sample_us: u64,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        WorldConfig {
+            seed: 1,
+            green: GreenConfig::default(),
+            ball: BallConfig::default(),
+            cup: CupConfig::default(),
+            putter: PutterConfig::default(),
+            robot: RobotConfig::default(),
+            path_sample_us: 5_000,
+        }
+    }
+}
+
+impl WorldConfig {
+    /// The flat, noise-free world: no hills or tilt, perfect strikes, a base that turns exactly.
+    pub fn flat_ideal(seed: u64) -> Self {
+        WorldConfig {
+            seed,
+            green: GreenConfig::flat(),
+            putter: PutterConfig::default().ideal(),
+            robot: RobotConfig::default().ideal(),
+            ..WorldConfig::default()
+        }
+    }
+}
+
+/// A world that cannot be built or a request it cannot honour.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum WorldError {
+    #[error(transparent)]
+    Green(#[from] GreenConfigError),
+    #[error("bad world configuration: {0}")]
+    Config(&'static str),
+    #[error("position ({x_mm:.1}, {y_mm:.1}) mm is not a finite point on the green")]
+    BadPosition { x_mm: f64, y_mm: f64 },
+}
+
+/// One sample of the ball's true path, world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathSample {
+    pub t_us: u64,
+    pub pos_mm: [f64; 3],
+}
+
+/// Ground truth of one putt, from the strike on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PuttTruth {
+    pub strike: Strike,
+    /// Launch velocity on the green, world frame, mm/s.
+    pub launch_mm_s: [f64; 2],
+    /// Sampled every `path_sample_us`, plus the launch, the drop and the stop.
+    pub path: Vec<PathSample>,
+    /// Where the ball came to rest on the green (None while moving or once holed).
+    pub rest_mm: Option<[f64; 3]>,
+    /// It dropped into the cup.
+    pub dropped: bool,
+    /// It lipped out or rolled over the hole at least once.
+    pub lipped_out: bool,
+    /// Time the ball stopped or came to rest in the cup.
+    pub finished_us: Option<u64>,
+}
+
+impl PuttTruth {
+    /// The ball is no longer moving.
+    pub fn finished(&self) -> bool {
+        self.finished_us.is_some()
+    }
+
+    /// Closest approach of the ball's centre to a point on the green, from the sampled path:
+    /// (distance mm, sample).
+    pub fn closest_to(&self, p_mm: [f64; 2]) -> Option<(f64, PathSample)> {
+        self.path
+            .iter()
+            .map(|s| ((s.pos_mm[0] - p_mm[0]).hypot(s.pos_mm[1] - p_mm[1]), *s))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    }
+}
+
+/// The simulated world.
+#[derive(Debug, Clone)]
+pub struct World {
+    cfg: WorldConfig,
+    green: Green,
+    hole: Option<Hole>,
+    ball: Option<BallState>,
+    robot: Robot,
+    wrist: WristTracker,
+    now_us: u64,
+    physics_us: u64,
+    dt_us: u64,
+    next_sample_us: u64,
+    rng_strike: ChaCha8Rng,
+    rng_base: ChaCha8Rng,
+    putt: Option<PuttTruth>,
+    strikes: u64,
+}
+
+impl World {
+    pub fn new(cfg: WorldConfig) -> Result<World, WorldError> {
+        let b = &cfg.ball;
+        if !(b.radius_mm > 0.0 && b.radius_mm.is_finite()) {
+            return Err(WorldError::Config("ball radius must be positive"));
+        }
+        if !(b.dt_s > 0.0 && b.dt_s <= 0.01) {
+            return Err(WorldError::Config("ball time step must be in (0, 10 ms]"));
+        }
+        if !(b.skid_friction > 0.0 && b.skid_friction.is_finite()) {
+            return Err(WorldError::Config("skid friction must be positive"));
+        }
+        if !(cfg.cup.radius_mm > b.radius_mm && cfg.cup.depth_mm > 2.0 * b.radius_mm) {
+            return Err(WorldError::Config(
+                "the cup must be wider and deeper than the ball",
+            ));
+        }
+        let p = &cfg.putter;
+        let finite = [
+            p.wrist_rad_per_step,
+            p.v_ref_mm_s,
+            p.omega0_rad_s,
+            p.omega_ref_rad_s,
+            p.exponent,
+            p.smash_factor,
+            p.contact_sigma,
+            p.face_sigma_rad,
+            p.offset_mm,
+            p.ball_ahead_mm,
+            p.roll_rad_per_step,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        if !finite || p.omega_ref_rad_s <= 0.0 || p.wrist_rad_per_step <= 0.0 {
+            return Err(WorldError::Config(
+                "putter parameters must be finite, with positive wrist resolution and ω_ref",
+            ));
+        }
+        if cfg.path_sample_us == 0 {
+            return Err(WorldError::Config("path sample interval must be positive"));
+        }
+        let green = Green::generate(&cfg.green, cfg.seed)?;
+        let dt_us = ((b.dt_s * 1e6).round() as u64).max(1);
+        Ok(World {
+            green,
+            hole: None,
+            ball: None,
+            robot: Robot::new(cfg.robot),
+            wrist: WristTracker::new(),
+            now_us: 0,
+            physics_us: 0,
+            dt_us,
+            next_sample_us: 0,
+            rng_strike: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x7374_7269_6b65_0002),
+            rng_base: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x6261_7365_0000_0003),
+            putt: None,
+            strikes: 0,
+            cfg,
+        })
+    }
+
+    pub fn config(&self) -> &WorldConfig {
+        &self.cfg
+    }
+
+    pub fn green(&self) -> &Green {
+        &self.green
+    }
+
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// Virtual time, µs since power-on.
+    pub fn now_us(&self) -> u64 {
+        self.now_us
+    }
+
+    /// Advance virtual time to `t_us` (never backwards), integrating the ball and the base.
+    pub fn advance_to(&mut self, t_us: u64) {
+        if t_us <= self.now_us {
+            return;
+        }
+        self.robot.advance(t_us);
+        let moving = self.ball.is_some_and(|b| b.is_moving());
+        if !moving {
+            self.physics_us = t_us;
+        } else {
+            while self.physics_us + self.dt_us <= t_us {
+                self.physics_us += self.dt_us;
+                self.step_ball();
+                if !self.ball.is_some_and(|b| b.is_moving()) {
+                    self.physics_us = t_us;
+                    break;
+                }
+            }
+        }
+        self.now_us = t_us;
+    }
+
+    /// Advance virtual time by `dt_us`.
+    pub fn advance_by(&mut self, dt_us: u64) {
+        self.advance_to(self.now_us.saturating_add(dt_us));
+    }
+
+    fn step_ball(&mut self) {
+        let Some(ball) = self.ball.as_mut() else {
+            return;
+        };
+        let dt = self.dt_us as f64 * 1e-6;
+        let event = ball.step(&self.green, self.hole.as_ref(), &self.cfg.ball, dt);
+        let state = *ball;
+        let t = self.physics_us;
+        let Some(putt) = self.putt.as_mut() else {
+            return;
+        };
+        let sample = PathSample {
+            t_us: t,
+            pos_mm: [state.pos_mm[0], state.pos_mm[1], state.z_mm],
+        };
+        let mut record = t >= self.next_sample_us;
+        match event {
+            BallEvent::Stopped => {
+                putt.rest_mm = Some(sample.pos_mm);
+                putt.finished_us = Some(t);
+                record = true;
+            }
+            BallEvent::Dropped => {
+                putt.dropped = true;
+                record = true;
+            }
+            BallEvent::CameToRestInCup => {
+                putt.finished_us = Some(t);
+                record = true;
+            }
+            BallEvent::LippedOut => {
+                putt.lipped_out = true;
+                record = true;
+            }
+            BallEvent::StartedRolling | BallEvent::None => {}
+        }
+        if record {
+            putt.path.push(sample);
+            self.next_sample_us = t + self.cfg.path_sample_us;
+        }
+    }
+
+    // ---- set-up -------------------------------------------------------------------------------
+
+    /// Cut the hole at (x, y) in the world frame.
+    pub fn set_cup(&mut self, x_mm: f64, y_mm: f64) -> Result<(), WorldError> {
+        if !(x_mm.is_finite() && y_mm.is_finite()) {
+            return Err(WorldError::BadPosition { x_mm, y_mm });
+        }
+        self.hole = Some(Hole {
+            centre_mm: [x_mm, y_mm],
+            config: self.cfg.cup,
+        });
+        Ok(())
+    }
+
+    /// Cut the hole `distance_mm` from the base centre, `bearing_rad` from the robot's current
+    /// forward direction (positive = to the left, counter-clockwise).
+    pub fn set_cup_from_robot(
+        &mut self,
+        distance_mm: f64,
+        bearing_rad: f64,
+    ) -> Result<(), WorldError> {
+        let p = [
+            -distance_mm * bearing_rad.sin(),
+            distance_mm * bearing_rad.cos(),
+            0.0,
+        ];
+        let w = self.robot.to_world(p);
+        self.set_cup(w[0], w[1])
+    }
+
+    /// Take the hole away (the green without a cup).
+    pub fn remove_cup(&mut self) {
+        self.hole = None;
+    }
+
+    /// Put a ball at rest in front of the putter face at its current pose; the wrist's current
+    /// pitch becomes the address pitch. Clears the previous putt's ground truth.
+    pub fn place_ball_at_address(&mut self) {
+        let (p, _) = self.robot.address_in_robot(&self.cfg.putter);
+        let w = self.robot.to_world([p[0], p[1], 0.0]);
+        self.ball = Some(BallState::resting_at(
+            &self.green,
+            self.cfg.ball.radius_mm,
+            [w[0], w[1]],
+        ));
+        self.wrist.set_address();
+        self.putt = None;
+    }
+
+    /// Put a ball at rest anywhere (world frame), not at address: it cannot be struck.
+    pub fn place_ball(&mut self, x_mm: f64, y_mm: f64) -> Result<(), WorldError> {
+        if !(x_mm.is_finite() && y_mm.is_finite()) {
+            return Err(WorldError::BadPosition { x_mm, y_mm });
+        }
+        self.ball = Some(BallState::resting_at(
+            &self.green,
+            self.cfg.ball.radius_mm,
+            [x_mm, y_mm],
+        ));
+        self.wrist.clear_address();
+        self.putt = None;
+        Ok(())
+    }
+
+    /// Remove the ball from the green.
+    pub fn remove_ball(&mut self) {
+        self.ball = None;
+        self.wrist.clear_address();
+    }
+
+    /// Launch the ball directly (physics-only putts): `speed_mm_s` towards `direction_rad`
+    /// (world frame, radians from +X towards +Y), sliding without spin.
+    pub fn launch_ball(&mut self, speed_mm_s: f64, direction_rad: f64) {
+        let strike = Strike {
+            t_us: self.now_us,
+            backswing_steps: 0.0,
+            wrist_rate_steps_s: 0.0,
+            head_speed_mm_s: speed_mm_s / self.cfg.putter.smash_factor,
+            ball_speed_mm_s: speed_mm_s,
+            face_angle_rad: 0.0,
+        };
+        self.launch_with(strike, [direction_rad.cos(), direction_rad.sin()]);
+    }
+
+    /// Like [`World::launch_ball`], but the ball starts already rolling without slip.
+    pub fn roll_ball(&mut self, speed_mm_s: f64, direction_rad: f64) {
+        self.launch_ball(speed_mm_s, direction_rad);
+        if let Some(b) = self.ball.as_mut() {
+            b.launch_rolling(b.vel_mm_s);
+        }
+    }
+
+    fn launch_with(&mut self, strike: Strike, dir: [f64; 2]) {
+        let Some(ball) = self.ball.as_mut() else {
+            return;
+        };
+        let v = [
+            dir[0] * strike.ball_speed_mm_s,
+            dir[1] * strike.ball_speed_mm_s,
+        ];
+        ball.launch(v);
+        self.wrist.clear_address();
+        self.physics_us = self.now_us;
+        self.next_sample_us = self.now_us + self.cfg.path_sample_us;
+        self.strikes += 1;
+        self.putt = Some(PuttTruth {
+            strike,
+            launch_mm_s: v,
+            path: vec![PathSample {
+                t_us: self.now_us,
+                pos_mm: [ball.pos_mm[0], ball.pos_mm[1], ball.z_mm],
+            }],
+            rest_mm: None,
+            dropped: false,
+            lipped_out: false,
+            finished_us: if ball.is_moving() {
+                None
+            } else {
+                Some(self.now_us)
+            },
+        });
+    }
+
+    /// Run physics until the ball stops or drops, at most `max_s` seconds; returns the truth.
+    pub fn run_until_ball_settles(&mut self, max_s: f64) -> Option<&PuttTruth> {
+        let end = self.now_us + (max_s * 1e6) as u64;
+        while self.now_us < end && self.ball.is_some_and(|b| b.is_moving()) {
+            self.advance_by(10_000);
+        }
+        self.putt.as_ref()
+    }
+
+    // ---- ground truth -------------------------------------------------------------------------
+
+    /// Cup centre on the green surface, world frame.
+    pub fn cup_world_mm(&self) -> Option<[f64; 3]> {
+        self.hole.map(|h| {
+            let [x, y] = h.centre_mm;
+            [x, y, self.green.height(x, y)]
+        })
+    }
+
+    /// Cup centre on the green surface in the robot's current frame (as the stereo system
+    /// should measure it).
+    pub fn cup_robot_mm(&self) -> Option<[f64; 3]> {
+        self.cup_world_mm().map(|p| self.robot.to_robot(p))
+    }
+
+    pub fn cup_config(&self) -> &CupConfig {
+        &self.cfg.cup
+    }
+
+    /// The ball's state, if there is one on the green.
+    pub fn ball(&self) -> Option<&BallState> {
+        self.ball.as_ref()
+    }
+
+    /// The ball's centre, world frame.
+    pub fn ball_world_mm(&self) -> Option<[f64; 3]> {
+        self.ball.map(|b| [b.pos_mm[0], b.pos_mm[1], b.z_mm])
+    }
+
+    /// The ball's centre in the robot's current frame.
+    pub fn ball_robot_mm(&self) -> Option<[f64; 3]> {
+        self.ball_world_mm().map(|p| self.robot.to_robot(p))
+    }
+
+    /// Is the ball moving (skidding, rolling or dropping)?
+    pub fn ball_moving(&self) -> bool {
+        self.ball.is_some_and(|b| b.is_moving())
+    }
+
+    /// Did the ball drop?
+    pub fn ball_in_cup(&self) -> bool {
+        self.ball.is_some_and(|b| b.in_cup())
+    }
+
+    /// Phase of the ball, if there is one.
+    pub fn ball_phase(&self) -> Option<BallPhase> {
+        self.ball.map(|b| b.phase)
+    }
+
+    /// Ground truth of the current or last putt.
+    pub fn putt(&self) -> Option<&PuttTruth> {
+        self.putt.as_ref()
+    }
+
+    /// How many strikes have launched a ball since power-on.
+    pub fn strikes(&self) -> u64 {
+        self.strikes
+    }
+
+    /// Wrist pitch from the step counts (LW + RW)/2, steps.
+    pub fn wrist_pitch_steps(&self) -> f64 {
+        self.wrist.pitch_steps()
+    }
+
+    /// Wrist roll (LW − RW)/2, steps.
+    pub fn wrist_roll_steps(&self) -> f64 {
+        self.wrist.roll_steps()
+    }
+
+    /// Arm joint positions, steps, in [`Axis`] order.
+    pub fn arm_steps(&self) -> [i64; 6] {
+        self.robot.arm_steps()
+    }
+
+    /// True base heading, radians counter-clockwise from the power-on heading.
+    pub fn heading_rad(&self) -> f64 {
+        self.robot.heading_rad()
+    }
+
+    /// Place the robot (for setting up a test): true pose only, the encoders are unchanged.
+    pub fn set_robot_pose(&mut self, position_mm: [f64; 2], heading_rad: f64) {
+        self.robot.set_pose(position_mm, heading_rad);
+    }
+
+    /// A robot-frame point in the world frame.
+    pub fn robot_to_world(&self, p: [f64; 3]) -> [f64; 3] {
+        self.robot.to_world(p)
+    }
+
+    /// A world point in the robot's current frame.
+    pub fn world_to_robot(&self, p: [f64; 3]) -> [f64; 3] {
+        self.robot.to_robot(p)
+    }
+}
+
+impl Timer for World {
+    fn now_us(&self) -> u64 {
+        self.now_us
+    }
+}
+
+impl ArmHardware for World {
+    fn step(&mut self, axis: Axis, dir: Direction) {
+        let d = match dir {
+            Direction::Forward => 1,
+            Direction::Reverse => -1,
+        };
+        if !self.robot.step_axis(axis, d) {
+            return;
+        }
+        let (dl, dr) = match axis {
+            Axis::LeftWrist => (d, 0),
+            Axis::RightWrist => (0, d),
+            _ => return,
+        };
+        let t = self.now_us;
+        if let Some((back, rate)) = self.wrist.on_step(t, dl, dr) {
+            let Some(ball) = self.ball else { return };
+            if ball.phase != BallPhase::Resting {
+                return;
+            }
+            let s = putter::strike(
+                &self.cfg.putter,
+                t,
+                back,
+                rate,
+                self.wrist.roll_steps(),
+                &mut self.rng_strike,
+            );
+            let (_, dir_r) = self.robot.address_in_robot(&self.cfg.putter);
+            // The face angle turns the launch direction (positive = left, counter-clockwise).
+            let (sn, cs) = s.face_angle_rad.sin_cos();
+            let d_r = [cs * dir_r[0] - sn * dir_r[1], sn * dir_r[0] + cs * dir_r[1]];
+            let d_w = self.robot.dir_to_world([d_r[0], d_r[1], 0.0]);
+            self.launch_with(s, [d_w[0], d_w[1]]);
+        }
+    }
+
+    fn set_drivers_enabled(&mut self, enabled: bool) {
+        self.robot.set_drivers_enabled(enabled);
+    }
+
+    fn home_switch(&self, axis: Axis) -> bool {
+        self.robot.home_switch(axis)
+    }
+}
+
+impl BaseHardware for World {
+    fn set_velocity(&mut self, rotate_mrad_s: i32, translate_mm_s: i32) {
+        self.robot.set_velocity(
+            self.now_us,
+            rotate_mrad_s,
+            translate_mm_s,
+            &mut self.rng_base,
+        );
+    }
+
+    fn heading_urad(&self) -> i64 {
+        self.robot.encoder_heading_urad()
+    }
+
+    fn odometer_um(&self) -> i64 {
+        self.robot.odometer_um()
+    }
+}

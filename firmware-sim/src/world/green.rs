@@ -1,0 +1,356 @@
+//! The putting green: a seeded height field of small hills and valleys on a slight tilt, and the
+//! Stimpmeter reading that sets how fast a rolling ball slows down.
+//!
+//! Heights are in millimetres above the plane z = 0 through the robot's power-on position. The
+//! hills are Gaussian bumps of random sign, precomputed on a regular grid (height and analytic
+//! gradient per node, bilinear between nodes) so that the ball physics and the renderer both read
+//! the surface in a few nanoseconds. Outside the grid the green continues as the bare tilt.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Standard gravity, mm/s².
+pub const G_MM_S2: f64 = 9_806.65;
+
+/// The Stimpmeter's release speed: the ball leaves the ramp at 1.83 m/s (USGA).
+pub const STIMPMETER_RELEASE_MM_S: f64 = 1_830.0;
+
+/// Millimetres in one foot.
+pub const MM_PER_FT: f64 = 304.8;
+
+/// What the green looks like to a ball. Defaults describe a lab putting green like the seed's:
+/// a medium-fast surface (Stimp 10 ft) with gentle undulations (hills of about ±12 mm over half
+/// a metre, at most ~1.5 % local slope) on a 0.6 % overall tilt, the kind of break that moves
+/// a 4 m putt by a few centimetres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GreenConfig {
+    /// Peak height of a typical hill or depth of a valley, mm. Each bump draws its amplitude
+    /// uniformly from 0.5–1.5 × this, with a random sign.
+    pub amplitude_mm: f64,
+    /// Typical hill radius (Gaussian σ), mm. Each bump draws from 0.6–1.4 × this.
+    pub hill_size_mm: f64,
+    /// Hills and valleys per square metre of green.
+    pub hill_density_per_m2: f64,
+    /// Overall tilt of the green as a gradient (rise over run): 0.006 = 0.6 %.
+    pub tilt: f64,
+    /// Direction the green falls towards (downhill), radians from +X towards +Y in the world
+    /// frame. `None` draws it from the seed.
+    pub tilt_downhill_rad: Option<f64>,
+    /// Stimpmeter reading, feet: how far a ball released at 1.83 m/s rolls on the flat.
+    pub stimpmeter_ft: f64,
+    /// Area the hills cover, world frame, mm: `[x_min, x_max, y_min, y_max]`.
+    pub extent_mm: [f64; 4],
+    /// Grid spacing of the precomputed height field, mm.
+    pub grid_mm: f64,
+}
+
+impl Default for GreenConfig {
+    fn default() -> Self {
+        GreenConfig {
+            amplitude_mm: 12.0,
+            hill_size_mm: 550.0,
+            hill_density_per_m2: 0.35,
+            tilt: 0.006,
+            tilt_downhill_rad: None,
+            stimpmeter_ft: 10.0,
+            extent_mm: [-5_000.0, 5_000.0, -2_500.0, 11_000.0],
+            grid_mm: 25.0,
+        }
+    }
+}
+
+impl GreenConfig {
+    /// A billiard-table green: no hills, no tilt, same speed.
+    pub fn flat() -> Self {
+        GreenConfig {
+            amplitude_mm: 0.0,
+            hill_density_per_m2: 0.0,
+            tilt: 0.0,
+            tilt_downhill_rad: Some(0.0),
+            ..GreenConfig::default()
+        }
+    }
+
+    /// A plane of constant slope `tilt` falling towards `downhill_rad`: for tests of the slope
+    /// physics.
+    pub fn plane(tilt: f64, downhill_rad: f64) -> Self {
+        GreenConfig {
+            tilt,
+            tilt_downhill_rad: Some(downhill_rad),
+            ..GreenConfig::flat()
+        }
+    }
+
+    /// Deceleration of a ball rolling on the flat: a = v²/(2S), v = 1.83 m/s, S the reading.
+    pub fn rolling_resistance_mm_s2(&self) -> f64 {
+        let s = self.stimpmeter_ft * MM_PER_FT;
+        STIMPMETER_RELEASE_MM_S * STIMPMETER_RELEASE_MM_S / (2.0 * s)
+    }
+
+    fn check(&self) -> Result<(), &'static str> {
+        let finite = [
+            self.amplitude_mm,
+            self.hill_size_mm,
+            self.hill_density_per_m2,
+            self.tilt,
+            self.stimpmeter_ft,
+            self.grid_mm,
+        ]
+        .iter()
+        .chain(self.extent_mm.iter())
+        .all(|v| v.is_finite());
+        if !finite {
+            return Err("green parameters must be finite");
+        }
+        if self.stimpmeter_ft <= 0.0 {
+            return Err("Stimpmeter reading must be positive");
+        }
+        if self.grid_mm < 1.0 {
+            return Err("green grid spacing must be at least 1 mm");
+        }
+        if self.hill_size_mm <= 0.0 && self.amplitude_mm != 0.0 && self.hill_density_per_m2 > 0.0 {
+            return Err("hill size must be positive");
+        }
+        if self.amplitude_mm < 0.0 || self.hill_density_per_m2 < 0.0 {
+            return Err("hill amplitude and density must not be negative");
+        }
+        if self.hill_density_per_m2 > 50.0 {
+            return Err("hill density above 50 per m² is not a putting green");
+        }
+        if self.tilt.abs() > 0.5 {
+            return Err("tilt above 50 % is not a putting green");
+        }
+        let [x0, x1, y0, y1] = self.extent_mm;
+        if x1 <= x0 || y1 <= y0 {
+            return Err("green extent must have x_max > x_min and y_max > y_min");
+        }
+        let cells = ((x1 - x0) / self.grid_mm) * ((y1 - y0) / self.grid_mm);
+        if cells > 16.0e6 {
+            return Err("green grid would exceed 16 million cells");
+        }
+        Ok(())
+    }
+}
+
+/// One Gaussian hill (positive amplitude) or valley (negative).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hill {
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub amplitude_mm: f64,
+    pub sigma_mm: f64,
+}
+
+/// The generated green surface.
+#[derive(Debug, Clone)]
+pub struct Green {
+    config: GreenConfig,
+    hills: Vec<Hill>,
+    /// Per node: hill height (mm), d/dx, d/dy (of the hills only; the tilt is analytic).
+    nodes: Vec<[f32; 3]>,
+    nx: usize,
+    ny: usize,
+    /// Tilt gradient (dz/dx, dz/dy).
+    tilt_grad: [f64; 2],
+    rolling_mm_s2: f64,
+}
+
+/// A green configuration that cannot be built.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("bad green configuration: {0}")]
+pub struct GreenConfigError(pub &'static str);
+
+impl Green {
+    /// Build the green for `config`, drawing hills (and the tilt direction, when not given) from
+    /// `seed`.
+    pub fn generate(config: &GreenConfig, seed: u64) -> Result<Green, GreenConfigError> {
+        config.check().map_err(GreenConfigError)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6772_6565_6e00_0001);
+        let downhill = match config.tilt_downhill_rad {
+            Some(a) => a,
+            None => rng.gen_range(0.0..std::f64::consts::TAU),
+        };
+        // Falling towards `downhill` means the height increases the other way.
+        let tilt_grad = [-config.tilt * downhill.cos(), -config.tilt * downhill.sin()];
+        let [x0, x1, y0, y1] = config.extent_mm;
+        let area_m2 = (x1 - x0) * (y1 - y0) * 1e-6;
+        let count = if config.amplitude_mm > 0.0 {
+            (config.hill_density_per_m2 * area_m2).round() as usize
+        } else {
+            0
+        };
+        let hills: Vec<Hill> = (0..count)
+            .map(|_| {
+                let sign = if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+                Hill {
+                    x_mm: rng.gen_range(x0..x1),
+                    y_mm: rng.gen_range(y0..y1),
+                    amplitude_mm: sign * config.amplitude_mm * rng.gen_range(0.5..1.5),
+                    sigma_mm: config.hill_size_mm * rng.gen_range(0.6..1.4),
+                }
+            })
+            .collect();
+        let nx = ((x1 - x0) / config.grid_mm).ceil() as usize + 1;
+        let ny = ((y1 - y0) / config.grid_mm).ceil() as usize + 1;
+        let mut nodes = vec![[0f32; 3]; nx * ny];
+        let cell = config.grid_mm;
+        for hill in &hills {
+            // Beyond 4σ a bump is below 0.04 % of its peak: leave it out.
+            let reach = 4.0 * hill.sigma_mm;
+            let i_lo = (((hill.x_mm - reach - x0) / cell).floor().max(0.0)) as usize;
+            let i_hi = ((((hill.x_mm + reach - x0) / cell).ceil()) as usize).min(nx - 1);
+            let j_lo = (((hill.y_mm - reach - y0) / cell).floor().max(0.0)) as usize;
+            let j_hi = ((((hill.y_mm + reach - y0) / cell).ceil()) as usize).min(ny - 1);
+            let inv2s2 = 1.0 / (2.0 * hill.sigma_mm * hill.sigma_mm);
+            let k = 1.0 / (hill.sigma_mm * hill.sigma_mm);
+            for j in j_lo..=j_hi {
+                let dy = y0 + j as f64 * cell - hill.y_mm;
+                for i in i_lo..=i_hi {
+                    let dx = x0 + i as f64 * cell - hill.x_mm;
+                    let h = hill.amplitude_mm * (-(dx * dx + dy * dy) * inv2s2).exp();
+                    let n = &mut nodes[j * nx + i];
+                    n[0] += h as f32;
+                    n[1] += (-h * dx * k) as f32;
+                    n[2] += (-h * dy * k) as f32;
+                }
+            }
+        }
+        Ok(Green {
+            rolling_mm_s2: config.rolling_resistance_mm_s2(),
+            config: config.clone(),
+            hills,
+            nodes,
+            nx,
+            ny,
+            tilt_grad,
+        })
+    }
+
+    pub fn config(&self) -> &GreenConfig {
+        &self.config
+    }
+
+    pub fn hills(&self) -> &[Hill] {
+        &self.hills
+    }
+
+    /// Deceleration of a rolling ball on the flat from the Stimpmeter reading, mm/s².
+    pub fn rolling_resistance_mm_s2(&self) -> f64 {
+        self.rolling_mm_s2
+    }
+
+    /// The tilt as a gradient (dz/dx, dz/dy).
+    pub fn tilt_gradient(&self) -> [f64; 2] {
+        self.tilt_grad
+    }
+
+    /// Bilinear sample of the hill grid: (height, d/dx, d/dy).
+    #[inline]
+    fn hills_at(&self, x: f64, y: f64) -> [f64; 3] {
+        let [x0, _, y0, _] = self.config.extent_mm;
+        let fx = (x - x0) / self.config.grid_mm;
+        let fy = (y - y0) / self.config.grid_mm;
+        if !(fx >= 0.0 && fy >= 0.0) {
+            return [0.0; 3];
+        }
+        let i = fx as usize;
+        let j = fy as usize;
+        if i + 1 >= self.nx || j + 1 >= self.ny {
+            return [0.0; 3];
+        }
+        let tx = (fx - i as f64) as f32;
+        let ty = (fy - j as f64) as f32;
+        let a = self.nodes[j * self.nx + i];
+        let b = self.nodes[j * self.nx + i + 1];
+        let c = self.nodes[(j + 1) * self.nx + i];
+        let d = self.nodes[(j + 1) * self.nx + i + 1];
+        let mut out = [0.0; 3];
+        for (k, o) in out.iter_mut().enumerate() {
+            let top = a[k] + (b[k] - a[k]) * tx;
+            let bot = c[k] + (d[k] - c[k]) * tx;
+            *o = (top + (bot - top) * ty) as f64;
+        }
+        out
+    }
+
+    /// Surface height at (x, y), mm.
+    #[inline]
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        self.hills_at(x, y)[0] + self.tilt_grad[0] * x + self.tilt_grad[1] * y
+    }
+
+    /// Surface gradient (dz/dx, dz/dy) at (x, y).
+    #[inline]
+    pub fn gradient(&self, x: f64, y: f64) -> [f64; 2] {
+        let h = self.hills_at(x, y);
+        [h[1] + self.tilt_grad[0], h[2] + self.tilt_grad[1]]
+    }
+
+    /// Height and gradient in one lookup.
+    #[inline]
+    pub fn surface(&self, x: f64, y: f64) -> (f64, [f64; 2]) {
+        let h = self.hills_at(x, y);
+        (
+            h[0] + self.tilt_grad[0] * x + self.tilt_grad[1] * y,
+            [h[1] + self.tilt_grad[0], h[2] + self.tilt_grad[1]],
+        )
+    }
+
+    /// Unit surface normal at (x, y).
+    pub fn normal(&self, x: f64, y: f64) -> [f64; 3] {
+        let [gx, gy] = self.gradient(x, y);
+        let n = (gx * gx + gy * gy + 1.0).sqrt();
+        [-gx / n, -gy / n, 1.0 / n]
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::field_reassign_with_default)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stimpmeter_ten_feet_gives_textbook_deceleration() {
+        // 1.83² / (2 × 3.048) = 0.549 m/s²
+        let a = GreenConfig::default().rolling_resistance_mm_s2();
+        assert!((a - 549.4).abs() < 0.5, "{a}");
+    }
+
+    #[test]
+    fn grid_gradient_matches_finite_difference_of_height() {
+        let g = Green::generate(&GreenConfig::default(), 7).unwrap();
+        assert!(!g.hills().is_empty());
+        for &(x, y) in &[(100.0, 2000.0), (-1200.0, 4100.0), (900.0, 7300.0)] {
+            let e = 2.0;
+            let dx = (g.height(x + e, y) - g.height(x - e, y)) / (2.0 * e);
+            let dy = (g.height(x, y + e) - g.height(x, y - e)) / (2.0 * e);
+            let [gx, gy] = g.gradient(x, y);
+            assert!(
+                (dx - gx).abs() < 2e-3 && (dy - gy).abs() < 2e-3,
+                "{dx} {gx} {dy} {gy}"
+            );
+        }
+    }
+
+    #[test]
+    fn flat_preset_is_flat_and_plane_has_its_slope() {
+        let f = Green::generate(&GreenConfig::flat(), 1).unwrap();
+        assert_eq!(f.height(1234.0, 5678.0), 0.0);
+        let p = Green::generate(&GreenConfig::plane(0.05, 0.0), 1).unwrap();
+        // Falls towards +X: higher at -X.
+        assert!((p.height(-1000.0, 0.0) - 50.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_configs_are_refused() {
+        let mut c = GreenConfig::default();
+        c.stimpmeter_ft = 0.0;
+        assert!(Green::generate(&c, 0).is_err());
+        let mut c = GreenConfig::default();
+        c.amplitude_mm = f64::NAN;
+        assert!(Green::generate(&c, 0).is_err());
+        let mut c = GreenConfig::default();
+        c.extent_mm = [0.0, -1.0, 0.0, 1.0];
+        assert!(Green::generate(&c, 0).is_err());
+    }
+}
