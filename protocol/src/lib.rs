@@ -20,3 +20,5 @@ pub use crc::{crc32, Crc32};
 pub use frame::{Frame, FrameDecoder, FrameError, Kind, MAX_PAYLOAD, MAX_WIRE};
 pub use link::{Link, LinkConfig, LinkError, Role, Rx};
 pub use messages::*;
+/// The serde version the messages derive with, for code that is generic over messages.
+pub use serde;

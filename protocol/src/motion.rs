@@ -15,8 +15,8 @@
 //! ```
 //!
 //! with T = N/v + v/a for a trapezoid, and v' = √(aN), T = 2√(N/a) for a triangle. Every other
-//! axis i with n_i steps is slaved to it: it has emitted `floor(|n_i| · s(t) / N)` steps at time
-//! t, so all axes of one Step start and finish together. For the putting swing
+//! axis i with n_i steps is slaved to it: when the dominant axis has emitted k steps, axis i has
+//! emitted `floor(|n_i| · k / N)`, so all axes of one Step start and finish together. For the putting swing
 //! `Step(S, 0,0,0, −2P, −2P)` the ball sits at the midpoint, so the wrist's rate at impact is the
 //! profile's rate at s = P: `min(v, √(2aP))` steps/s.
 
