@@ -30,8 +30,10 @@ fn bench(c: &mut Criterion) {
         panic!("benchmark rig invalid");
     };
     let target = truth.points_on_green(&mut rng, 1, (2000.0, 6000.0), (0.0, 100.0))[0];
-    let (Some(pl), Some(pr)) = (truth.left.observe(&target, 0.0), truth.right.observe(&target, 0.0))
-    else {
+    let (Some(pl), Some(pr)) = (
+        truth.left.observe(&target, 0.0),
+        truth.right.observe(&target, 0.0),
+    ) else {
         panic!("benchmark point not visible");
     };
     let mut group = c.benchmark_group("triangulate_distorted_pair");

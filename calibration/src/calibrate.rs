@@ -144,11 +144,10 @@ pub fn calibrate(
         .iter()
         .filter(|p| camera.project(&p.world_mm).is_none())
         .count();
-    camera.rms_px = lm::rms_px(points, |p| camera.project(p)).ok_or(
-        CalibrationError::PointsBehindCamera {
+    camera.rms_px =
+        lm::rms_px(points, |p| camera.project(p)).ok_or(CalibrationError::PointsBehindCamera {
             count: behind,
             total: points.len(),
-        },
-    )?;
+        })?;
     Ok(camera)
 }

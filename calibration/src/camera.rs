@@ -352,10 +352,6 @@ impl KakCamera {
     }
 
     fn left_block(&self) -> Matrix3<f64> {
-        Matrix3::from_rows(&[
-            self.h.transpose(),
-            self.v.transpose(),
-            self.a.transpose(),
-        ])
+        Matrix3::from_rows(&[self.h.transpose(), self.v.transpose(), self.a.transpose()])
     }
 }

@@ -85,7 +85,11 @@ struct Table<R: Read> {
 }
 
 impl<R: Read> Table<R> {
-    fn open(input: R, names: &[&'static str], expected: &'static str) -> Result<Self, CsvInputError> {
+    fn open(
+        input: R,
+        names: &[&'static str],
+        expected: &'static str,
+    ) -> Result<Self, CsvInputError> {
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .comment(Some(b'#'))

@@ -10,6 +10,9 @@
 //! - [`csv_input`]: the CSV files the command-line tools read.
 //! - [`synthetic`]: the seed's hardware as a known scene, for tests and simulated rigs.
 
+// Checks are written `!(x > limit)` on purpose: unlike `x <= limit` they also refuse NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod calibrate;
 mod camera;
 pub mod csv_input;

@@ -39,7 +39,9 @@ pub fn check_correspondences(
     method: Method,
 ) -> Result<(), CalibrationError> {
     if let Some(index) = points.iter().position(|p| {
-        !(p.world_mm.iter().all(|c| c.is_finite()) && p.pixel.0.is_finite() && p.pixel.1.is_finite())
+        !(p.world_mm.iter().all(|c| c.is_finite())
+            && p.pixel.0.is_finite()
+            && p.pixel.1.is_finite())
     }) {
         return Err(CalibrationError::NonFinite { index });
     }
@@ -61,7 +63,11 @@ pub fn check_correspondences(
     }
     // Spreads along the principal axes: square roots of the scatter matrix's eigenvalues.
     let n = points.len() as f64;
-    let centroid = points.iter().map(|p| p.world_mm.coords).sum::<nalgebra::Vector3<f64>>() / n;
+    let centroid = points
+        .iter()
+        .map(|p| p.world_mm.coords)
+        .sum::<nalgebra::Vector3<f64>>()
+        / n;
     let scatter: Matrix3<f64> = points
         .iter()
         .map(|p| {
@@ -106,7 +112,11 @@ pub(crate) struct NormalisedPoint {
 impl Normalisation {
     pub(crate) fn new(points: &[Correspondence]) -> Self {
         let n = points.len() as f64;
-        let cw = points.iter().map(|p| p.world_mm.coords).sum::<nalgebra::Vector3<f64>>() / n;
+        let cw = points
+            .iter()
+            .map(|p| p.world_mm.coords)
+            .sum::<nalgebra::Vector3<f64>>()
+            / n;
         let mean_w = points
             .iter()
             .map(|p| (p.world_mm.coords - cw).norm())

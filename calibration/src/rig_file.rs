@@ -154,7 +154,7 @@ impl CameraToml {
             Vector3::from(self.h_px),
             Vector3::from(self.v_px),
         )
-        .map_err(|e| invalid(format!("{side}"), e.to_string()))?;
+        .map_err(|e| invalid(side, e.to_string()))?;
         if !(self.rms_px.is_finite() && self.rms_px >= 0.0) {
             return Err(invalid(
                 format!("{side}.rms_px"),

@@ -1,6 +1,7 @@
 //! A calibrated stereo pair and triangulation of one pixel pair into a 3D point: Kak's
-//! method as the seed prints it (eq. 21–27) and linear least squares on all four projection
-//! equations, each with its reprojection residual and epipolar error.
+//! method (seed eq. 21–27, with the two misprints of eq. 24 and eq. 27 corrected) and linear
+//! least squares on all four projection equations, each with its reprojection residual and
+//! epipolar error.
 
 use std::fmt;
 
@@ -148,20 +149,19 @@ impl StereoRig {
         right_px: (f64, f64),
         method: TriangulationMethod,
     ) -> Result<Triangulation, TriangulationError> {
-        let il = self
-            .left
-            .undistort_pixel(left_px)
-            .map_err(|source| TriangulationError::Undistort {
-                camera: Side::Left,
-                source,
-            })?;
-        let ir = self
-            .right
-            .undistort_pixel(right_px)
-            .map_err(|source| TriangulationError::Undistort {
+        let il =
+            self.left
+                .undistort_pixel(left_px)
+                .map_err(|source| TriangulationError::Undistort {
+                    camera: Side::Left,
+                    source,
+                })?;
+        let ir = self.right.undistort_pixel(right_px).map_err(|source| {
+            TriangulationError::Undistort {
                 camera: Side::Right,
                 source,
-            })?;
+            }
+        })?;
         let (l, r) = (&self.left.model, &self.right.model);
         let point = match method {
             TriangulationMethod::Kak => kak(l, r, il, ir)?,
@@ -204,9 +204,12 @@ fn kak(
         .lu()
         .solve(&Vector3::new(1.0, jl, il))
         .ok_or(TriangulationError::Singular)?;
-    // seed eq. 27: k = {ir (CR − CL)·aR − (CR − CL)·HR} / (DL·HR − ir DL·aR)
+    // seed eq. 27. Substituting eq. 26 into eq. 25, ir·(k·DL·aR + (CL − CR)·aR) =
+    // k·DL·HR + (CL − CR)·HR, gives k = {ir (CR − CL)·aR − (CR − CL)·HR} / (ir DL·aR − DL·HR).
+    // The printed denominator (DL·HR − ir DL·aR) has the opposite sign, which would put
+    // every point behind the left camera.
     let base = r.c - l.c;
-    let denominator = dl.dot(&r.h) - ir * dl.dot(&r.a);
+    let denominator = ir * dl.dot(&r.a) - dl.dot(&r.h);
     let numerator = ir * base.dot(&r.a) - base.dot(&r.h);
     if !(denominator.abs() > 1e-12 * dl.norm() * r.h.norm()) {
         return Err(TriangulationError::Singular);
@@ -259,12 +262,7 @@ fn least_squares(
 /// Distance of the right ideal pixel from the epipolar line of the left one, right-image
 /// pixels. Works with the epipole at infinity (parallel cameras): the line is spanned by
 /// the images of the left focal centre and of the left ray's point at infinity.
-fn epipolar_distance(
-    l: &KakCamera,
-    r: &KakCamera,
-    il: (f64, f64),
-    ir: (f64, f64),
-) -> Option<f64> {
+fn epipolar_distance(l: &KakCamera, r: &KakCamera, il: (f64, f64), ir: (f64, f64)) -> Option<f64> {
     let dir = l.ray_direction(il)?;
     let pr = r.to_projection_matrix();
     let epipole = pr * l.c.push(1.0);
