@@ -187,7 +187,7 @@ pub fn run(a: Args) -> JobResult {
         a.holes,
         jobs,
         a.seed,
-        |i, s| player(i, s),
+        &player,
         |_, records| {
             for r in &records {
                 log.append(r)?;
