@@ -12,9 +12,11 @@
 //! origin at the base centre on the green). Ground truth is available in both frames.
 
 pub mod ball;
+pub mod camera;
 pub mod cup;
 pub mod green;
 pub mod putter;
+pub mod render;
 pub mod robot;
 pub mod scripted;
 
@@ -23,9 +25,11 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
 use ball::{BallConfig, BallEvent, BallPhase, BallState, Hole};
+use camera::{CameraRigConfig, PinholeCamera};
 use cup::CupConfig;
 use green::{Green, GreenConfig, GreenConfigError};
 use putter::{PutterConfig, Strike, WristTracker};
+use render::RenderConfig;
 use robot::{Robot, RobotConfig};
 
 /// Everything that defines a world. `Default` is the standard simulated green of the rig.
@@ -38,6 +42,8 @@ pub struct WorldConfig {
     pub cup: CupConfig,
     pub putter: PutterConfig,
     pub robot: RobotConfig,
+    pub cameras: CameraRigConfig,
+    pub render: RenderConfig,
     /// Ground-truth path sampling interval, µs.
     pub path_sample_us: u64,
 }
@@ -51,6 +57,8 @@ impl Default for WorldConfig {
             cup: CupConfig::default(),
             putter: PutterConfig::default(),
             robot: RobotConfig::default(),
+            cameras: CameraRigConfig::default(),
+            render: RenderConfig::default(),
             path_sample_us: 5_000,
         }
     }
@@ -139,6 +147,7 @@ pub struct World {
     rng_base: ChaCha8Rng,
     putt: Option<PuttTruth>,
     strikes: u64,
+    cameras: [PinholeCamera; 2],
 }
 
 impl World {
@@ -182,7 +191,16 @@ impl World {
         if cfg.path_sample_us == 0 {
             return Err(WorldError::Config("path sample interval must be positive"));
         }
+        cfg.cameras.check().map_err(WorldError::Config)?;
+        let r = &cfg.render;
+        if !(r.noise_sigma.is_finite() && r.noise_sigma >= 0.0 && (1..=16).contains(&r.supersample))
+        {
+            return Err(WorldError::Config(
+                "render noise must be finite and non-negative, supersampling 1..=16",
+            ));
+        }
         let green = Green::generate(&cfg.green, cfg.seed)?;
+        let cameras = cfg.cameras.build(cfg.seed);
         let dt_us = ((b.dt_s * 1e6).round() as u64).max(1);
         Ok(World {
             green,
@@ -198,6 +216,7 @@ impl World {
             rng_base: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x6261_7365_0000_0003),
             putt: None,
             strikes: 0,
+            cameras,
             cfg,
         })
     }
@@ -208,6 +227,11 @@ impl World {
 
     pub fn green(&self) -> &Green {
         &self.green
+    }
+
+    /// The two cameras' true intrinsics and poses on the robot (left, right).
+    pub fn cameras(&self) -> &[PinholeCamera; 2] {
+        &self.cameras
     }
 
     pub fn robot(&self) -> &Robot {

@@ -1,0 +1,608 @@
+//! The cameras' pictures: green texture, lighting, the black cup, the white ball, sensor noise.
+//!
+//! A frame is the green as the camera sees it from the robot's current pose — cached, because
+//! the robot stands still for most frames — with the ball drawn into a small window around its
+//! projection, then sensor noise over everything. The green's grey level is its texture (fine
+//! grass grain, low-frequency light and dark patches, mowing stripes) times Lambert shading of
+//! the height field's normal under the lighting preset. The cup is matt black; the ball is white
+//! and, with the exposure set for the green, overexposed to 255 (the seed's "grey > 250").
+//! Cup and ball edges are anti-aliased by supersampling each pixel, and a ball in the hole is
+//! seen only through the hole's opening and not through its wall.
+//!
+//! Frames are a pure function of the world's state and the frame time: sensor noise is drawn
+//! from a table indexed by a hash of (seed, camera, time), so rendering order does not matter.
+//! Not modelled: shadows, motion blur, lens vignetting.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::camera::{dot, CameraSide, PinholeCamera};
+use super::putter::sample;
+use super::World;
+
+/// Where the light comes from and how bright things come out (grey levels at full light).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lighting {
+    /// Sun elevation above the horizon, radians.
+    pub sun_elevation_rad: f64,
+    /// Sun azimuth, radians from world +X towards +Y.
+    pub sun_azimuth_rad: f64,
+    /// Share of light that is diffuse sky (the rest is direct sun), 0–1.
+    pub ambient: f64,
+    /// Grey level of the green under full light.
+    pub green_grey: f64,
+    /// Grey level of the lab floor beyond the green.
+    pub fringe_grey: f64,
+    /// Grey level of the inside of the cup.
+    pub cup_grey: f64,
+    /// Grey level of the ball's shaded side (above 255: overexposed).
+    pub ball_grey: f64,
+    /// Contrast of the green's texture (1 = nominal).
+    pub texture_contrast: f64,
+}
+
+/// The three lighting presets of the vision tests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LightingPreset {
+    /// Low sun from the left-front, long light; a darker, contrasty green.
+    Morning,
+    /// High sun from the right; the brightest green.
+    Afternoon,
+    /// Diffuse light only; flat, low contrast.
+    Overcast,
+}
+
+impl LightingPreset {
+    pub const ALL: [LightingPreset; 3] = [
+        LightingPreset::Morning,
+        LightingPreset::Afternoon,
+        LightingPreset::Overcast,
+    ];
+
+    pub fn lighting(self) -> Lighting {
+        match self {
+            LightingPreset::Morning => Lighting {
+                sun_elevation_rad: 15f64.to_radians(),
+                sun_azimuth_rad: 150f64.to_radians(),
+                ambient: 0.45,
+                green_grey: 105.0,
+                fringe_grey: 150.0,
+                cup_grey: 10.0,
+                ball_grey: 262.0,
+                texture_contrast: 1.2,
+            },
+            LightingPreset::Afternoon => Lighting {
+                sun_elevation_rad: 50f64.to_radians(),
+                sun_azimuth_rad: 20f64.to_radians(),
+                ambient: 0.35,
+                green_grey: 140.0,
+                fringe_grey: 185.0,
+                cup_grey: 14.0,
+                ball_grey: 262.0,
+                texture_contrast: 1.0,
+            },
+            LightingPreset::Overcast => Lighting {
+                sun_elevation_rad: 70f64.to_radians(),
+                sun_azimuth_rad: 90f64.to_radians(),
+                ambient: 0.9,
+                green_grey: 110.0,
+                fringe_grey: 160.0,
+                cup_grey: 16.0,
+                ball_grey: 262.0,
+                texture_contrast: 0.7,
+            },
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LightingPreset::Morning => "morning",
+            LightingPreset::Afternoon => "afternoon",
+            LightingPreset::Overcast => "overcast",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name().eq_ignore_ascii_case(s.trim()))
+    }
+}
+
+/// How frames are made.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderConfig {
+    pub lighting: Lighting,
+    /// Standard deviation of the sensor noise, grey levels.
+    pub noise_sigma: f64,
+    /// Sub-samples per pixel edge for anti-aliasing the cup and ball (4 → 16 per pixel).
+    pub supersample: u32,
+}
+
+impl Default for RenderConfig {
+    fn default() -> Self {
+        RenderConfig {
+            lighting: LightingPreset::Afternoon.lighting(),
+            noise_sigma: 2.0,
+            supersample: 4,
+        }
+    }
+}
+
+/// One camera frame: row-major grey pixels, pixel (i, j) at `pixels[j * width + i]`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Frame {
+    pub side: CameraSide,
+    /// Capture time on the world's clock, µs.
+    pub t_us: u64,
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<u8>,
+}
+
+const NOISE_BITS: u32 = 20;
+
+#[derive(Debug, Clone, PartialEq)]
+struct BackgroundKey {
+    heading: u64,
+    x: u64,
+    y: u64,
+    cup: Option<(u64, u64)>,
+}
+
+#[derive(Debug, Clone)]
+struct Background {
+    key: BackgroundKey,
+    pixels: Vec<u8>,
+}
+
+/// Renders both cameras' frames of a [`World`].
+#[derive(Debug, Clone)]
+pub struct Renderer {
+    cfg: RenderConfig,
+    cams: [PinholeCamera; 2],
+    /// Per camera, per pixel: the viewing ray in the robot frame (unnormalised).
+    rays: [Vec<[f32; 3]>; 2],
+    noise: Vec<i8>,
+    seed: u64,
+    cache: [Option<Background>; 2],
+    sun: [f64; 3],
+}
+
+fn mix(mut h: u64) -> u64 {
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+    h ^ (h >> 33)
+}
+
+/// Value noise in [-1, 1] on a lattice of `cell` mm.
+#[inline]
+fn value_noise(seed: u64, x: f64, y: f64, cell: f64) -> f32 {
+    let fx = x / cell;
+    let fy = y / cell;
+    let ix = fx.floor();
+    let iy = fy.floor();
+    let tx = (fx - ix) as f32;
+    let ty = (fy - iy) as f32;
+    let (ix, iy) = (ix as i64, iy as i64);
+    let corner = |a: i64, b: i64| -> f32 {
+        let h = mix(seed
+            ^ (a as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ (b as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f));
+        (h >> 40) as f32 / (1u64 << 23) as f32 - 1.0
+    };
+    let sx = tx * tx * (3.0 - 2.0 * tx);
+    let sy = ty * ty * (3.0 - 2.0 * ty);
+    let a = corner(ix, iy);
+    let b = corner(ix + 1, iy);
+    let c = corner(ix, iy + 1);
+    let d = corner(ix + 1, iy + 1);
+    let top = a + (b - a) * sx;
+    let bot = c + (d - c) * sx;
+    top + (bot - top) * sy
+}
+
+impl Renderer {
+    /// A renderer for `world`'s cameras and render settings.
+    pub fn new(world: &World) -> Renderer {
+        let cfg = world.config().render;
+        let cams = *world.cameras();
+        let rays = [Self::ray_table(&cams[0]), Self::ray_table(&cams[1])];
+        let mut rng = ChaCha8Rng::seed_from_u64(world.config().seed ^ 0x6e6f_6973_6500_0005);
+        let noise = (0..1usize << NOISE_BITS)
+            .map(|_| {
+                sample(&mut rng, cfg.noise_sigma)
+                    .round()
+                    .clamp(-127.0, 127.0) as i8
+            })
+            .collect();
+        let l = cfg.lighting;
+        let (se, ce) = l.sun_elevation_rad.sin_cos();
+        let (sa, ca) = l.sun_azimuth_rad.sin_cos();
+        Renderer {
+            cfg,
+            cams,
+            rays,
+            noise,
+            seed: world.config().seed,
+            cache: [None, None],
+            sun: [ce * ca, ce * sa, se],
+        }
+    }
+
+    fn ray_table(cam: &PinholeCamera) -> Vec<[f32; 3]> {
+        let w = cam.intrinsics.width;
+        let h = cam.intrinsics.height;
+        let mut out = Vec::with_capacity((w * h) as usize);
+        for j in 0..h {
+            for i in 0..w {
+                let r = cam.ray(i as f64, j as f64);
+                out.push([r[0] as f32, r[1] as f32, r[2] as f32]);
+            }
+        }
+        out
+    }
+
+    pub fn config(&self) -> &RenderConfig {
+        &self.cfg
+    }
+
+    /// The true cameras this renderer draws with.
+    pub fn cameras(&self) -> &[PinholeCamera; 2] {
+        &self.cams
+    }
+
+    /// Change the lighting (the background cache is dropped).
+    pub fn set_lighting(&mut self, lighting: Lighting) {
+        self.cfg.lighting = lighting;
+        let (se, ce) = lighting.sun_elevation_rad.sin_cos();
+        let (sa, ca) = lighting.sun_azimuth_rad.sin_cos();
+        self.sun = [ce * ca, ce * sa, se];
+        self.cache = [None, None];
+    }
+
+    /// Render `side`'s frame of the world as it is now, stamped `world.now_us()`.
+    pub fn render(&mut self, world: &World, side: CameraSide) -> Frame {
+        let k = side.index();
+        let key = BackgroundKey {
+            heading: world.heading_rad().to_bits(),
+            x: world.robot().position_mm()[0].to_bits(),
+            y: world.robot().position_mm()[1].to_bits(),
+            cup: world
+                .cup_world_mm()
+                .map(|c| (c[0].to_bits(), c[1].to_bits())),
+        };
+        let fresh = self.cache[k].as_ref().is_some_and(|b| b.key == key);
+        if !fresh {
+            let pixels = self.render_background(world, side);
+            self.cache[k] = Some(Background { key, pixels });
+        }
+        let mut pixels = match &self.cache[k] {
+            Some(b) => b.pixels.clone(),
+            None => Vec::new(),
+        };
+        self.draw_ball(world, side, &mut pixels);
+        self.add_noise(side, world.now_us(), &mut pixels);
+        let cam = &self.cams[k];
+        Frame {
+            side,
+            t_us: world.now_us(),
+            width: cam.intrinsics.width,
+            height: cam.intrinsics.height,
+            pixels,
+        }
+    }
+
+    fn add_noise(&self, side: CameraSide, t_us: u64, pixels: &mut [u8]) {
+        if self.cfg.noise_sigma <= 0.0 {
+            return;
+        }
+        let mask = (1usize << NOISE_BITS) - 1;
+        let off = mix(self.seed ^ mix(t_us ^ ((side.index() as u64 + 1) << 56))) as usize;
+        for (n, p) in pixels.iter_mut().enumerate() {
+            let v = *p as i16 + self.noise[(off.wrapping_add(n.wrapping_mul(7))) & mask] as i16;
+            *p = v.clamp(0, 255) as u8;
+        }
+    }
+
+    /// Grey level of the green (or floor beyond it) at a world point, without the cup.
+    #[inline]
+    fn ground_grey(&self, world: &World, x: f64, y: f64) -> f32 {
+        let l = &self.cfg.lighting;
+        let green = world.green();
+        let [x0, x1, y0, y1] = green.config().extent_mm;
+        let n = green.normal(x, y);
+        let lambert = dot(n, self.sun).max(0.0) / self.sun[2].max(0.05);
+        // Normalised so a level patch under this sun has shading 1.
+        let shade = (l.ambient + (1.0 - l.ambient) * lambert) as f32;
+        let c = l.texture_contrast as f32;
+        if x < x0 || x > x1 || y < y0 || y > y1 {
+            let grain = 0.04 * value_noise(self.seed ^ 0xf1, x, y, 20.0);
+            return l.fringe_grey as f32 * shade * (1.0 + c * grain);
+        }
+        let s = self.seed;
+        let fine = 0.07 * value_noise(s ^ 0x11, x, y, 6.0);
+        let patch =
+            0.10 * value_noise(s ^ 0x22, x, y, 900.0) + 0.05 * value_noise(s ^ 0x33, x, y, 350.0);
+        // Mowing stripes along +Y, a metre wide.
+        let stripe =
+            0.035 * ((x * std::f64::consts::PI / 1000.0).sin() as f32).clamp(-0.7, 0.7) / 0.7;
+        l.green_grey as f32 * shade * (1.0 + c * (fine + patch + stripe))
+    }
+
+    /// Where a world ray from `c` along `d` meets the green (a few fixed-point steps on the
+    /// height field). `None` if it runs off towards the horizon.
+    #[inline]
+    fn hit_ground(world: &World, c: [f64; 3], d: [f64; 3]) -> Option<[f64; 2]> {
+        if d[2] >= -1e-4 {
+            return None;
+        }
+        let mut t = -c[2] / d[2];
+        for _ in 0..3 {
+            let h = world.green().height(c[0] + t * d[0], c[1] + t * d[1]);
+            t = (h - c[2]) / d[2];
+        }
+        if t > 60_000.0 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().recip() {
+            return None;
+        }
+        Some([c[0] + t * d[0], c[1] + t * d[1]])
+    }
+
+    fn render_background(&self, world: &World, side: CameraSide) -> Vec<u8> {
+        let k = side.index();
+        let cam = &self.cams[k];
+        let c = world.robot_to_world(cam.pose.centre_mm);
+        let (sh, ch) = world.heading_rad().sin_cos();
+        let wall = (self.cfg.lighting.fringe_grey * 1.1).min(235.0) as u8;
+        let mut out = Vec::with_capacity(self.rays[k].len());
+        for r in &self.rays[k] {
+            let d = [
+                ch * r[0] as f64 - sh * r[1] as f64,
+                sh * r[0] as f64 + ch * r[1] as f64,
+                r[2] as f64,
+            ];
+            let g = match Self::hit_ground(world, c, d) {
+                Some([x, y]) => self.ground_grey(world, x, y).clamp(0.0, 255.0) as u8,
+                None => wall,
+            };
+            out.push(g);
+        }
+        if let Some(cup) = world.cup_world_mm() {
+            self.draw_cup(world, side, cup, &mut out);
+        }
+        out
+    }
+
+    /// Pixel box (inclusive) around a set of world points, clipped to the frame.
+    fn window(
+        &self,
+        world: &World,
+        side: CameraSide,
+        pts: &[[f64; 3]],
+        margin: f64,
+    ) -> Option<[i64; 4]> {
+        let cam = &self.cams[side.index()];
+        let mut b = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
+        for p in pts {
+            let (i, j) = cam.project(world.world_to_robot(*p))?;
+            b = [b[0].min(i), b[1].min(j), b[2].max(i), b[3].max(j)];
+        }
+        let w = cam.intrinsics.width as i64;
+        let h = cam.intrinsics.height as i64;
+        let i0 = ((b[0] - margin).floor() as i64).max(0);
+        let j0 = ((b[1] - margin).floor() as i64).max(0);
+        let i1 = ((b[2] + margin).ceil() as i64).min(w - 1);
+        let j1 = ((b[3] + margin).ceil() as i64).min(h - 1);
+        (i0 <= i1 && j0 <= j1).then_some([i0, j0, i1, j1])
+    }
+
+    fn sub_ray(&self, world: &World, side: CameraSide, i: f64, j: f64) -> [f64; 3] {
+        world
+            .robot()
+            .dir_to_world(self.cams[side.index()].ray(i, j))
+    }
+
+    fn draw_cup(&self, world: &World, side: CameraSide, cup: [f64; 3], out: &mut [u8]) {
+        let rad = world.cup_config().radius_mm;
+        let rim: Vec<[f64; 3]> = (0..24)
+            .map(|n| {
+                let a = n as f64 * std::f64::consts::TAU / 24.0;
+                [cup[0] + rad * a.cos(), cup[1] + rad * a.sin(), cup[2]]
+            })
+            .collect();
+        let Some([i0, j0, i1, j1]) = self.window(world, side, &rim, 2.0) else {
+            return;
+        };
+        let cam = &self.cams[side.index()];
+        let c = world.robot_to_world(cam.pose.centre_mm);
+        let g = world.green().gradient(cup[0], cup[1]);
+        let s = self.cfg.supersample.max(1);
+        let inv = 1.0 / s as f64;
+        let width = cam.intrinsics.width as i64;
+        let cup_grey = self.cfg.lighting.cup_grey as f32;
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let mut sum = 0f32;
+                let mut inside = 0u32;
+                for sj in 0..s {
+                    for si in 0..s {
+                        let u = i as f64 - 0.5 + (si as f64 + 0.5) * inv;
+                        let v = j as f64 - 0.5 + (sj as f64 + 0.5) * inv;
+                        let d = self.sub_ray(world, side, u, v);
+                        // The rim's tangent plane: z = z_c + g·(p − c).
+                        let denom = d[2] - g[0] * d[0] - g[1] * d[1];
+                        if denom >= -1e-9 {
+                            continue;
+                        }
+                        let t = (cup[2] - c[2] + g[0] * (c[0] - cup[0]) + g[1] * (c[1] - cup[1]))
+                            / denom;
+                        let p = [c[0] + t * d[0], c[1] + t * d[1]];
+                        if (p[0] - cup[0]).hypot(p[1] - cup[1]) < rad {
+                            sum += cup_grey;
+                            inside += 1;
+                        } else {
+                            sum += self.ground_grey(world, p[0], p[1]);
+                        }
+                    }
+                }
+                if inside > 0 {
+                    let v = sum / (s * s) as f32;
+                    out[(j * width + i) as usize] = v.clamp(0.0, 255.0) as u8;
+                }
+            }
+        }
+    }
+
+    fn draw_ball(&self, world: &World, side: CameraSide, out: &mut [u8]) {
+        let Some(b) = world.ball_world_mm() else {
+            return;
+        };
+        let r = world.config().ball.radius_mm;
+        let cam = &self.cams[side.index()];
+        let c = world.robot_to_world(cam.pose.centre_mm);
+        // Box from the sphere's extreme points along the image axes, seen from the camera.
+        let hw = world.robot().dir_to_world(cam.pose.h);
+        let vw = world.robot().dir_to_world(cam.pose.v);
+        let aw = world.robot().dir_to_world(cam.pose.a);
+        let depth = dot([b[0] - c[0], b[1] - c[1], b[2] - c[2]], aw);
+        if depth <= r * 1.5 {
+            return;
+        }
+        let grow = r * 1.3;
+        let pts = [
+            [
+                b[0] + hw[0] * grow,
+                b[1] + hw[1] * grow,
+                b[2] + hw[2] * grow,
+            ],
+            [
+                b[0] - hw[0] * grow,
+                b[1] - hw[1] * grow,
+                b[2] - hw[2] * grow,
+            ],
+            [
+                b[0] + vw[0] * grow,
+                b[1] + vw[1] * grow,
+                b[2] + vw[2] * grow,
+            ],
+            [
+                b[0] - vw[0] * grow,
+                b[1] - vw[1] * grow,
+                b[2] - vw[2] * grow,
+            ],
+        ];
+        let Some([i0, j0, i1, j1]) = self.window(world, side, &pts, 2.0) else {
+            return;
+        };
+        let hole = world.cup_world_mm();
+        let hole_r = world.cup_config().radius_mm;
+        let green = world.green();
+        // The surface near the ball: the rim plane if it is in the hole, else its tangent plane.
+        let (sp, sg) = match hole {
+            Some(h) if world.ball_in_cup() => (h, green.gradient(h[0], h[1])),
+            _ => {
+                let z = green.height(b[0], b[1]);
+                ([b[0], b[1], z], green.gradient(b[0], b[1]))
+            }
+        };
+        let l = &self.cfg.lighting;
+        let s = self.cfg.supersample.max(1);
+        let inv = 1.0 / s as f64;
+        let width = cam.intrinsics.width as i64;
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let mut sum = 0f64;
+                let mut hits = 0u32;
+                for sj in 0..s {
+                    for si in 0..s {
+                        let u = i as f64 - 0.5 + (si as f64 + 0.5) * inv;
+                        let v = j as f64 - 0.5 + (sj as f64 + 0.5) * inv;
+                        let d = self.sub_ray(world, side, u, v);
+                        let Some(t_b) = sphere_hit(c, d, b, r) else {
+                            continue;
+                        };
+                        let q = [c[0] + t_b * d[0], c[1] + t_b * d[1], c[2] + t_b * d[2]];
+                        let surf = sp[2] + sg[0] * (q[0] - sp[0]) + sg[1] * (q[1] - sp[1]);
+                        let mut grey_scale = 1.0;
+                        if q[2] < surf {
+                            // Below the surface: visible only through the hole's opening and
+                            // before the ray meets the cup's wall.
+                            let Some(h) = hole else { continue };
+                            let denom = d[2] - sg[0] * d[0] - sg[1] * d[1];
+                            if denom >= -1e-12 {
+                                continue;
+                            }
+                            let t_g =
+                                (sp[2] - c[2] + sg[0] * (c[0] - sp[0]) + sg[1] * (c[1] - sp[1]))
+                                    / denom;
+                            let g = [c[0] + t_g * d[0], c[1] + t_g * d[1]];
+                            if (g[0] - h[0]).hypot(g[1] - h[1]) >= hole_r {
+                                continue;
+                            }
+                            match cylinder_exit(c, d, h, hole_r) {
+                                Some(t_w) if t_b <= t_w => {}
+                                _ => continue,
+                            }
+                            // Inside the cup little light reaches it.
+                            grey_scale = 0.45;
+                        }
+                        let n = [(q[0] - b[0]) / r, (q[1] - b[1]) / r, (q[2] - b[2]) / r];
+                        let lit = dot(n, self.sun).max(0.0);
+                        sum += grey_scale * (l.ball_grey + 120.0 * (1.0 - l.ambient) * lit);
+                        hits += 1;
+                    }
+                }
+                if hits > 0 {
+                    let idx = (j * width + i) as usize;
+                    let n = (s * s) as f64;
+                    let cover = hits as f64 / n;
+                    let ball = (sum / hits as f64).min(255.0);
+                    let v = out[idx] as f64 * (1.0 - cover) + ball * cover;
+                    out[idx] = v.round().clamp(0.0, 255.0) as u8;
+                }
+            }
+        }
+    }
+
+    /// The true projection of a world point through `side`'s camera at the robot's pose.
+    pub fn project_world(
+        &self,
+        world: &World,
+        side: CameraSide,
+        p: [f64; 3],
+    ) -> Option<(f64, f64)> {
+        self.cams[side.index()].project(world.world_to_robot(p))
+    }
+}
+
+/// Nearest positive hit of the ray c + t·d with the sphere (b, r).
+fn sphere_hit(c: [f64; 3], d: [f64; 3], b: [f64; 3], r: f64) -> Option<f64> {
+    let oc = [c[0] - b[0], c[1] - b[1], c[2] - b[2]];
+    let qa = dot(d, d);
+    let qb = 2.0 * dot(oc, d);
+    let qc = dot(oc, oc) - r * r;
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc < 0.0 {
+        return None;
+    }
+    let t = (-qb - disc.sqrt()) / (2.0 * qa);
+    (t > 0.0).then_some(t)
+}
+
+/// Where the ray c + t·d leaves the vertical cylinder of radius `r` about `h` (far root).
+fn cylinder_exit(c: [f64; 3], d: [f64; 3], h: [f64; 3], r: f64) -> Option<f64> {
+    let o = [c[0] - h[0], c[1] - h[1]];
+    let qa = d[0] * d[0] + d[1] * d[1];
+    if qa <= 0.0 {
+        return Some(f64::MAX);
+    }
+    let qb = 2.0 * (o[0] * d[0] + o[1] * d[1]);
+    let qc = o[0] * o[0] + o[1] * o[1] - r * r;
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc < 0.0 {
+        return None;
+    }
+    Some((-qb + disc.sqrt()) / (2.0 * qa))
+}

@@ -1,0 +1,111 @@
+//! The simulated cameras: determinism, what the frames show, where things project.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use firmware_sim::world::camera::CameraSide;
+use firmware_sim::world::render::{LightingPreset, Renderer};
+use firmware_sim::world::{World, WorldConfig};
+
+fn world(seed: u64) -> World {
+    let mut w = World::new(WorldConfig {
+        seed,
+        ..WorldConfig::default()
+    })
+    .unwrap();
+    w.set_cup_from_robot(4_300.0, 0.1).unwrap();
+    w
+}
+
+/// Write a frame as binary PGM when ARNIE_DUMP_FRAMES names a directory (for looking at them).
+fn dump(name: &str, f: &firmware_sim::world::render::Frame) {
+    if let Ok(dir) = std::env::var("ARNIE_DUMP_FRAMES") {
+        let mut bytes = format!("P5\n{} {}\n255\n", f.width, f.height).into_bytes();
+        bytes.extend_from_slice(&f.pixels);
+        std::fs::write(format!("{dir}/{name}.pgm"), bytes).unwrap();
+    }
+}
+
+#[test]
+fn same_seed_gives_bit_identical_frames_and_outcomes() {
+    let run = |seed: u64| {
+        let mut w = world(seed);
+        let mut r = Renderer::new(&w);
+        w.place_ball(100.0, 1_500.0).unwrap();
+        w.launch_ball(2_600.0, 1.55);
+        let mut frames = Vec::new();
+        for _ in 0..5 {
+            w.advance_by(100_000);
+            frames.push(r.render(&w, CameraSide::Left));
+            frames.push(r.render(&w, CameraSide::Right));
+        }
+        let truth = w.run_until_ball_settles(30.0).unwrap().clone();
+        (frames, truth)
+    };
+    let (fa, ta) = run(21);
+    let (fb, tb) = run(21);
+    assert!(fa == fb, "frames differ between runs of one seed");
+    assert_eq!(ta, tb);
+    let (fc, tc) = run(22);
+    assert!(fa != fc);
+    assert_ne!(ta.rest_mm, tc.rest_mm);
+    dump("left_ball", &fa[0]);
+}
+
+#[test]
+fn frames_show_a_black_cup_and_a_white_ball_where_they_project() {
+    for preset in LightingPreset::ALL {
+        let mut w = world(5);
+        let mut r = Renderer::new(&w);
+        r.set_lighting(preset.lighting());
+        w.place_ball(-150.0, 1_800.0).unwrap();
+        for side in CameraSide::BOTH {
+            let f = r.render(&w, side);
+            dump(&format!("{}_{side:?}", preset.name()), &f);
+            let at = |p: [f64; 3]| {
+                let (i, j) = r.project_world(&w, side, p).unwrap();
+                f.pixels[(j.round() as usize) * f.width as usize + i.round() as usize]
+            };
+            let cup = w.cup_world_mm().unwrap();
+            let ball = w.ball_world_mm().unwrap();
+            assert!(
+                at(cup) < 40,
+                "{preset:?} {side:?}: cup centre grey {}",
+                at(cup)
+            );
+            assert!(
+                at(ball) > 250,
+                "{preset:?} {side:?}: ball centre grey {}",
+                at(ball)
+            );
+            // The green around is neither.
+            let green = at([cup[0] + 400.0, cup[1] - 300.0, cup[2]]);
+            assert!((50..=220).contains(&green), "{preset:?}: green {green}");
+        }
+    }
+}
+
+#[test]
+fn a_ball_at_the_bottom_of_the_cup_is_hidden_by_the_rim() {
+    let mut w = world(8);
+    let cup = w.cup_world_mm().unwrap();
+    let mut r = Renderer::new(&w);
+    w.place_ball(cup[0], cup[1] - 300.0).unwrap();
+    w.roll_ball(900.0, std::f64::consts::FRAC_PI_2 + 0.0);
+    let truth = w.run_until_ball_settles(20.0).unwrap().clone();
+    assert!(truth.dropped);
+    for side in CameraSide::BOTH {
+        let f = r.render(&w, side);
+        assert!(
+            f.pixels.iter().all(|&p| p <= 250),
+            "no white pixel once the ball is in the hole"
+        );
+    }
+}
+
+#[test]
+fn frame_times_follow_the_frame_rate_and_phase() {
+    let cfg = WorldConfig::default().cameras;
+    assert_eq!(cfg.frame_time_after(CameraSide::Left, 0), 33_333);
+    assert_eq!(cfg.frame_time_after(CameraSide::Right, 0), 16_667);
+    assert_eq!(cfg.frame_time_after(CameraSide::Left, 33_333), 66_667);
+    assert_eq!(cfg.frame_time_after(CameraSide::Right, 16_666), 16_667);
+}
