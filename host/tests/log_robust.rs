@@ -213,3 +213,30 @@ fn export_writes_one_row_per_record() {
     assert_eq!(&rows[14][col("abort_reason")], "link_lost");
     assert_eq!(&rows[14][col("speed_code")], "");
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// Whatever bytes a crash left in the file, the reader does not panic, and every record
+    /// appended afterwards by the writer is read back intact.
+    #[test]
+    fn records_appended_after_any_garbage_read_back(
+        garbage in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..300),
+        n in 1usize..5,
+    ) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("putts.jsonl");
+        std::fs::write(&path, &garbage).unwrap();
+        let _ = read_log(&path);
+        let records: Vec<PuttRecord> = mixed_session().into_iter().take(n).collect();
+        write_log(&path, &records);
+        let bytes = std::fs::read(&path).unwrap();
+        proptest::prop_assert!(bytes.starts_with(&garbage));
+        // Garbage can only fail to parse (or, by luck, be refused as newer); it cannot eat
+        // the records written after it.
+        if let Ok(log) = read_log(&path) {
+            let back: Vec<PuttRecord> = log.records.into_iter().map(|r| r.record).collect();
+            proptest::prop_assert!(back.ends_with(&records));
+        }
+    }
+}
