@@ -63,13 +63,23 @@ const STEPS: [f64; 15] = [
     1e-3, 1e-3, 1e-3, 1e-3, 1e-7, 1e-7, 1e-7, 1e-4, 1e-4, 1e-4, 1e-7, 1e-7, 1e-7, 1e-7, 1e-7,
 ];
 
+/// The nested lens models tried, as indices of the distortion terms they estimate
+/// (0 k1, 1 k2, 2 p1, 3 p2, 4 k3): pinhole, k1, k1 k2, k1 k2 p1 p2, all five.
+const LENS_MODELS: [&[usize]; 5] = [&[], &[0], &[0, 1], &[0, 1, 2, 3], &[0, 1, 2, 3, 4]];
+
 /// Refine `initial` (with no distortion) on `points`. Returns the refined camera and lens.
+///
+/// Each nested lens model is fitted and the one with the least Bayesian information
+/// criterion, n·ln(RSS/n) + k·ln(n), is kept. With twenty points the high-order terms
+/// (k2, k3) otherwise fit the pixel noise: measured on the seed's hardware they came out
+/// at |k3| ≈ 10 with 0.3 px noise and doubled the triangulation error at 6 m. A term the
+/// data really supports lowers the RSS by far more than its ln(n) penalty.
 pub(crate) fn refine(
     initial: &KakCamera,
     points: &[Correspondence],
 ) -> Result<(KakCamera, Distortion), CalibrationError> {
     let (k, e) = initial.intrinsics_extrinsics()?;
-    let mut state = State {
+    let start = State {
         fx: k.fx_px,
         fy: k.fy_px,
         cx: k.cx_px,
@@ -78,11 +88,52 @@ pub(crate) fn refine(
         c: initial.c,
         dist: [0.0; 5],
     };
-    let n_params = if points.len() >= MIN_POINTS_FOR_DISTORTION {
-        15
-    } else {
-        10
+    let n_res = (2 * points.len()) as f64;
+    let mut best: Option<(f64, State)> = None;
+    let mut previous = start;
+    for lens in LENS_MODELS {
+        if !lens.is_empty() && points.len() < MIN_POINTS_FOR_DISTORTION {
+            break;
+        }
+        let active: Vec<usize> = (0..10).chain(lens.iter().map(|t| 10 + t)).collect();
+        // Each model starts from the previous one's fit: the added terms start at zero.
+        let (state, cost) = fit(previous, points, &active)?;
+        previous = state;
+        let k = active.len() as f64;
+        // A perfect fit (cost 0) needs no more terms; guard the logarithm.
+        let bic = n_res * (cost.max(1e-300) / n_res).ln() + k * n_res.ln();
+        if best.as_ref().is_none_or(|(b, _)| bic < *b) {
+            best = Some((bic, state));
+        }
+    }
+    let Some((_, state)) = best else {
+        return Err(CalibrationError::Singular {
+            step: "Levenberg–Marquardt found no model",
+        });
     };
+    let intrinsics = Intrinsics {
+        fx_px: state.fx,
+        fy_px: state.fy,
+        skew_px: 0.0,
+        cx_px: state.cx,
+        cy_px: state.cy,
+    };
+    let extrinsics = Extrinsics {
+        rotation: state.rotation,
+        translation_mm: -(state.rotation * state.c),
+    };
+    let camera = KakCamera::from_intrinsics_extrinsics(&intrinsics, &extrinsics)?;
+    Ok((camera, Distortion::from_array(state.dist)))
+}
+
+/// Levenberg–Marquardt (Marquardt's diagonal scaling, numerical central-difference
+/// Jacobian) over the parameters listed in `active`. Returns the fit and its squared error.
+fn fit(
+    mut state: State,
+    points: &[Correspondence],
+    active: &[usize],
+) -> Result<(State, f64), CalibrationError> {
+    let n_params = active.len();
     let n_res = 2 * points.len();
     let mut r = DVector::<f64>::zeros(n_res);
     if !state.residuals(points, &mut r) {
@@ -96,12 +147,13 @@ pub(crate) fn refine(
     let mut jac = DMatrix::<f64>::zeros(n_res, n_params);
     let mut r_plus = DVector::<f64>::zeros(n_res);
     let mut r_minus = DVector::<f64>::zeros(n_res);
+    let mut r_new = DVector::<f64>::zeros(n_res);
     let mut delta = [0.0; 15];
     for _ in 0..MAX_ITERATIONS {
         if cost == 0.0 {
             break;
         }
-        for j in 0..n_params {
+        for (col, &j) in active.iter().enumerate() {
             delta.fill(0.0);
             delta[j] = STEPS[j];
             let ok_p = state.step(&delta).residuals(points, &mut r_plus);
@@ -112,8 +164,7 @@ pub(crate) fn refine(
                     step: "Levenberg–Marquardt Jacobian (points at the camera plane)",
                 });
             }
-            let col = (&r_plus - &r_minus) / (2.0 * STEPS[j]);
-            jac.set_column(j, &col);
+            jac.set_column(col, &((&r_plus - &r_minus) / (2.0 * STEPS[j])));
         }
         let jtj = jac.transpose() * &jac;
         let jtr = jac.transpose() * &r;
@@ -131,15 +182,16 @@ pub(crate) fn refine(
             };
             let step = chol.solve(&(-&jtr));
             delta.fill(0.0);
-            delta[..n_params].copy_from_slice(step.as_slice());
+            for (col, &j) in active.iter().enumerate() {
+                delta[j] = step[col];
+            }
             let candidate = state.step(&delta);
-            let mut r_new = DVector::<f64>::zeros(n_res);
             if candidate.residuals(points, &mut r_new) {
                 let new_cost = r_new.norm_squared();
                 if new_cost < cost {
                     converged = (cost - new_cost) <= 1e-14 * cost;
                     state = candidate;
-                    r = r_new;
+                    std::mem::swap(&mut r, &mut r_new);
                     cost = new_cost;
                     lambda = (lambda / 10.0).max(1e-12);
                     improved = true;
@@ -152,19 +204,7 @@ pub(crate) fn refine(
             break;
         }
     }
-    let intrinsics = Intrinsics {
-        fx_px: state.fx,
-        fy_px: state.fy,
-        skew_px: 0.0,
-        cx_px: state.cx,
-        cy_px: state.cy,
-    };
-    let extrinsics = Extrinsics {
-        rotation: state.rotation,
-        translation_mm: -(state.rotation * state.c),
-    };
-    let camera = KakCamera::from_intrinsics_extrinsics(&intrinsics, &extrinsics)?;
-    Ok((camera, Distortion::from_array(state.dist)))
+    Ok((state, cost))
 }
 
 /// Root-mean-square reprojection distance, pixels, of `points` through a projector.

@@ -64,8 +64,13 @@ impl PaperRig {
 
     /// The rig with the same lens distortion on both cameras.
     pub fn with_distortion(distortion: Distortion) -> Self {
+        Self::with_lenses(distortion, distortion)
+    }
+
+    /// The rig with a different lens distortion on each camera.
+    pub fn with_lenses(left: Distortion, right: Distortion) -> Self {
         let k = Intrinsics::paper_hardware();
-        let cam = |x: f64| {
+        let cam = |x: f64, distortion: Distortion| {
             let model = KakCamera::look_at(
                 &Point3::new(x, 0.0, CAMERA_HEIGHT_MM),
                 &Point3::new(x, AIM_DISTANCE_MM, 0.0),
@@ -79,19 +84,31 @@ impl PaperRig {
             }
         };
         Self {
-            left: cam(-BASELINE_MM / 2.0),
-            right: cam(BASELINE_MM / 2.0),
+            left: cam(-BASELINE_MM / 2.0, left),
+            right: cam(BASELINE_MM / 2.0, right),
         }
     }
 
     /// A moderate real-lens distortion (barrel, slight decentring), as a 12.5 mm C-mount
-    /// lens shows: about 6 px at the image corners.
+    /// lens shows: about 9 px at the image corners.
     pub fn typical_distortion() -> Distortion {
         Distortion {
             k1: -0.12,
             k2: 0.05,
             p1: 4e-4,
             p2: -3e-4,
+            k3: 0.0,
+        }
+    }
+
+    /// A second lens of the same type with its own manufacturing spread: weaker barrel
+    /// and a different decentring, as two real copies of one lens model differ.
+    pub fn typical_distortion_second_lens() -> Distortion {
+        Distortion {
+            k1: -0.09,
+            k2: 0.03,
+            p1: -2e-4,
+            p2: 5e-4,
             k3: 0.0,
         }
     }
@@ -178,6 +195,36 @@ pub fn observe(
                 world_mm: *p,
                 pixel: (i, j),
             })
+        })
+        .collect()
+}
+
+/// 3D error (mm) of triangulating each of `points` with `rig`, from the pixels the true
+/// cameras see plus Gaussian noise of `noise_px`. A pair that fails to triangulate counts
+/// as an infinite error, so a failure can never look like accuracy.
+pub fn triangulation_errors_mm(
+    rig: &crate::StereoRig,
+    truth: &PaperRig,
+    points: &[Point3<f64>],
+    method: crate::TriangulationMethod,
+    noise_px: f64,
+    rng: &mut impl Rng,
+) -> Vec<f64> {
+    let noise = Normal::new(0.0, noise_px.max(0.0)).ok();
+    let mut jitter = |(i, j): (f64, f64)| match (noise, noise_px > 0.0) {
+        (Some(n), true) => (i + n.sample(rng), j + n.sample(rng)),
+        _ => (i, j),
+    };
+    points
+        .iter()
+        .map(|p| {
+            let (Some(l), Some(r)) = (truth.left.observe(p, 0.0), truth.right.observe(p, 0.0))
+            else {
+                return f64::INFINITY;
+            };
+            let (l, r) = (jitter(l), jitter(r));
+            rig.triangulate(l, r, method)
+                .map_or(f64::INFINITY, |t| (t.point_mm - p).norm())
         })
         .collect()
 }
