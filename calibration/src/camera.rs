@@ -305,7 +305,8 @@ impl KakCamera {
         }
         let m = p.fixed_view::<3, 3>(0, 0).into_owned();
         let det = m.determinant();
-        let scale = p.norm();
+        // Compare with the block's own scale: the fourth column (−H·C) can be far larger.
+        let scale = m.norm();
         if !(det.abs() > 1e-12 * scale * scale * scale) {
             return Err(CameraModelError::SingularProjection);
         }

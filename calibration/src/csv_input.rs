@@ -78,26 +78,47 @@ pub struct PixelPair {
 pub const POINTS_HEADER: &str = "camera,x_mm,y_mm,z_mm,i_px,j_px";
 pub const PAIRS_HEADER: &str = "il,jl,ir,jr";
 
-/// Table reader: maps the required column names to their positions.
-struct Table<R: Read> {
-    reader: csv::Reader<R>,
+/// Table reader: maps the required column names to their positions. The input is read
+/// whole (calibration files are small) so that line numbers can be computed from byte
+/// offsets: the csv reader's own line count skips blank lines.
+struct Table {
+    reader: csv::Reader<std::io::Cursor<Vec<u8>>>,
+    newlines: Vec<u64>,
     columns: Vec<usize>,
 }
 
-impl<R: Read> Table<R> {
+impl Table {
     fn open(
-        input: R,
+        mut input: impl Read,
         names: &[&'static str],
         expected: &'static str,
     ) -> Result<Self, CsvInputError> {
-        let mut reader = csv::ReaderBuilder::new()
+        let mut bytes = Vec::new();
+        input
+            .read_to_end(&mut bytes)
+            .map_err(|e| CsvInputError::Read(e.to_string()))?;
+        let newlines = bytes
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| **b == b'\n')
+            .map(|(i, _)| i as u64)
+            .collect();
+        let reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .comment(Some(b'#'))
             .trim(csv::Trim::All)
             .flexible(true)
-            .from_reader(input);
-        let headers = reader.headers().map_err(|e| csv_error(&e))?.clone();
-        let line = reader.position().line().max(1);
+            .from_reader(std::io::Cursor::new(bytes));
+        let mut table = Self {
+            reader,
+            newlines,
+            columns: Vec::new(),
+        };
+        let headers = match table.reader.headers() {
+            Ok(h) => h.clone(),
+            Err(e) => return Err(table.csv_error(&e)),
+        };
+        let line = table.line_at(headers.position().map_or(0, |p| p.byte()));
         let header_err = |problem: String| CsvInputError::Header {
             line,
             expected,
@@ -106,28 +127,58 @@ impl<R: Read> Table<R> {
         if headers.is_empty() || headers.iter().all(str::is_empty) {
             return Err(header_err("the input is empty".to_owned()));
         }
-        let mut columns = Vec::with_capacity(names.len());
         for name in names {
             let at = headers
                 .iter()
                 .position(|h| h == *name)
                 .ok_or_else(|| header_err(format!("column {name:?} is missing")))?;
-            columns.push(at);
+            table.columns.push(at);
         }
         if let Some(extra) = headers.iter().find(|h| !names.contains(h)) {
             return Err(header_err(format!("unexpected column {extra:?}")));
         }
-        Ok(Self { reader, columns })
+        Ok(table)
+    }
+
+    /// 1-based line of the record the reader reports at byte `offset`. The reader reports
+    /// where it started looking, before the blank and comment lines it skipped, so step
+    /// over those first.
+    fn line_at(&self, offset: u64) -> u64 {
+        let bytes = self.reader.get_ref().get_ref();
+        let mut start = usize::try_from(offset)
+            .unwrap_or(usize::MAX)
+            .min(bytes.len());
+        loop {
+            let rest = &bytes[start..];
+            let end = rest.iter().position(|&b| b == b'\n');
+            let line = &rest[..end.unwrap_or(rest.len())];
+            let skipped = line.is_empty() || line == b"\r" || line.first() == Some(&b'#');
+            match end {
+                Some(e) if skipped => start += e + 1,
+                _ => break,
+            }
+        }
+        1 + self.newlines.partition_point(|&n| n < start as u64) as u64
+    }
+
+    fn csv_error(&self, e: &csv::Error) -> CsvInputError {
+        match e.kind() {
+            csv::ErrorKind::Io(io) => CsvInputError::Read(io.to_string()),
+            _ => CsvInputError::Malformed {
+                line: self.line_at(e.position().map_or(0, |p| p.byte())),
+                message: e.to_string(),
+            },
+        }
     }
 
     /// Next data row as (line, fields in `names` order).
     fn next_row(&mut self) -> Option<Result<(u64, Vec<String>), CsvInputError>> {
         let mut record = csv::StringRecord::new();
         match self.reader.read_record(&mut record) {
-            Err(e) => Some(Err(csv_error(&e))),
+            Err(e) => Some(Err(self.csv_error(&e))),
             Ok(false) => None,
             Ok(true) => {
-                let line = record.position().map_or(0, |p| p.line());
+                let line = self.line_at(record.position().map_or(0, |p| p.byte()));
                 if record.len() != self.columns.len() {
                     return Some(Err(CsvInputError::Malformed {
                         line,
@@ -146,16 +197,6 @@ impl<R: Read> Table<R> {
                 Some(Ok((line, fields)))
             }
         }
-    }
-}
-
-fn csv_error(e: &csv::Error) -> CsvInputError {
-    match e.kind() {
-        csv::ErrorKind::Io(io) => CsvInputError::Read(io.to_string()),
-        _ => CsvInputError::Malformed {
-            line: e.position().map_or(0, |p| p.line()),
-            message: e.to_string(),
-        },
     }
 }
 

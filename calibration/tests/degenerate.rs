@@ -47,7 +47,14 @@ fn fewer_than_six_points_is_refused_by_name() {
     }
     // The seed's I-step has 7 unknowns, one equation per point.
     let err = calibrate(&good_points(6), Method::Yc).unwrap_err();
-    assert!(matches!(err, CalibrationError::TooFewPoints { got: 6, needed: 7, .. }));
+    assert!(matches!(
+        err,
+        CalibrationError::TooFewPoints {
+            got: 6,
+            needed: 7,
+            ..
+        }
+    ));
     assert!(matches!(
         calibrate(&[], Method::Lm),
         Err(CalibrationError::TooFewPoints { got: 0, .. })
@@ -70,7 +77,8 @@ fn collinear_points_are_refused() {
     let rig = PaperRig::new();
     let points: Vec<_> = (0..12)
         .map(|k| {
-            let p = nalgebra::Point3::new(10.0 * k as f64, 2000.0 + 250.0 * k as f64, 5.0 * k as f64);
+            let p =
+                nalgebra::Point3::new(10.0 * k as f64, 2000.0 + 250.0 * k as f64, 5.0 * k as f64);
             Correspondence {
                 world_mm: p,
                 pixel: rig.left.model.project(&p).unwrap(),
@@ -78,7 +86,10 @@ fn collinear_points_are_refused() {
         })
         .collect();
     for method in Method::ALL {
-        assert_eq!(calibrate(&points, method).unwrap_err(), CalibrationError::Collinear);
+        assert_eq!(
+            calibrate(&points, method).unwrap_err(),
+            CalibrationError::Collinear
+        );
     }
 }
 
@@ -89,7 +100,10 @@ fn a_duplicated_point_is_refused_with_both_indices() {
     for method in Method::ALL {
         assert_eq!(
             calibrate(&points, method).unwrap_err(),
-            CalibrationError::DuplicatePoint { first: 4, second: 9 }
+            CalibrationError::DuplicatePoint {
+                first: 4,
+                second: 9
+            }
         );
     }
     // Same world point with a different pixel is still the same point measured twice.
@@ -97,7 +111,10 @@ fn a_duplicated_point_is_refused_with_both_indices() {
     points[7].world_mm = points[2].world_mm;
     assert!(matches!(
         calibrate(&points, Method::Lm),
-        Err(CalibrationError::DuplicatePoint { first: 2, second: 7 })
+        Err(CalibrationError::DuplicatePoint {
+            first: 2,
+            second: 7
+        })
     ));
 }
 
@@ -163,7 +180,11 @@ fn errors_read_as_sentences() {
     let msgs = [
         CalibrationError::Coplanar.to_string(),
         CalibrationError::Collinear.to_string(),
-        CalibrationError::DuplicatePoint { first: 1, second: 2 }.to_string(),
+        CalibrationError::DuplicatePoint {
+            first: 1,
+            second: 2,
+        }
+        .to_string(),
         CalibrationError::NonFinite { index: 3 }.to_string(),
     ];
     assert!(msgs[0].contains("coplanar"));

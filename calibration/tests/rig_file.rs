@@ -27,7 +27,15 @@ fn save_then_load_gives_the_same_rig() {
         let loaded = StereoRig::load(&path).unwrap();
         assert_eq!(loaded, original, "{method}");
         let text = std::fs::read_to_string(&path).unwrap();
-        for field in ["c_mm", "a_unit", "h_px", "v_px", "rms_px", "created_utc", "method"] {
+        for field in [
+            "c_mm",
+            "a_unit",
+            "h_px",
+            "v_px",
+            "rms_px",
+            "created_utc",
+            "method",
+        ] {
             assert!(text.contains(field), "missing {field}:\n{text}");
         }
         assert!(text.contains("2026-12-13T08:15:00.123Z"), "{text}");
@@ -71,14 +79,21 @@ fn malformed_files_get_errors_naming_the_problem() {
     assert!(matches!(parse_err(""), RigError::Toml(_)));
     // A missing field, an unknown (mistyped) field, a wrong type.
     let missing = good.replacen("rms_px", "#rms_px", 1);
-    assert!(parse_err(&missing).to_string().contains("rms_px"), "{}", parse_err(&missing));
+    assert!(
+        parse_err(&missing).to_string().contains("rms_px"),
+        "{}",
+        parse_err(&missing)
+    );
     let typo = good.replacen("rms_px", "rms_pix", 1);
     assert!(parse_err(&typo).to_string().contains("rms_pix"));
     let wrong_type = good.replacen("method = \"lm\"", "method = 3", 1);
     assert!(matches!(parse_err(&wrong_type), RigError::Toml(_)));
     // Wrong format or version.
     let other = good.replacen("arnie-stereo-rig", "something-else", 1);
-    assert_eq!(parse_err(&other), RigError::WrongFormat("something-else".into()));
+    assert_eq!(
+        parse_err(&other),
+        RigError::WrongFormat("something-else".into())
+    );
     let v2 = good.replacen("format_version = 1", "format_version = 2", 1);
     assert_eq!(parse_err(&v2), RigError::UnsupportedVersion(2));
     // Bad values.
@@ -141,7 +156,9 @@ fn impossible_cameras_are_refused() {
     // A pinhole-only method cannot carry lens coefficients.
     let dlt = rig(Method::Dlt).to_toml_string().unwrap();
     let text = set_in(&dlt, "left.distortion", "k1", "-0.1");
-    assert!(matches!(parse_err(&text), RigError::Invalid { field, .. } if field == "left.distortion"));
+    assert!(
+        matches!(parse_err(&text), RigError::Invalid { field, .. } if field == "left.distortion")
+    );
 }
 
 #[test]
@@ -166,14 +183,18 @@ fn a_failed_save_leaves_the_old_file_intact() {
     old.save(&path).unwrap();
     let before = std::fs::read(&path).unwrap();
     // A directory where the temporary file would go makes the write fail before rename.
-    let blocker = dir.path().join(format!(".rig.toml.tmp-{}", std::process::id()));
+    let blocker = dir
+        .path()
+        .join(format!(".rig.toml.tmp-{}", std::process::id()));
     std::fs::create_dir(&blocker).unwrap();
     let err = rig(Method::Lm).save(&path).unwrap_err();
     assert!(matches!(err, RigFileError::Io { .. }), "{err:?}");
     assert_eq!(std::fs::read(&path).unwrap(), before);
     assert_eq!(StereoRig::load(&path).unwrap(), old);
     // Saving into a missing directory fails cleanly too.
-    let err = old.save(dir.path().join("no/such/dir/rig.toml")).unwrap_err();
+    let err = old
+        .save(dir.path().join("no/such/dir/rig.toml"))
+        .unwrap_err();
     assert!(matches!(err, RigFileError::Io { .. }));
     // And a successful save replaces the file whole, leaving no temporary behind.
     std::fs::remove_dir(&blocker).unwrap();
