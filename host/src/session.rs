@@ -1,1 +1,462 @@
-//! Putting sessions: the closed loop of find cup, aim, stroke, track, learn.
+//! Putting sessions: the closed loop of find cup, aim, stroke, track, learn (seed §7–9).
+//!
+//! [`play_hole`] is the only place that knows the order of the steps. For each hole: find the
+//! cup in both cameras and triangulate it; turn the base by θ3, re-measure and turn again to
+//! fine-tune; from the distance pick the strategy, speed and pitch; set the putter
+//! (ROBOTSMOVE), backswing at speed 96 to P, hold one second, swing −2P at the chosen speed;
+//! wait for the ball to cross the trigger line and take the eight snaps; spline, pair,
+//! triangulate and spline again into the path; read the outcome; write the putt-log record;
+//! and, unless holed, turn by the feedback and putt again with the ball replaced, up to the
+//! session's tries. Anything the hardware cannot do ends the hole with a log record and no
+//! further motion but Stop.
+
+pub mod hardware;
+pub mod report;
+pub mod rig_file;
+pub mod sim;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use thiserror::Error;
+
+use crate::putt_log::{AbortReason, HoleAborted, LogError, PuttRecord, PuttSink};
+use crate::strategy::{
+    aim, feedback, plan_stroke, rotate_frame, Adjustment, FeedbackConfig, PutterTable, Strategy,
+    StrokeConfig, StrokePlan, MM_PER_IN, PUTTER_OFFSET_MM,
+};
+use crate::tracking::outcome::{analyse, HoleGeometry};
+use crate::tracking::{track, PuttOutcome, TrackingConfig};
+
+pub use hardware::{
+    ArmDrive, BallFeeder, BaseDrive, CupSighting, Eyes, HardwareError, Rig, Stereo,
+};
+
+/// How the session chooses its next putt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Policy {
+    /// The seed's heuristics: half-difference angle, roll correction, strategy change.
+    Arnie,
+    /// Every try the same as the first: the baseline feedback is measured against.
+    NoFeedback,
+}
+
+impl Policy {
+    pub fn name(self) -> &'static str {
+        match self {
+            Policy::Arnie => "arnie",
+            Policy::NoFeedback => "no-feedback",
+        }
+    }
+}
+
+/// The putter-set pose: the steps from home that the seed's
+/// `ROBOTSMOVE(X=0, Y=5, Z=-1.5, Pitch=90°, Roll=0°)` comes to for this arm.
+///
+/// The controllers define home so that the wrist sits at the putter-set pitch with the face
+/// square (`protocol::limits`: pitch is measured from there, and ±280 steps from it the club
+/// hits the base). What is left of ROBOTSMOVE is the shoulder and elbow placing the head at
+/// Y = 5 in, Z = −1.5 in; on an arm homed at that pose both are zero.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PutterSet {
+    pub shoulder_steps: i32,
+    pub elbow_steps: i32,
+    /// Speed code of the move to the putter-set pose.
+    pub speed: u8,
+}
+
+impl Default for PutterSet {
+    fn default() -> Self {
+        PutterSet {
+            shoulder_steps: 0,
+            elbow_steps: 0,
+            speed: 96,
+        }
+    }
+}
+
+/// Everything that shapes a session apart from its hardware.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionConfig {
+    pub session_id: String,
+    pub policy: Policy,
+    pub tries: u32,
+    pub table: PutterTable,
+    pub stroke: StrokeConfig,
+    pub feedback: FeedbackConfig,
+    pub tracking: TrackingConfig,
+    pub putter_set: PutterSet,
+    /// The putter head's offset right of the forearm (seed: 2.5 in).
+    pub putter_offset_mm: f64,
+    /// Where the ball sits at address in the base frame (before any turn): the putter offset
+    /// to the right, and ahead of the base centre.
+    pub ball_address_mm: [f64; 2],
+    /// Backswing speed code (seed: 96).
+    pub backswing_speed: u8,
+    /// How long the club is held back before the swing (seed: 1 s).
+    pub hold: Duration,
+    /// The cup's radius: a vanished ball heading within it is holed (108 mm hole).
+    pub cup_radius_mm: f64,
+    /// A fine-tuning turn smaller than this is not made (the base cannot turn that little).
+    pub min_turn_rad: f64,
+}
+
+impl Default for SessionConfig {
+    fn default() -> Self {
+        SessionConfig {
+            session_id: "session".into(),
+            policy: Policy::Arnie,
+            tries: 3,
+            table: PutterTable::shipped(),
+            stroke: StrokeConfig::default(),
+            feedback: FeedbackConfig::default(),
+            tracking: TrackingConfig::default(),
+            putter_set: PutterSet::default(),
+            putter_offset_mm: PUTTER_OFFSET_MM,
+            ball_address_mm: [PUTTER_OFFSET_MM, 300.0],
+            backswing_speed: 96,
+            hold: Duration::from_secs(1),
+            cup_radius_mm: 54.0,
+            min_turn_rad: 1e-5,
+        }
+    }
+}
+
+/// Why a session could not go on at all (a hole that ends early is not an error: it is
+/// logged and reported in its [`HoleReport`]).
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SessionError {
+    #[error("cannot write the putt log: {0}")]
+    Log(#[from] LogError),
+}
+
+/// One putt as the session saw it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PuttReport {
+    pub hole: u32,
+    pub try_number: u32,
+    /// Horizontal distance from the base centre to the cup (the seed's D), inches.
+    pub distance_in: f64,
+    /// Distance from the ball at address to the cup, inches.
+    pub roll_in: f64,
+    pub plan: StrokePlan,
+    /// The aiming turn θ3 of the hole (aim plus fine-tune), radians.
+    pub theta3_rad: f64,
+    /// Feedback turns made since, radians.
+    pub adjustment_rad: f64,
+    /// The cup in the base frame this putt was made in.
+    pub cup_mm: [f64; 3],
+    pub outcome: PuttOutcome,
+    /// What feedback decided for the next try (None when holed or on the last try).
+    pub next: Option<Adjustment>,
+}
+
+/// A hole: its putts and how it ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HoleReport {
+    pub hole: u32,
+    pub distance_in: Option<f64>,
+    pub putts: Vec<PuttReport>,
+    /// The try that holed the ball.
+    pub holed_on: Option<u32>,
+    /// Why the hole ended early, and the operator's message.
+    pub aborted: Option<(AbortReason, String)>,
+}
+
+/// Hooks for what happens during a hole (printing, speaking).
+pub trait SessionObserver {
+    fn putt(&mut self, _report: &PuttReport) {}
+    fn aborted(&mut self, _hole: u32, _reason: AbortReason, _message: &str) {}
+}
+
+/// An observer that does nothing.
+#[derive(Debug, Default)]
+pub struct Quiet;
+impl SessionObserver for Quiet {}
+
+struct HoleRun<'r, 'a> {
+    rig: &'r mut Rig<'a>,
+    cfg: &'r SessionConfig,
+    hole: u32,
+    stop: &'r AtomicBool,
+}
+
+impl HoleRun<'_, '_> {
+    fn check_stop(&mut self) -> Result<(), HardwareError> {
+        if self.stop.load(Ordering::SeqCst) {
+            Err(HardwareError::Stopped)
+        } else {
+            Ok(())
+        }
+    }
+
+    fn measure_cup(&mut self) -> Result<([f64; 3], CupSighting), HardwareError> {
+        self.check_stop()?;
+        let s = self.rig.eyes.find_cup()?;
+        let p = self.rig.stereo.triangulate(s.left, s.right)?;
+        Ok((p, s))
+    }
+
+    fn aim_at(&self, cup: [f64; 3]) -> Result<crate::strategy::Aim, HardwareError> {
+        aim(cup, self.cfg.putter_offset_mm)
+            .map_err(|e| HardwareError::CupNotFound(format!("cup at an unusable place: {e}")))
+    }
+
+    fn turn(&mut self, rad: f64) -> Result<(), HardwareError> {
+        self.check_stop()?;
+        if rad.abs() >= self.cfg.min_turn_rad {
+            self.rig.base.rotate(rad)?;
+        }
+        Ok(())
+    }
+
+    fn arm_step(&mut self, speed: u8, steps: [i32; 6]) -> Result<(), HardwareError> {
+        self.check_stop()?;
+        self.rig.arm.step(speed, steps)
+    }
+
+    /// Seed §7: the stroke. Backswing `@STEP(96, 0,0,0, P, P)`, hold, `@STEP(S, 0,0,0, −2P, −2P)`.
+    fn stroke(&mut self, plan: &StrokePlan) -> Result<(), HardwareError> {
+        let p = plan.pitch_steps;
+        self.arm_step(self.cfg.backswing_speed, [0, 0, 0, p, p, 0])?;
+        self.check_stop()?;
+        self.rig.clock.sleep(self.cfg.hold);
+        self.arm_step(plan.speed, [0, 0, 0, -2 * p, -2 * p, 0])
+    }
+
+    /// Bring the club from the follow-through (−P) back to the putter-set pitch.
+    fn recover(&mut self, plan: &StrokePlan) -> Result<(), HardwareError> {
+        let p = plan.pitch_steps;
+        self.arm_step(self.cfg.backswing_speed, [0, 0, 0, p, p, 0])
+    }
+}
+
+/// Play one hole on `rig`, writing one putt-log record per putt (and one for a hole that ends
+/// early) to `log` before anything else moves.
+pub fn play_hole(
+    rig: &mut Rig<'_>,
+    cfg: &SessionConfig,
+    hole: u32,
+    log: &mut dyn PuttSink,
+    observer: &mut dyn SessionObserver,
+    stop: &AtomicBool,
+) -> Result<HoleReport, SessionError> {
+    let calibration_id = rig.stereo.calibration_id();
+    let mut report = HoleReport {
+        hole,
+        distance_in: None,
+        putts: Vec::new(),
+        holed_on: None,
+        aborted: None,
+    };
+    let mut state = AbortState::default();
+    let mut run = HoleRun {
+        rig,
+        cfg,
+        hole,
+        stop,
+    };
+    let result = play_tries(
+        &mut run,
+        &mut report,
+        &mut state,
+        log,
+        observer,
+        &calibration_id,
+    );
+    if let Err(e) = result {
+        match e {
+            HoleEnd::Log(e) => return Err(SessionError::Log(e)),
+            HoleEnd::Hardware(e) => {
+                // Nothing more moves: Stop both controllers (best effort; the link may be
+                // the thing that failed) and record why the hole ended.
+                let _ = run.rig.arm.stop();
+                let _ = run.rig.base.stop();
+                let reason = e.abort_reason();
+                let message = e.to_string();
+                observer.aborted(hole, reason, &message);
+                let record = PuttRecord::hole_aborted(
+                    &cfg.session_id,
+                    hole,
+                    &calibration_id,
+                    HoleAborted {
+                        try_number: state.try_number.max(1),
+                        reason,
+                        message: message.clone(),
+                        cup_mm: state.cup_mm.map(report::point),
+                        distance_in: report.distance_in,
+                    },
+                );
+                log.record(&record)?;
+                report.aborted = Some((reason, message));
+            }
+        }
+    }
+    Ok(report)
+}
+
+#[derive(Debug, Default)]
+struct AbortState {
+    try_number: u32,
+    cup_mm: Option<[f64; 3]>,
+}
+
+enum HoleEnd {
+    Hardware(HardwareError),
+    Log(LogError),
+}
+
+impl From<HardwareError> for HoleEnd {
+    fn from(e: HardwareError) -> Self {
+        HoleEnd::Hardware(e)
+    }
+}
+
+impl From<LogError> for HoleEnd {
+    fn from(e: LogError) -> Self {
+        HoleEnd::Log(e)
+    }
+}
+
+fn play_tries(
+    run: &mut HoleRun<'_, '_>,
+    report: &mut HoleReport,
+    state: &mut AbortState,
+    log: &mut dyn PuttSink,
+    observer: &mut dyn SessionObserver,
+    calibration_id: &str,
+) -> Result<(), HoleEnd> {
+    let cfg = run.cfg;
+    // Home, then set the putter (ROBOTSMOVE).
+    run.check_stop()?;
+    run.rig.arm.home()?;
+    let ps = cfg.putter_set;
+    if ps.shoulder_steps != 0 || ps.elbow_steps != 0 {
+        run.arm_step(ps.speed, [0, ps.shoulder_steps, ps.elbow_steps, 0, 0, 0])?;
+    }
+
+    // Seed §7: find the cup, turn by θ3, re-measure, fine-tune.
+    let (cup0, _) = run.measure_cup()?;
+    state.cup_mm = Some(cup0);
+    let aim0 = run.aim_at(cup0)?;
+    run.turn(aim0.theta3_rad)?;
+    let (cup1, _) = run.measure_cup()?;
+    state.cup_mm = Some(cup1);
+    let aim1 = run.aim_at(cup1)?;
+    run.turn(aim1.theta3_rad)?;
+    let (mut cup, sighting) = run.measure_cup()?;
+    state.cup_mm = Some(cup);
+    let theta3 = aim0.theta3_rad + aim1.theta3_rad;
+    let distance_in = cup[0].hypot(cup[1]) / MM_PER_IN;
+    report.distance_in = Some(distance_in);
+
+    let ball = [cfg.ball_address_mm[0], cfg.ball_address_mm[1], 0.0];
+    let roll_in = (cup[0] - ball[0]).hypot(cup[1] - ball[1]) / MM_PER_IN;
+    // The putter table's D is the seed's: from the base centre (where the stops are measured
+    // from when the table is calibrated), so strategy and pitch are chosen from it.
+    let mut strategy = cfg.stroke.initial_strategy(distance_in);
+    let mut correction_in = 0.0;
+    let mut adjustment_rad = 0.0;
+
+    for try_number in 1..=cfg.tries {
+        state.try_number = try_number;
+        run.check_stop()?;
+        run.rig.feeder.place_ball()?;
+        let plan = plan_stroke(
+            distance_in,
+            strategy,
+            correction_in,
+            &cfg.table,
+            &cfg.stroke,
+        )
+        .map_err(|e| HardwareError::Refused(format!("no safe stroke: {e}")))?;
+        run.stroke(&plan)?;
+        let snaps = run.rig.eyes.track_ball();
+        // Whatever the cameras saw, the club goes back to address before anything else.
+        run.recover(&plan)?;
+        let snaps = snaps?;
+        let stereo = run.rig.stereo;
+        let track = track(&snaps, |l, r| stereo.triangulate(l, r), &cfg.tracking)
+            .map_err(|e| HardwareError::BallNeverSeen(format!("could not track the ball: {e}")))?;
+        let outcome = analyse(
+            &track,
+            &HoleGeometry {
+                start_mm: ball,
+                cup_mm: cup,
+                capture_radius_mm: cfg.cup_radius_mm,
+            },
+        );
+        let holed = outcome.holed();
+        let last = try_number == cfg.tries;
+        let next = (!holed && !last).then(|| match cfg.policy {
+            Policy::Arnie => feedback(
+                &outcome,
+                cup,
+                distance_in,
+                plan.target_in,
+                plan.strategy,
+                &cfg.feedback,
+            ),
+            Policy::NoFeedback => Adjustment {
+                rotate_rad: 0.0,
+                roll_correction_in: 0.0,
+                strategy: plan.strategy,
+                reason: "no feedback: same putt again".into(),
+            },
+        });
+        let putt = PuttReport {
+            hole: run.hole,
+            try_number,
+            distance_in,
+            roll_in,
+            plan,
+            theta3_rad: theta3,
+            adjustment_rad,
+            cup_mm: cup,
+            outcome,
+            next: next.clone(),
+        };
+        let record = report::putt_record(
+            cfg,
+            calibration_id,
+            &putt,
+            &track,
+            (
+                sighting.threshold_left,
+                sighting.threshold_right,
+                run.rig.eyes.ball_threshold(),
+            ),
+        );
+        // On stable storage before the next putt begins.
+        log.record(&record)?;
+        observer.putt(&putt);
+        report.putts.push(putt);
+        if holed {
+            report.holed_on = Some(try_number);
+            break;
+        }
+        if let Some(adj) = next {
+            run.turn(adj.rotate_rad)?;
+            adjustment_rad += adj.rotate_rad;
+            cup = rotate_frame(cup, adj.rotate_rad);
+            state.cup_mm = Some(cup);
+            correction_in += adj.roll_correction_in;
+            strategy = adj.strategy;
+        }
+    }
+    Ok(())
+}
+
+/// The strategy name as the putt log spells it.
+pub fn strategy_log_name(s: Strategy) -> &'static str {
+    match s {
+        Strategy::Approach => "approach",
+        Strategy::HitHard => "hit_hard",
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests;

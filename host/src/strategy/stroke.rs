@@ -81,7 +81,7 @@ impl StrokeConfig {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StrokePlan {
     pub strategy: Strategy,
-    /// Distance from the ball to the cup.
+    /// Distance to the cup (the seed's D: from the base centre, as the table is calibrated).
     pub distance_in: f64,
     /// The roll the table was asked for: distance, plus the strategy's overshoot, plus the
     /// correction learnt from earlier tries.

@@ -70,6 +70,12 @@ pub struct HoleGeometry {
     pub capture_radius_mm: f64,
 }
 
+/// A ball that vanishes from the after-wait snaps while its last seen heading points within
+/// this angle of the cup has dropped: the break of the green bends its line after the last
+/// rolling snap, so the heading alone need not run over the hole, but a ball cannot leave the
+/// cameras' view (metres beyond the cup) that close to the line to the cup.
+pub const VANISH_CONE_RAD: f64 = 0.2;
+
 /// How densely the path spline is sampled when looking for the closest approach.
 const POLYLINE_SAMPLES: usize = 400;
 
@@ -146,7 +152,15 @@ pub fn analyse(track: &BallTrack, hole: &HoleGeometry) -> PuttOutcome {
             end
         };
         let on_ray = closest_on_segment(end, ahead, cup);
-        if horizontal(on_ray, cup) <= hole.capture_radius_mm {
+        let to_cup = [cup[0] - end[0], cup[1] - end[1]];
+        let off_line = if dl > 0.0 && to_cup[0].hypot(to_cup[1]) > 0.0 {
+            let cross = dir[0] * to_cup[1] - dir[1] * to_cup[0];
+            let dot = dir[0] * to_cup[0] + dir[1] * to_cup[1];
+            cross.atan2(dot).abs()
+        } else {
+            0.0
+        };
+        if horizontal(on_ray, cup) <= hole.capture_radius_mm || off_line <= VANISH_CONE_RAD {
             return PuttOutcome {
                 result: PuttResult::Holed,
                 closest_mm: cup,

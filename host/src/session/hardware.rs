@@ -1,0 +1,133 @@
+//! What a session needs from the robot, as traits: the arm and base controllers, the eyes
+//! (capture path plus vision), stereo, and whoever puts the ball back. The same session code
+//! drives the in-process simulated rig and real hardware or HIL through these.
+
+use thiserror::Error;
+
+use crate::putt_log::AbortReason;
+use crate::tracking::{Pixel, SnapSeries};
+
+/// Seed §8: a pixel brighter than this is the white ball.
+pub const BALL_LEVEL: u8 = 250;
+
+/// Why the hardware could not do what the session asked. Each kind ends the hole with its own
+/// log reason; none of them is ever followed by a swing.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum HardwareError {
+    #[error("controller fault: {0}")]
+    Fault(String),
+    #[error("link lost: {0}")]
+    LinkLost(String),
+    #[error("the controller refused the command: {0}")]
+    Refused(String),
+    #[error("cup not found: {0}")]
+    CupNotFound(String),
+    #[error("the ball was never seen crossing the trigger line: {0}")]
+    BallNeverSeen(String),
+    #[error("camera: {0}")]
+    Camera(String),
+    #[error("stopped by the operator")]
+    Stopped,
+}
+
+impl HardwareError {
+    /// The putt-log reason for a hole ended by this error.
+    pub fn abort_reason(&self) -> AbortReason {
+        match self {
+            HardwareError::Fault(_) | HardwareError::Refused(_) => AbortReason::Fault,
+            HardwareError::LinkLost(_) => AbortReason::LinkLost,
+            HardwareError::CupNotFound(_) => AbortReason::CupNotFound,
+            HardwareError::BallNeverSeen(_) => AbortReason::BallNeverSeen,
+            HardwareError::Camera(_) => AbortReason::Fault,
+            HardwareError::Stopped => AbortReason::OperatorStop,
+        }
+    }
+}
+
+/// The six-axis arm controller. Steps are relative, in Step order (base, shoulder, elbow,
+/// left wrist, right wrist, gripper); every call returns once the motion is done.
+pub trait ArmDrive {
+    fn home(&mut self) -> Result<(), HardwareError>;
+    fn step(&mut self, speed: u8, steps: [i32; 6]) -> Result<(), HardwareError>;
+    /// Stop every motor now.
+    fn stop(&mut self) -> Result<(), HardwareError>;
+}
+
+/// The mobile base controller.
+pub trait BaseDrive {
+    /// Turn in place by `turn_rad`, counter-clockwise positive seen from above; returns when
+    /// the base has stopped.
+    fn rotate(&mut self, turn_rad: f64) -> Result<(), HardwareError>;
+    fn stop(&mut self) -> Result<(), HardwareError>;
+}
+
+/// Both cameras' view of the cup: its centroid in each, and the thresholds used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CupSighting {
+    pub left: Pixel,
+    pub right: Pixel,
+    pub threshold_left: u8,
+    pub threshold_right: u8,
+}
+
+/// The capture path and vision, as the session uses them.
+pub trait Eyes {
+    /// Snap each camera raw and find the cup in both (seed §7).
+    fn find_cup(&mut self) -> Result<CupSighting, HardwareError>;
+    /// After the swing: watch the left camera's bottom row until the ball crosses it, then take
+    /// the eight bit-masked snaps (seed §8) and decode them.
+    fn track_ball(&mut self) -> Result<SnapSeries, HardwareError>;
+    /// The grey level above which a pixel is the ball (seed §8: 250).
+    fn ball_threshold(&self) -> u8 {
+        BALL_LEVEL
+    }
+}
+
+/// Pixel pairs to base-frame points, from a calibrated rig.
+pub trait Stereo {
+    fn triangulate(&self, left: Pixel, right: Pixel) -> Result<[f64; 3], HardwareError>;
+    /// Names the calibration in use, for the putt log.
+    fn calibration_id(&self) -> String;
+}
+
+impl Stereo for calibration::StereoRig {
+    fn triangulate(&self, left: Pixel, right: Pixel) -> Result<[f64; 3], HardwareError> {
+        let t = calibration::StereoRig::triangulate(
+            self,
+            (left.i_px, left.j_px),
+            (right.i_px, right.j_px),
+            calibration::TriangulationMethod::Lsq,
+        )
+        .map_err(|e| HardwareError::Camera(format!("stereo: {e}")))?;
+        Ok([t.point_mm.x, t.point_mm.y, t.point_mm.z])
+    }
+
+    fn calibration_id(&self) -> String {
+        self.id.clone()
+    }
+}
+
+/// Whoever puts the ball back at address before a try: the simulator does it itself, on a real
+/// green an operator does.
+pub trait BallFeeder {
+    fn place_ball(&mut self) -> Result<(), HardwareError>;
+}
+
+/// Everything one session drives.
+pub struct Rig<'a> {
+    pub arm: &'a mut dyn ArmDrive,
+    pub base: &'a mut dyn BaseDrive,
+    pub eyes: &'a mut dyn Eyes,
+    pub stereo: &'a dyn Stereo,
+    pub feeder: &'a mut dyn BallFeeder,
+    pub clock: &'a mut dyn crate::clock::Clock,
+}
+
+impl std::fmt::Debug for Rig<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Rig")
+            .field("calibration", &self.stereo.calibration_id())
+            .finish_non_exhaustive()
+    }
+}

@@ -1,0 +1,1 @@
+//! The rig file for real hardware and HIL (filled in below).
