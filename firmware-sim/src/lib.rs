@@ -13,4 +13,6 @@ pub mod hal;
 pub mod ideal;
 pub mod link;
 #[cfg(feature = "std")]
+pub mod serve;
+#[cfg(feature = "std")]
 pub mod world;

@@ -1,5 +1,72 @@
 //! Serves the simulated arm and base controllers on pseudo-terminals.
-fn main() {
-    eprintln!("firmware-sim: not built yet");
-    std::process::exit(2);
+//!
+//! Prints one JSON line with the terminal paths, e.g. `{"arm":"/dev/pts/5","base":"/dev/pts/6"}`,
+//! then serves until killed or until its standard input closes (unless `--ignore-stdin`).
+
+use std::io::{Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::Parser;
+use firmware_sim::serve::{serve, FaultConfig, IdealPlant, PtyPort, ServeConfig};
+
+#[derive(Debug, Parser)]
+#[command(name = "firmware-sim", version, about)]
+struct Args {
+    /// Probability that a frame is lost, each direction.
+    #[arg(long, default_value_t = 0.0)]
+    drop: f64,
+    /// Probability that a frame is corrupted (one byte's bits flipped).
+    #[arg(long, default_value_t = 0.0)]
+    corrupt: f64,
+    /// Probability that a frame arrives twice.
+    #[arg(long, default_value_t = 0.0)]
+    duplicate: f64,
+    /// Extra one-way latency of every frame, milliseconds.
+    #[arg(long, default_value_t = 0)]
+    delay_ms: u64,
+    /// Seed of the fault injection.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Pace bytes as an 8N1 serial line at this many bits per second (default: unpaced).
+    #[arg(long)]
+    baud: Option<u32>,
+    /// Keep serving when standard input closes.
+    #[arg(long)]
+    ignore_stdin: bool,
+}
+
+fn main() -> anyhow::Result<()> {
+    let a = Args::parse();
+    let cfg = ServeConfig {
+        faults: FaultConfig {
+            drop: a.drop,
+            corrupt: a.corrupt,
+            duplicate: a.duplicate,
+            delay: Duration::from_millis(a.delay_ms),
+            seed: a.seed,
+        },
+        baud: a.baud.filter(|&b| b > 0),
+        ..ServeConfig::default()
+    };
+    cfg.faults.validate()?;
+    let arm = PtyPort::open().context("arm port")?;
+    let base = PtyPort::open().context("base port")?;
+    let line = serde_json::json!({ "arm": arm.path, "base": base.path });
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{line}")?;
+    out.flush()?;
+    drop(out);
+    let stop = Arc::new(AtomicBool::new(false));
+    if !a.ignore_stdin {
+        let s = stop.clone();
+        std::thread::spawn(move || {
+            let _ = std::io::stdin().read_to_end(&mut Vec::new());
+            s.store(true, Ordering::Relaxed);
+        });
+    }
+    serve(&mut IdealPlant::default(), arm, base, &cfg, &stop)?;
+    Ok(())
 }
