@@ -8,10 +8,21 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+pub mod buffer;
 pub mod frame;
+pub mod record;
+pub mod replay;
 pub mod synthetic;
+#[cfg(feature = "v4l2")]
+pub mod v4l2;
 
+pub use buffer::{
+    decode_planes, BallSighting, CapturePath, CaptureTiming, FrameBuffer, SnapRecord,
+    TrackingSnaps, Trigger,
+};
 pub use frame::GreyFrame;
+pub use record::{Recorder, RecordingCamera};
+pub use replay::ReplayCamera;
 pub use synthetic::{FnCamera, VirtualClock};
 
 /// Which of the two cameras (they sit 6 in apart, left and right of the arm).

@@ -1,1 +1,21 @@
-//! Finding the cup and the ball in grey frames.
+//! Finding the cup and the ball in grey frames (seed §7–8, DESIGN §5).
+//!
+//! The cup is matt black on a green: scan bottom-up (from the robot outward) for dark pixels,
+//! threshold the neighbourhood of each candidate with its own histogram (a shaded green defeats
+//! any global threshold), follow the blob's border (Pavlidis), and accept it when its size and
+//! shape fit a cup at that image row. The ball is white: grey > 250.
+
+pub mod ball;
+pub mod border;
+pub mod cup;
+pub mod geometry;
+pub mod histogram;
+pub mod synth;
+
+pub use ball::{find_ball, find_ball_where, trigger_crossing, BallDetection, BALL_LEVEL};
+pub use cup::{CupDetection, CupFinder, CupFinderConfig, CupSearch, Rejected, Rejection};
+pub use geometry::{CameraGeometry, ExpectedCup, ExpectedSizes};
+pub use histogram::{
+    binarise_bright, binarise_dark, optimal_threshold, otsu_threshold, Histogram, Rect, Threshold,
+    ThresholdMethod,
+};

@@ -1,0 +1,154 @@
+//! The white ball (seed §8): pixels brighter than 250, the largest 8-connected blob of them, its
+//! centroid; and the trigger, the ball crossing the left camera's bottom row.
+
+use super::border::{trace, Heading};
+use crate::capture::GreyFrame;
+
+/// Grey level above which a pixel is ball (seed §8: "grey shade > 250").
+pub const BALL_LEVEL: u8 = 250;
+
+/// A found ball. Pixel centres are at integer coordinates.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BallDetection {
+    /// Bright is `p > threshold`.
+    pub threshold: u8,
+    pub centroid_i: f64,
+    pub centroid_j: f64,
+    pub area_px: u32,
+    pub perimeter_px: f64,
+}
+
+/// The ball in a grey frame: the largest blob of pixels `> BALL_LEVEL` with at least
+/// `min_area_px` pixels (smaller ones are glints and noise).
+pub fn find_ball(frame: &GreyFrame, min_area_px: u32) -> Option<BallDetection> {
+    let px = frame.pixels();
+    let w = frame.width() as usize;
+    find_ball_where(frame.width(), frame.height(), min_area_px, |i, j| {
+        px[j * w + i] > BALL_LEVEL
+    })
+    .map(|mut b| {
+        b.threshold = BALL_LEVEL;
+        b
+    })
+}
+
+/// The largest blob of a `width × height` binary image given as a predicate (used on bit planes
+/// of the capture buffer too); `threshold` in the result is left at `BALL_LEVEL`.
+pub fn find_ball_where(
+    width: u32,
+    height: u32,
+    min_area_px: u32,
+    lit: impl Fn(usize, usize) -> bool,
+) -> Option<BallDetection> {
+    let (w, h) = (width as usize, height as usize);
+    let mut seen = vec![false; w * h];
+    let mut best: Option<(u32, f64, f64, (usize, usize))> = None;
+    let mut stack = Vec::new();
+    // Scan bottom-up so each blob's first pixel is its lowest-leftmost: a valid trace start.
+    for j in (0..h).rev() {
+        for i in 0..w {
+            if seen[j * w + i] || !lit(i, j) {
+                continue;
+            }
+            seen[j * w + i] = true;
+            stack.push((i, j));
+            let (mut n, mut si, mut sj) = (0u32, 0f64, 0f64);
+            while let Some((x, y)) = stack.pop() {
+                n += 1;
+                si += x as f64;
+                sj += y as f64;
+                for (dx, dy) in [
+                    (-1i64, -1i64),
+                    (0, -1),
+                    (1, -1),
+                    (-1, 0),
+                    (1, 0),
+                    (-1, 1),
+                    (0, 1),
+                    (1, 1),
+                ] {
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                        continue;
+                    }
+                    let k = ny as usize * w + nx as usize;
+                    if !seen[k] && lit(nx as usize, ny as usize) {
+                        seen[k] = true;
+                        stack.push((nx as usize, ny as usize));
+                    }
+                }
+            }
+            if best.is_none_or(|b| n > b.0) {
+                best = Some((n, si, sj, (i, j)));
+            }
+        }
+    }
+    let (n, si, sj, start) = best?;
+    if n < min_area_px.max(1) {
+        return None;
+    }
+    let dark = |i: i32, j: i32| {
+        i >= 0 && j >= 0 && (i as usize) < w && (j as usize) < h && lit(i as usize, j as usize)
+    };
+    let perimeter_px = trace(
+        dark,
+        (start.0 as i32, start.1 as i32),
+        Heading::NORTH,
+        8 * w * h + 16,
+    )
+    .map(|c| c.perimeter_px())
+    .unwrap_or(0.0);
+    Some(BallDetection {
+        threshold: BALL_LEVEL,
+        centroid_i: si / n as f64,
+        centroid_j: sj / n as f64,
+        area_px: n,
+        perimeter_px,
+    })
+}
+
+/// Where the ball crosses the trigger line — the bottom row of the (left camera's) frame: the
+/// first and last column brighter than `BALL_LEVEL`, if any.
+pub fn trigger_crossing(frame: &GreyFrame) -> Option<(u32, u32)> {
+    let row = frame.row(frame.height() - 1);
+    let first = row.iter().position(|&p| p > BALL_LEVEL)?;
+    let last = row.iter().rposition(|&p| p > BALL_LEVEL)?;
+    Some((first as u32, last as u32))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vision::synth::{Ellipse, Lighting, Scene};
+
+    #[test]
+    fn ball_centroid_on_a_green() {
+        let mut s = Scene::green(3, Lighting::AFTERNOON);
+        s.balls.push(Ellipse {
+            ci: 200.0,
+            cj: 300.0,
+            a: 9.0,
+            b: 5.0,
+        });
+        let f = s.render();
+        let b = find_ball(&f, 4).unwrap();
+        assert!((b.centroid_i - 200.0).abs() < 0.2, "{b:?}");
+        assert!((b.centroid_j - 300.0).abs() < 0.2, "{b:?}");
+        assert!(b.area_px > 100 && b.area_px < 180, "{b:?}");
+        assert!(trigger_crossing(&f).is_none());
+    }
+
+    #[test]
+    fn no_ball_on_a_bare_green_and_the_trigger_fires_on_the_bottom_row() {
+        let mut s = Scene::green(4, Lighting::AFTERNOON);
+        assert!(find_ball(&s.render(), 4).is_none());
+        s.balls.push(Ellipse {
+            ci: 320.0,
+            cj: 476.0,
+            a: 12.0,
+            b: 7.0,
+        });
+        let (a, b) = trigger_crossing(&s.render()).unwrap();
+        assert!(a > 305 && a < 320 && b > 320 && b < 335, "{a} {b}");
+    }
+}

@@ -1,0 +1,164 @@
+//! Cup finder accuracy on synthetic greens with analytic ground truth: an anti-aliased ellipse
+//! of the size the default camera geometry predicts, on textured, shaded green with sensor
+//! noise, under three lighting levels.
+
+use host::vision::synth::{Ellipse, Lighting, Scene};
+use host::vision::{CameraGeometry, CupFinder, ExpectedCup};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const LIGHTS: [(&str, Lighting); 3] = [
+    ("morning", Lighting::MORNING),
+    ("afternoon", Lighting::AFTERNOON),
+    ("overcast", Lighting::OVERCAST),
+];
+
+/// The row whose green lies at ground distance `d_mm`, and the cup expected there.
+fn row_at_distance(g: &CameraGeometry, d_mm: f64) -> (f64, ExpectedCup) {
+    let mut lo = 0.0;
+    let mut hi = 479.0;
+    // Distance falls with the row index: bisect.
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        match g.expected_at_row(mid, 640, 480) {
+            Some(e) if e.distance_mm > d_mm => lo = mid,
+            Some(_) => hi = mid,
+            None => lo = mid,
+        }
+    }
+    let j = 0.5 * (lo + hi);
+    (j, g.expected_at_row(j, 640, 480).unwrap())
+}
+
+/// A scene with a cup at distance `d_mm`, a random sub-pixel centre and lateral position.
+fn cup_scene(rng: &mut ChaCha8Rng, seed: u64, light: Lighting, d_mm: f64) -> (Scene, Ellipse) {
+    let g = CameraGeometry::default();
+    let (j, e) = row_at_distance(&g, d_mm);
+    let margin = e.width_px + 10.0;
+    let cup = Ellipse {
+        ci: rng.gen_range(margin..640.0 - margin),
+        cj: j + rng.gen_range(-0.5..0.5),
+        a: 0.5 * e.width_px,
+        b: 0.5 * e.height_px,
+    };
+    let mut s = Scene::green(seed, light);
+    s.cup = Some(cup);
+    (s, cup)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// 1–6 m: the cup is at least 2 px tall. Every frame must yield the cup within 0.5 px, the
+/// median error under 0.25 px, in each lighting.
+#[test]
+fn cup_centroid_within_a_quarter_pixel_from_one_to_six_metres() {
+    let finder = CupFinder::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    for (name, light) in LIGHTS {
+        let mut errs = Vec::new();
+        for k in 0..12 {
+            let d = 1000.0 + 5000.0 * k as f64 / 11.0;
+            let (scene, truth) = cup_scene(&mut rng, 100 + k, light, d);
+            let frame = scene.render();
+            let found = finder.search(&frame);
+            let cup = found
+                .cup
+                .clone()
+                .unwrap_or_else(|| panic!("{name}: no cup at {d} mm: {found:?}"));
+            let err = (cup.centroid_i - truth.ci).hypot(cup.centroid_j - truth.cj);
+            assert!(
+                err < 0.5,
+                "{name} at {d:.0} mm: error {err:.3} px, {cup:?} vs {truth:?}"
+            );
+            errs.push(err);
+        }
+        let m = median(&mut errs);
+        assert!(m < 0.25, "{name}: median error {m:.3} px");
+    }
+}
+
+#[test]
+fn no_cup_on_a_bare_green() {
+    let finder = CupFinder::default();
+    for (name, light) in LIGHTS {
+        for seed in 0..4 {
+            let frame = Scene::green(500 + seed, light).render();
+            let s = finder.search(&frame);
+            assert!(s.cup.is_none(), "{name} seed {seed}: {:?}", s.cup);
+        }
+    }
+}
+
+/// Dark blobs smaller than a cup at their row (half its size or less, round or elongated),
+/// placed nearer the robot than the cup, are passed over and the cup above them is found.
+#[test]
+fn small_dark_distractors_are_rejected() {
+    let finder = CupFinder::default();
+    let g = CameraGeometry::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for (name, light) in LIGHTS {
+        for k in 0..4 {
+            let (mut scene, truth) = cup_scene(&mut rng, 700 + k, light, 4500.0);
+            let mut without_cup = scene.clone();
+            without_cup.cup = None;
+            for _ in 0..6 {
+                let d = rng.gen_range(1200.0..4000.0);
+                let (j, e) = row_at_distance(&g, d);
+                let scale = rng.gen_range(0.25..0.5);
+                let stretch = rng.gen_range(0.6..1.6);
+                let blob = Ellipse {
+                    ci: rng.gen_range(60.0..580.0),
+                    cj: j,
+                    a: 0.5 * e.width_px * scale * stretch,
+                    b: 0.5 * e.height_px * scale / stretch,
+                };
+                scene.distractors.push(blob);
+                without_cup.distractors.push(blob);
+            }
+            let s = finder.search(&scene.render());
+            let cup = s.cup.clone().unwrap_or_else(|| panic!("{name}: cup lost: {s:?}"));
+            let err = (cup.centroid_i - truth.ci).hypot(cup.centroid_j - truth.cj);
+            assert!(err < 0.5, "{name}: picked {cup:?}, cup at {truth:?}");
+            assert!(!s.rejected.is_empty(), "the distractors were never looked at");
+            let s = finder.search(&without_cup.render());
+            assert!(s.cup.is_none(), "{name}: distractor taken for the cup: {:?}", s.cup);
+        }
+    }
+}
+
+/// The accuracy and detection rate over the whole 1–9 m range, for the record:
+/// `cargo test -p host --release --test vision_cup -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn report_accuracy_by_distance() {
+    let finder = CupFinder::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    println!("distance_m lighting found/n median_px worst_px");
+    for d_m in 1..=9 {
+        for (name, light) in LIGHTS {
+            let mut errs = Vec::new();
+            let n = 20;
+            for k in 0..n {
+                let (scene, truth) = cup_scene(&mut rng, 1000 + k, light, d_m as f64 * 1000.0);
+                if let Some(cup) = finder.find(&scene.render()) {
+                    let (di, dj) = (cup.centroid_i - truth.ci, cup.centroid_j - truth.cj);
+                    if di.hypot(dj) > 0.6 {
+                        println!("  {name} {d_m} m: di {di:.3} dj {dj:.3} {cup:?}");
+                    }
+                    errs.push(di.hypot(dj));
+                }
+            }
+            let found = errs.len();
+            let (m, w) = if found > 0 {
+                let w = errs.iter().cloned().fold(0.0, f64::max);
+                (median(&mut errs), w)
+            } else {
+                (f64::NAN, f64::NAN)
+            };
+            println!("{d_m} {name} {found}/{n} {m:.3} {w:.3}");
+        }
+    }
+}
