@@ -8,8 +8,8 @@
 //!   [`protocol::limits`] are checked against the position the arm will have when the Step
 //!   starts, before anything moves.
 //! - Home seeks each axis's switch edge (SPEC §6.4).
-//! - A watchdog stops every motor when the host's frames cease, and the fault stays latched
-//!   until Reset.
+//! - A watchdog stops every motor when the host's frames cease during motion, and the fault
+//!   stays latched until Reset.
 //!
 //! No heap: the motion queue and every buffer are fixed-size. Call [`ArmController::tick`] as
 //! often as the fastest step rate (≥ 5 kHz) for accurate step timing; slower ticks emit the
@@ -148,11 +148,13 @@ impl ArmController {
             st.active = None;
             st.queue.clear();
         }
-        if st.session_open
-            && st.fault.is_none()
-            && now.saturating_sub(link.last_rx_us()) > WATCHDOG_US
-        {
-            st.latch(Fault::Watchdog);
+        if st.session_open && now.saturating_sub(link.last_rx_us()) > WATCHDOG_US {
+            // The host has gone quiet. Motors in motion are stopped and the fault latched; an
+            // idle arm just ends the session (SPEC §5.3).
+            if st.active.is_some() || !st.queue.is_empty() {
+                st.latch(Fault::Watchdog);
+            }
+            st.session_open = false;
         }
         st.run_motion(hw, now, link);
         link.flush(now);

@@ -133,12 +133,12 @@ impl BaseController {
             st.queue.clear();
             hw.set_velocity(0, 0);
         }
-        if st.session_open
-            && st.fault.is_none()
-            && now.saturating_sub(link.last_rx_us()) > WATCHDOG_US
-        {
-            st.latch(Fault::Watchdog);
-            hw.set_velocity(0, 0);
+        if st.session_open && now.saturating_sub(link.last_rx_us()) > WATCHDOG_US {
+            if st.active.is_some() || !st.queue.is_empty() {
+                st.latch(Fault::Watchdog);
+                hw.set_velocity(0, 0);
+            }
+            st.session_open = false;
         }
         st.run_motion(hw, link);
         link.flush(now);

@@ -91,7 +91,7 @@ wire_schema! {
 
     // Latched conditions that stop every motor until Reset.
     pub enum Fault {
-        // No valid frame from the host within the watchdog period.
+        // No valid frame from the host within the watchdog period while moving.
         Watchdog,
         // An axis never reached its home switch within its travel.
         HomeFailed,

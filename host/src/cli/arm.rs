@@ -1,12 +1,127 @@
-//! `arnie arm`.
+//! `arnie arm`: drive the arm controller directly on its serial port — home, step, a whole
+//! putting stroke, stop, reset, status. Every subcommand prints one JSON line on success.
 
-use super::JobResult;
+use std::time::Duration;
+
+use anyhow::Context;
+use protocol::limits::check_backswing;
+use protocol::ArmStatus;
+
+use super::{Failure, JobResult};
+use crate::robot::{Arm, RobotError, SerialTransport};
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Serial port of the arm controller (e.g. /dev/ttyUSB0, or a firmware-sim pty).
+    #[arg(long, global = true, default_value = "")]
+    pub port: String,
+    /// Line speed, bits per second.
+    #[arg(long, global = true, default_value_t = 115_200)]
+    pub baud: u32,
+    #[command(subcommand)]
+    pub action: Action,
+}
 
-pub fn run(_args: Args) -> JobResult {
-    Err(super::Failure::Job(anyhow::anyhow!(
-        "`arnie arm` is not built yet"
-    )))
+#[derive(Debug, clap::Subcommand)]
+pub enum Action {
+    /// Find every axis's home switch; positions become zero.
+    Home,
+    /// One relative move of all six axes (base, shoulder, elbow, left wrist, right wrist,
+    /// gripper), waiting until it is done.
+    Step {
+        /// Speed code 1..=255 (96 backswing, 247–252 swings).
+        #[arg(long)]
+        speed: u8,
+        /// Six relative step counts.
+        #[arg(num_args = 6, allow_hyphen_values = true, value_name = "STEPS")]
+        steps: Vec<i32>,
+    },
+    /// A putting stroke from the putter-set position: backswing Step(96, 0,0,0, P,P), hold,
+    /// swing Step(S, 0,0,0, −2P,−2P).
+    Stroke {
+        /// Backswing P in wrist steps (20..=280).
+        #[arg(long)]
+        pitch: i32,
+        /// Swing speed code.
+        #[arg(long, default_value_t = 252)]
+        speed: u8,
+        /// Hold at the top of the backswing, milliseconds.
+        #[arg(long, default_value_t = 1000)]
+        hold_ms: u64,
+    },
+    /// Stop every motor now.
+    Stop,
+    /// Clear a latched fault.
+    Reset,
+    /// Print positions, executed-command count and CRC, fault.
+    Status,
+}
+
+fn status_json(s: &ArmStatus) -> serde_json::Value {
+    serde_json::json!({
+        "positions": s.positions,
+        "executed": s.executed,
+        "crc": s.crc,
+        "fault": s.fault.map(|f| format!("{f:?}")),
+        "homed": s.homed,
+        "moving": s.moving,
+        "queued": s.queued,
+    })
+}
+
+/// Map driver errors onto exit codes: a missing or unusable port is configuration (2),
+/// anything the robot did or refused is a failed job (1).
+pub(crate) fn failure(e: RobotError) -> Failure {
+    match e {
+        RobotError::Open { .. }
+        | RobotError::SchemaMismatch { .. }
+        | RobotError::WrongDevice { .. } => Failure::Config(e.into()),
+        e => Failure::Job(e.into()),
+    }
+}
+
+pub fn run(args: Args) -> JobResult {
+    if args.port.is_empty() {
+        return Err(Failure::Config(anyhow::anyhow!(
+            "--port is required (the arm controller's serial port)"
+        )));
+    }
+    let t = SerialTransport::open(&args.port, args.baud).map_err(failure)?;
+    let mut arm = Arm::connect(t).map_err(failure)?;
+    let stop = arm.stop_handle();
+    // Ctrl-C sends Stop at the driver's next wait. Only one handler per process can be set;
+    // if one already is, the driver's own error paths still stop the arm.
+    let _ = ctrlc::set_handler(move || stop.trigger());
+    let out = match args.action {
+        Action::Home => serde_json::json!({ "positions": arm.home().map_err(failure)? }),
+        Action::Step { speed, steps } => {
+            let steps: [i32; 6] = steps
+                .try_into()
+                .map_err(|_| Failure::Config(anyhow::anyhow!("step needs exactly six counts")))?;
+            serde_json::json!({ "positions": arm.step(speed, steps).map_err(failure)? })
+        }
+        Action::Stroke {
+            pitch,
+            speed,
+            hold_ms,
+        } => {
+            check_backswing(pitch)
+                .context("stroke refused")
+                .map_err(Failure::Job)?;
+            let top = arm.step(96, [0, 0, 0, pitch, pitch, 0]).map_err(failure)?;
+            arm.idle(Duration::from_millis(hold_ms)).map_err(failure)?;
+            let end = arm
+                .step(speed, [0, 0, 0, -2 * pitch, -2 * pitch, 0])
+                .map_err(failure)?;
+            serde_json::json!({ "top": top, "positions": end })
+        }
+        Action::Stop => serde_json::json!({ "positions": arm.stop().map_err(failure)? }),
+        Action::Reset => {
+            arm.reset().map_err(failure)?;
+            status_json(&arm.status().map_err(failure)?)
+        }
+        Action::Status => status_json(&arm.status().map_err(failure)?),
+    };
+    println!("{out}");
+    Ok(())
 }

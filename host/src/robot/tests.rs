@@ -94,7 +94,9 @@ fn silence_trips_the_watchdog_and_service_prevents_it() {
     // Waiting with idle() keeps the link alive through a 4 s ball-at-rest wait.
     a.idle(Duration::from_secs(4)).unwrap();
     assert_eq!(a.fault().unwrap(), None);
-    // Waiting without servicing (time passes in the firmware only) trips it.
+    // Going silent mid-move (time passes in the firmware only) trips it.
+    a.submit_step(1, [500, 0, 0, 0, 0, 0]).unwrap();
+    a.idle(Duration::from_millis(100)).unwrap();
     let mut t = a.into_transport();
     for _ in 0..20_000 {
         firmware_sim::ideal::Advance::advance_us(&mut t.hardware, 50);
@@ -107,7 +109,22 @@ fn silence_trips_the_watchdog_and_service_prevents_it() {
     let e = b.step(96, [0, 0, 0, 20, 20, 0]).unwrap_err();
     assert!(matches!(e, RobotError::Faulted(Fault::Watchdog)), "{e}");
     b.reset().unwrap();
-    b.step(96, [0, 0, 0, 20, 20, 0]).unwrap();
+    let p = b.step(96, [0, 0, 0, 20, 20, 0]).unwrap();
+    assert!(p[0] > 0 && p[0] < 500, "stopped part-way: {p:?}");
+}
+
+#[test]
+fn an_idle_host_going_quiet_leaves_no_fault() {
+    let mut a = arm();
+    a.home().unwrap();
+    let mut t = a.into_transport();
+    for _ in 0..20_000 {
+        firmware_sim::ideal::Advance::advance_us(&mut t.hardware, 50);
+        t.firmware.tick(&mut t.hardware);
+    }
+    let b = Arm::connect(t).unwrap();
+    assert_eq!(b.connect_status().fault, None);
+    assert!(b.connect_status().homed);
 }
 
 #[test]
