@@ -28,10 +28,13 @@ fn columns_may_come_in_any_order() {
     assert_eq!(p.left[0].world_mm.z, 3.0);
 }
 
+/// Recognises the expected error.
+type Check = Box<dyn Fn(&CsvInputError) -> bool>;
+
 #[test]
 fn bad_points_files_name_the_line_and_problem() {
     let header = "camera,x_mm,y_mm,z_mm,i_px,j_px\n";
-    let cases: Vec<(String, Box<dyn Fn(&CsvInputError) -> bool>)> = vec![
+    let cases: Vec<(String, Check)> = vec![
         (
             format!("{header}left,1,2,3,4,5\ncentre,1,2,3,4,5\n"),
             Box::new(
