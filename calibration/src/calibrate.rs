@@ -17,7 +17,9 @@ pub enum Method {
     Yc,
     /// Hartley-normalised direct linear transform. No lens distortion.
     Dlt,
-    /// `Dlt`, then Levenberg–Marquardt on reprojection error with k1, k2, p1, p2, k3.
+    /// `Dlt`, then Levenberg–Marquardt on reprojection error with radial–tangential lens
+    /// distortion: nested models pinhole, k1, k1 k2, k1 k2 p1 p2, k1 k2 p1 p2 k3 are fitted
+    /// and the one with the least BIC kept (all lens terms zero below 10 points).
     #[default]
     Lm,
 }

@@ -1,6 +1,7 @@
 //! Levenberg–Marquardt refinement of a camera on reprojection error, with the
 //! radial–tangential lens model. Parameters: fx, fy, cx, cy (zero skew, as for any
-//! square-grid sensor), a rotation increment, the focal centre C, and k1, k2, p1, p2, k3.
+//! square-grid sensor), a rotation increment, the focal centre C, and k1, k2, p1, p2, k3 —
+//! of which only the lens terms the data supports are kept (see [`refine`]).
 
 use nalgebra::{DMatrix, DVector, Point3, Rotation3, Vector3};
 
@@ -97,7 +98,13 @@ pub(crate) fn refine(
         }
         let active: Vec<usize> = (0..10).chain(lens.iter().map(|t| 10 + t)).collect();
         // Each model starts from the previous one's fit: the added terms start at zero.
-        let (state, cost) = fit(previous, points, &active)?;
+        // A lens model whose fit breaks down (a step through the camera plane) is simply
+        // not a candidate; only the pinhole fit failing is an error.
+        let (state, cost) = match fit(previous, points, &active) {
+            Ok(fitted) => fitted,
+            Err(e) if lens.is_empty() => return Err(e),
+            Err(_) => break,
+        };
         previous = state;
         let k = active.len() as f64;
         // A perfect fit (cost 0) needs no more terms; guard the logarithm.
