@@ -27,6 +27,15 @@ pub(crate) fn solve_projection(
     let norm = Normalisation::new(points);
     let data = norm.apply(points);
     let fixed = largest_axis_component(&data)?;
+    solve_fixing(&norm, &data, fixed)
+}
+
+/// Eq. 12–20 with component `fixed` of a set to 1.
+fn solve_fixing(
+    norm: &Normalisation,
+    data: &[NormalisedPoint],
+    fixed: usize,
+) -> Result<Matrix3x4<f64>, CalibrationError> {
     let others: Vec<usize> = (0..3).filter(|&k| k != fixed).collect();
 
     // seed eq. 12, with a_fixed = 1 instead of a_x = 1:
@@ -160,4 +169,39 @@ fn solve_normal_equations(
         return Err(SINGULAR);
     }
     Ok(u)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::synthetic::{observe, PaperRig};
+    use crate::KakCamera;
+    use rand::SeedableRng;
+
+    /// The reason for fixing the largest component: our cameras look along +Y with a_x = 0
+    /// exactly, and the printed a_x = 1 cannot represent that camera at all.
+    #[test]
+    fn fixing_a_x_fails_for_a_forward_camera_and_the_largest_component_does_not() {
+        let rig = PaperRig::new();
+        assert!(rig.left.model.a.x.abs() < 1e-12 && rig.left.model.a.y > 0.9);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let world = rig.points_in_view(&mut rng, 20, (1500.0, 7000.0), 10.0);
+        let points = observe(&rig.left, &world, 0.0, &mut rng);
+        let norm = Normalisation::new(&points);
+        let data = norm.apply(&points);
+        assert_eq!(largest_axis_component(&data).unwrap(), 1);
+        let good =
+            KakCamera::from_projection_matrix(&solve_fixing(&norm, &data, 1).unwrap()).unwrap();
+        assert!((good.c - rig.left.model.c).norm() < 1e-6);
+        let as_printed = solve_fixing(&norm, &data, 0)
+            .ok()
+            .and_then(|p| KakCamera::from_projection_matrix(&p).ok());
+        if let Some(cam) = as_printed {
+            assert!(
+                (cam.c - rig.left.model.c).norm() > 1.0,
+                "a_x = 1 should not recover this camera"
+            );
+        }
+    }
 }

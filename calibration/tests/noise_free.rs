@@ -119,3 +119,51 @@ fn exact_distorted_data_is_recovered_by_lm() {
         );
     }
 }
+
+#[test]
+fn yc_handles_an_optic_axis_along_any_world_axis() {
+    use calibration::synthetic::TrueCamera;
+    use calibration::{Distortion, Intrinsics, KakCamera};
+    use nalgebra::{Point3, Vector3};
+    let k = Intrinsics::paper_hardware();
+    let centre = Point3::new(100.0, -200.0, 900.0);
+    let axes: [Vector3<f64>; 6] = [
+        Vector3::x(),
+        -Vector3::x(),
+        Vector3::y(),
+        -Vector3::y(),
+        Vector3::new(0.05, 0.02, -1.0),
+        Vector3::new(0.03, -0.04, 1.0),
+    ];
+    for axis in axes {
+        let up = if axis.z.abs() > 0.5 {
+            Vector3::y()
+        } else {
+            Vector3::z()
+        };
+        let model = KakCamera::look_at(&centre, &(centre + axis * 4000.0), &up, &k).unwrap();
+        let truth = TrueCamera {
+            model,
+            distortion: Distortion::NONE,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut points = Vec::new();
+        while points.len() < 20 {
+            use rand::Rng;
+            let i = rng.gen_range(10.0..630.0);
+            let j = rng.gen_range(10.0..470.0);
+            let d = model.ray_direction((i, j)).unwrap();
+            let p = Point3::from(model.c + d * rng.gen_range(1500.0..7000.0));
+            points.extend(observe(&truth, &[p], 0.0, &mut rng));
+        }
+        for method in Method::ALL {
+            let cam = calibrate(&points, method).unwrap();
+            let dc = (cam.model.c - model.c).norm();
+            assert!(
+                dc < 0.01,
+                "{method} looking along {axis:?}: C off by {dc} mm"
+            );
+            assert!((cam.model.a - model.a).norm() < 1e-9);
+        }
+    }
+}
