@@ -13,7 +13,11 @@ use anyhow::{anyhow, Context};
 
 use super::{Failure, JobResult};
 use crate::putt_log::stats::{self, PAPER_BANDS};
+use clap::ValueEnum;
+
 use crate::putt_log::{group_holes, read_log, LoadedLog, PuttLog, PuttRecord};
+use crate::session::sim::{play_sim_hole, GreenPreset, SimConfig};
+use crate::session::{Policy, Quiet, SessionConfig};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -243,11 +247,44 @@ fn refuse_duplicate_session(path: &std::path::Path, session: &str) -> JobResult 
 
 type HolePlayer = Box<dyn Fn(usize, u64) -> anyhow::Result<Vec<PuttRecord>> + Sync>;
 
-/// Build the per-hole player for these arguments on the simulated rig.
-fn hole_player(_a: &Args) -> anyhow::Result<HolePlayer> {
-    Err(anyhow!(
-        "`arnie sim` needs host::session, which does not provide a simulated-hole API yet"
-    ))
+/// Build the per-hole player for these arguments on the simulated rig: hole `i` is played as
+/// hole number i + 1 of the session, on a world built from its own seed, and its records are
+/// collected in memory so the writer can put them in hole order.
+fn hole_player(a: &Args) -> anyhow::Result<HolePlayer> {
+    let policy = Policy::from_str(&a.strategy, true).map_err(|_| {
+        anyhow!(
+            "unknown --strategy `{}`; known: {}",
+            a.strategy,
+            known_names(Policy::value_variants().iter().map(|p| p.name()))
+        )
+    })?;
+    let green = GreenPreset::parse(&a.green).ok_or_else(|| {
+        anyhow!(
+            "unknown --green `{}`; known: {}",
+            a.green,
+            known_names(GreenPreset::value_variants().iter().map(|g| g.name()))
+        )
+    })?;
+    let sim = SimConfig::new(green);
+    let cfg = SessionConfig {
+        session_id: session_id(a),
+        policy,
+        tries: a.tries,
+        ..SessionConfig::default()
+    };
+    // Nothing stops a simulated hole half-way; Ctrl-C ends the process, and the holes
+    // already written are whole.
+    let stop = AtomicBool::new(false);
+    Ok(Box::new(move |i, seed| {
+        let mut records: Vec<PuttRecord> = Vec::new();
+        let hole = u32::try_from(i + 1).context("hole number")?;
+        play_sim_hole(&cfg, &sim, hole, seed, &mut records, &mut Quiet, &stop)?;
+        Ok(records)
+    }))
+}
+
+fn known_names<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    names.collect::<Vec<_>>().join(", ")
 }
 
 #[cfg(test)]

@@ -1,0 +1,112 @@
+//! `arnie sim`: the same seed gives the same putt log whatever the number of jobs (apart from
+//! the timestamps), the log is a normal one that `arnie log stats` reads, and a second run
+//! with the same session is refused rather than merged into the first.
+//!
+//! The full check, 1000 holes at `--jobs 1` and `--jobs 2`, is the ignored test below:
+//! `cargo test --release -p host --test log_sim -- --ignored`.
+
+#![allow(clippy::unwrap_used)]
+
+mod log_fixture;
+
+use host::putt_log::{read_log, PuttRecord};
+use log_fixture::arnie;
+
+fn sim(dir: &std::path::Path, name: &str, holes: usize, jobs: usize, seed: u64) -> Vec<PuttRecord> {
+    let log = dir.join(name);
+    let out = arnie()
+        .args([
+            "sim",
+            "--holes",
+            &holes.to_string(),
+            "--jobs",
+            &jobs.to_string(),
+        ])
+        .args(["--seed", &seed.to_string(), "--log"])
+        .arg(&log)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}\n{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("holes/s"), "{stdout}");
+    assert!(stdout.contains(&format!("{holes} holes in")), "{stdout}");
+    let loaded = read_log(&log).unwrap();
+    assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+    loaded
+        .records
+        .into_iter()
+        .map(|r| {
+            let mut rec = r.record;
+            // Timestamps are wall-clock; everything else must match.
+            rec.time_utc = host::putt_log::LogTime::from_unix_seconds(0).unwrap();
+            rec
+        })
+        .collect()
+}
+
+fn same_log_whatever_the_jobs(holes: usize) {
+    let dir = tempfile::tempdir().unwrap();
+    let one = sim(dir.path(), "j1.jsonl", holes, 1, 11);
+    let two = sim(dir.path(), "j2.jsonl", holes, 2, 11);
+    let three = sim(dir.path(), "j3.jsonl", holes, 3, 11);
+    assert!(one.len() >= holes);
+    assert_eq!(one, two);
+    assert_eq!(one, three);
+    let order: Vec<u32> = one.iter().map(|r| r.hole).collect();
+    let mut sorted = order.clone();
+    sorted.sort();
+    assert_eq!(order, sorted, "records not in hole order");
+    assert_eq!(*order.last().unwrap(), holes as u32);
+    let other = sim(dir.path(), "other.jsonl", holes, 2, 12);
+    assert_ne!(one, other, "a different seed should play differently");
+}
+
+#[test]
+fn same_seed_same_log_whatever_the_jobs() {
+    same_log_whatever_the_jobs(24);
+}
+
+#[test]
+#[ignore = "1000 holes four times; run with --release"]
+fn thousand_holes_jobs_1_and_2_give_identical_logs() {
+    same_log_whatever_the_jobs(1000);
+}
+
+#[test]
+fn a_second_run_of_the_same_session_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("sim.jsonl");
+    let run = || {
+        arnie()
+            .args(["sim", "--holes", "2", "--jobs", "1", "--seed", "3", "--log"])
+            .arg(&log)
+            .output()
+            .unwrap()
+    };
+    assert!(run().status.success());
+    let before = std::fs::read(&log).unwrap();
+    let again = run();
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already holds session"));
+    assert_eq!(std::fs::read(&log).unwrap(), before);
+    let stats = arnie().args(["log", "stats"]).arg(&log).output().unwrap();
+    assert!(stats.status.success());
+}
+
+#[test]
+fn unknown_strategy_and_green_are_usage_errors() {
+    for args in [["--strategy", "nonsense"], ["--green", "mars"]] {
+        let out = arnie()
+            .args(["sim", "--holes", "1"])
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("known:"), "{err}");
+    }
+}
