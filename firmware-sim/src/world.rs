@@ -19,6 +19,7 @@ pub mod putter;
 pub mod render;
 pub mod robot;
 pub mod scripted;
+pub mod socket;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -148,6 +149,9 @@ pub struct World {
     putt: Option<PuttTruth>,
     strikes: u64,
     cameras: [PinholeCamera; 2],
+    /// Time of the latest arm step and the interval before it, µs.
+    last_arm_step_us: Option<u64>,
+    arm_step_interval_us: u64,
 }
 
 impl World {
@@ -217,6 +221,8 @@ impl World {
             putt: None,
             strikes: 0,
             cameras,
+            last_arm_step_us: None,
+            arm_step_interval_us: u64::MAX,
             cfg,
         })
     }
@@ -504,6 +510,18 @@ impl World {
         self.strikes
     }
 
+    /// Time of the latest arm step, µs, and the interval between the latest two distinct step
+    /// instants (for callers that choose how finely to tick the firmware).
+    pub fn last_arm_step(&self) -> Option<(u64, u64)> {
+        self.last_arm_step_us
+            .map(|t| (t, self.arm_step_interval_us))
+    }
+
+    /// Is the base turning or driving?
+    pub fn base_moving(&self) -> bool {
+        self.robot.is_moving()
+    }
+
     /// Wrist pitch from the step counts (LW + RW)/2, steps.
     pub fn wrist_pitch_steps(&self) -> f64 {
         self.wrist.pitch_steps()
@@ -555,6 +573,12 @@ impl ArmHardware for World {
         if !self.robot.step_axis(axis, d) {
             return;
         }
+        if let Some(last) = self.last_arm_step_us {
+            if self.now_us > last {
+                self.arm_step_interval_us = self.now_us - last;
+            }
+        }
+        self.last_arm_step_us = Some(self.now_us);
         let (dl, dr) = match axis {
             Axis::LeftWrist => (d, 0),
             Axis::RightWrist => (0, d),

@@ -301,9 +301,9 @@ impl Default for CameraRigConfig {
         CameraRigConfig {
             intrinsics: Intrinsics::default(),
             baseline_mm: 152.4,
-            height_mm: 900.0,
+            height_mm: 550.0,
             forward_mm: 100.0,
-            tilt_down_rad: 19f64.to_radians(),
+            tilt_down_rad: 16f64.to_radians(),
             toe_in_rad: 0.0,
             mount_rotation_sigma_rad: 0.3f64.to_radians(),
             mount_position_sigma_mm: 2.0,

@@ -265,6 +265,12 @@ impl Renderer {
 
     /// Render `side`'s frame of the world as it is now, stamped `world.now_us()`.
     pub fn render(&mut self, world: &World, side: CameraSide) -> Frame {
+        self.render_stamped(world, side, world.now_us())
+    }
+
+    /// Render the world as it is now, as the frame of capture time `t_us` (its timestamp and
+    /// its sensor noise), for a caller whose world runs a little past the frame time.
+    pub fn render_stamped(&mut self, world: &World, side: CameraSide, t_us: u64) -> Frame {
         let k = side.index();
         let key = BackgroundKey {
             heading: world.heading_rad().to_bits(),
@@ -284,11 +290,11 @@ impl Renderer {
             None => Vec::new(),
         };
         self.draw_ball(world, side, &mut pixels);
-        self.add_noise(side, world.now_us(), &mut pixels);
+        self.add_noise(side, t_us, &mut pixels);
         let cam = &self.cams[k];
         Frame {
             side,
-            t_us: world.now_us(),
+            t_us,
             width: cam.intrinsics.width,
             height: cam.intrinsics.height,
             pixels,

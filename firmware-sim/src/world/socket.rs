@@ -1,0 +1,206 @@
+//! The cameras on a local Unix socket, for a host in another process.
+//!
+//! Wire format (all integers little-endian). A client asks for one frame at a time:
+//!
+//! ```text
+//!   request   2 bytes   'F', side            side = 'L' (left) or 'R' (right)
+//!   frame     3 bytes   'A' 'F' version(1)
+//!             1 byte    side ('L' | 'R')
+//!             4 bytes   width  (u32)
+//!             4 bytes   height (u32)
+//!             8 bytes   capture time on the world's clock, µs (u64)
+//!             width × height bytes, row-major grey pixels
+//!   error     3 bytes   'A' 'E' version(1)
+//!             2 bytes   message length n (u16), then n bytes of UTF-8
+//! ```
+//!
+//! Each request returns that camera's first frame strictly after both the world's current time
+//! and the previous frame this connection received from it, so a client that asks repeatedly
+//! gets consecutive frames. A malformed request gets an error reply and the connection is
+//! closed. Any number of clients may connect; each connection has its own thread.
+
+use std::io::{Read, Write};
+use std::os::unix::net::{UnixListener, UnixStream};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use super::camera::CameraSide;
+use super::render::{Frame, Renderer};
+use super::World;
+
+/// Protocol version byte of the camera socket.
+pub const CAMERA_SOCKET_VERSION: u8 = 1;
+/// Length of a frame reply's header.
+pub const FRAME_HEADER_LEN: usize = 20;
+
+/// Something that can produce a camera's next frame after a given world time, waiting for the
+/// world to get there.
+pub trait FrameSource: Send + Sync {
+    fn frame_after(&self, side: CameraSide, after_us: u64) -> Result<Frame, String>;
+}
+
+/// A world shared with the loop that runs it (the `firmware-sim` binary's serving loop), plus
+/// a renderer. `frame_after` waits in wall time until the world's clock reaches the frame time,
+/// then renders the world as it is.
+#[derive(Debug)]
+pub struct SharedWorldCameras {
+    world: Arc<Mutex<World>>,
+    renderer: Mutex<Renderer>,
+    poll: Duration,
+}
+
+impl SharedWorldCameras {
+    pub fn new(world: Arc<Mutex<World>>) -> Self {
+        let renderer = {
+            let w = world.lock().unwrap_or_else(PoisonError::into_inner);
+            Renderer::new(&w)
+        };
+        SharedWorldCameras {
+            world,
+            renderer: Mutex::new(renderer),
+            poll: Duration::from_micros(500),
+        }
+    }
+}
+
+impl FrameSource for SharedWorldCameras {
+    fn frame_after(&self, side: CameraSide, after_us: u64) -> Result<Frame, String> {
+        let mut target = None;
+        loop {
+            {
+                let w = self.world.lock().unwrap_or_else(PoisonError::into_inner);
+                let t = *target.get_or_insert_with(|| {
+                    w.config()
+                        .cameras
+                        .frame_time_after(side, after_us.max(w.now_us()))
+                });
+                if w.now_us() >= t {
+                    let mut r = self.renderer.lock().unwrap_or_else(PoisonError::into_inner);
+                    // The loop advances the world in small increments; the frame shows the world
+                    // at most one increment after its nominal time.
+                    return Ok(r.render_stamped(&w, side, t));
+                }
+            }
+            std::thread::sleep(self.poll);
+        }
+    }
+}
+
+/// A running camera server. Dropping it stops accepting and removes the socket file.
+#[derive(Debug)]
+pub struct CameraServer {
+    path: PathBuf,
+    stop: Arc<AtomicBool>,
+    accept: Option<JoinHandle<()>>,
+}
+
+impl CameraServer {
+    /// Bind `path` (replacing a stale socket file) and serve `source` on it.
+    pub fn bind(path: &Path, source: Arc<dyn FrameSource>) -> std::io::Result<CameraServer> {
+        if path.exists() {
+            std::fs::remove_file(path)?;
+        }
+        let listener = UnixListener::bind(path)?;
+        listener.set_nonblocking(true)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let stop2 = stop.clone();
+        let accept = std::thread::Builder::new()
+            .name("camera-socket".into())
+            .spawn(move || {
+                while !stop2.load(Ordering::Relaxed) {
+                    match listener.accept() {
+                        Ok((stream, _)) => {
+                            let src = source.clone();
+                            let _ = std::thread::Builder::new()
+                                .name("camera-client".into())
+                                .spawn(move || serve_client(stream, src.as_ref()));
+                        }
+                        Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                            std::thread::sleep(Duration::from_millis(5));
+                        }
+                        Err(_) => std::thread::sleep(Duration::from_millis(5)),
+                    }
+                }
+            })?;
+        Ok(CameraServer {
+            path: path.to_path_buf(),
+            stop,
+            accept: Some(accept),
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for CameraServer {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.accept.take() {
+            let _ = h.join();
+        }
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+fn side_byte(side: CameraSide) -> u8 {
+    match side {
+        CameraSide::Left => b'L',
+        CameraSide::Right => b'R',
+    }
+}
+
+/// Encode a frame reply.
+pub fn encode_frame(f: &Frame) -> Vec<u8> {
+    let mut out = Vec::with_capacity(FRAME_HEADER_LEN + f.pixels.len());
+    out.extend_from_slice(&[b'A', b'F', CAMERA_SOCKET_VERSION, side_byte(f.side)]);
+    out.extend_from_slice(&f.width.to_le_bytes());
+    out.extend_from_slice(&f.height.to_le_bytes());
+    out.extend_from_slice(&f.t_us.to_le_bytes());
+    out.extend_from_slice(&f.pixels);
+    out
+}
+
+/// Encode an error reply.
+pub fn encode_error(msg: &str) -> Vec<u8> {
+    let bytes = &msg.as_bytes()[..msg.len().min(u16::MAX as usize)];
+    let mut out = vec![b'A', b'E', CAMERA_SOCKET_VERSION];
+    out.extend_from_slice(&(bytes.len() as u16).to_le_bytes());
+    out.extend_from_slice(bytes);
+    out
+}
+
+fn serve_client(mut stream: UnixStream, source: &dyn FrameSource) {
+    let _ = stream.set_nonblocking(false);
+    let mut last = [0u64; 2];
+    let mut req = [0u8; 2];
+    loop {
+        if stream.read_exact(&mut req).is_err() {
+            return;
+        }
+        let side = match req {
+            [b'F', b'L'] => CameraSide::Left,
+            [b'F', b'R'] => CameraSide::Right,
+            _ => {
+                let _ = stream.write_all(&encode_error(&format!(
+                    "bad request {req:02x?}: expected 'F' then 'L' or 'R'"
+                )));
+                return;
+            }
+        };
+        let reply = match source.frame_after(side, last[side.index()]) {
+            Ok(f) => {
+                last[side.index()] = f.t_us;
+                encode_frame(&f)
+            }
+            Err(e) => encode_error(&e),
+        };
+        if stream.write_all(&reply).is_err() {
+            return;
+        }
+    }
+}
