@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use super::holes::{Hole, HoleOutcome};
-use super::record::{Length, Putt, Side};
+use super::record::{Length, PointMm, Putt, Side};
 use super::stats::{StatsTable, TRIES_SHOWN};
 
 /// DejaVu Sans (Bitstream Vera licence, see `assets/fonts/DejaVuSans-LICENSE.txt`).
@@ -308,6 +308,33 @@ fn circle_points(cx: f64, cy: f64, r: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The base turns in place between tries, so each putt's positions are in its own base frame.
+/// Turn every try about the base centre into the first try's frame, by the angle between the
+/// cup as measured for that try and as measured for the first: then one cup serves them all.
+pub fn in_first_frame(hole: &Hole) -> Hole {
+    let mut out = hole.clone();
+    let Some(first) = hole.putts.first() else {
+        return out;
+    };
+    let bearing = |c: &PointMm| c.y_mm.atan2(c.x_mm);
+    let reference = bearing(&first.cup_mm);
+    for p in &mut out.putts {
+        let turn = reference - bearing(&p.cup_mm);
+        if !turn.is_finite() || turn == 0.0 {
+            continue;
+        }
+        let (sin, cos) = turn.sin_cos();
+        let rot = |x: f64, y: f64| (x * cos - y * sin, x * sin + y * cos);
+        for q in [&mut p.cup_mm, &mut p.closest_mm, &mut p.rest_mm] {
+            (q.x_mm, q.y_mm) = rot(q.x_mm, q.y_mm);
+        }
+        for s in &mut p.path {
+            (s.x_mm, s.y_mm) = rot(s.x_mm, s.y_mm);
+        }
+    }
+    out
+}
+
 fn path_xy(p: &Putt) -> Vec<(f64, f64)> {
     p.path.iter().map(|s| (s.x_mm, s.y_mm)).collect()
 }
@@ -370,10 +397,11 @@ pub fn try_caption(p: &Putt) -> String {
 
 fn draw_hole<DB: DrawingBackend>(root: &Area<DB>, hole: &Hole) -> Result<(), String> {
     root.fill(&WHITE).map_err(s)?;
+    let hole = &in_first_frame(hole);
     let first = &hole.putts[0];
     let cup = (first.cup_mm.x_mm, first.cup_mm.y_mm);
     let title = format!(
-        "Session {}, hole {}: cup at D = {:.1} in ({:.0} mm), {}",
+        "Session {}, hole {}: cup at D = {:.1} in ({:.0} mm), {}  [frame of try 1]",
         hole.session_id,
         hole.hole,
         first.distance_in,
@@ -551,10 +579,14 @@ fn draw_view<DB: DrawingBackend>(
                     .draw_series(std::iter::once(
                         EmptyElement::at(closest)
                             + Text::new(
-                                format!(
-                                    "{}: closest {:.0} mm",
-                                    p.try_number, p.closest_distance_mm
-                                ),
+                                if p.holed {
+                                    format!("{}: holed", p.try_number)
+                                } else {
+                                    format!(
+                                        "{}: closest {:.0} mm",
+                                        p.try_number, p.closest_distance_mm
+                                    )
+                                },
                                 (14, -20 - 17 * (p.try_number.saturating_sub(1) as i32 % 4)),
                                 (FONT, 14).into_font().color(&colour),
                             ),
@@ -731,4 +763,66 @@ fn draw_success<DB: DrawingBackend>(root: &Area<DB>, table: &StatsTable) -> Resu
         .draw()
         .map_err(s)?;
     Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::putt_log::record::PathSample;
+
+    #[test]
+    fn later_tries_are_turned_into_the_first_tries_frame() {
+        let putt = |cup: PointMm, rest: PointMm| Putt {
+            try_number: 1,
+            max_tries: 3,
+            cup_mm: cup,
+            distance_in: 150.0,
+            distance_mm: 3810.0,
+            policy: "arnie".into(),
+            strategy: "approach".into(),
+            speed_code: 252,
+            pitch_steps: 70,
+            theta3_rad: 0.0,
+            adjustment_rad: 0.0,
+            path: vec![PathSample {
+                t_s: 0.0,
+                x_mm: rest.x_mm,
+                y_mm: rest.y_mm,
+                z_mm: 0.0,
+            }],
+            closest_mm: rest,
+            closest_distance_mm: 0.0,
+            rest_mm: rest,
+            miss: None,
+            holed: true,
+            thresholds: crate::putt_log::Thresholds {
+                cup_left: 60,
+                cup_right: 60,
+                ball: 250,
+            },
+        };
+        // The base turned 0.1 rad left between tries: the cup, straight ahead in try 1,
+        // appears 0.1 rad to the right in try 2, and so does the ball that went in.
+        let d = 3810.0;
+        let a = std::f64::consts::FRAC_PI_2 - 0.1;
+        let seen = PointMm::new(d * a.cos(), d * a.sin(), 0.0);
+        let hole = Hole {
+            session_id: "s".into(),
+            hole: 1,
+            distance_in: Some(150.0),
+            putts: vec![
+                putt(PointMm::new(0.0, d, 0.0), PointMm::new(100.0, d, 0.0)),
+                putt(seen, seen),
+            ],
+            aborted: None,
+            outcome: HoleOutcome::Made(2),
+        };
+        let turned = in_first_frame(&hole);
+        assert_eq!(turned.putts[0], hole.putts[0]);
+        let p = &turned.putts[1];
+        assert!(p.cup_mm.x_mm.abs() < 1e-9 && (p.cup_mm.y_mm - d).abs() < 1e-9);
+        assert!(p.rest_mm.horizontal_distance_mm(&p.cup_mm) < 1e-9);
+        assert!((p.path[0].x_mm - p.cup_mm.x_mm).abs() < 1e-9);
+    }
 }
