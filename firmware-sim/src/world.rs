@@ -15,6 +15,7 @@ pub mod ball;
 pub mod camera;
 pub mod cup;
 pub mod green;
+pub mod plant;
 pub mod putter;
 pub mod render;
 pub mod robot;

@@ -308,7 +308,7 @@ impl Renderer {
         let mask = (1usize << NOISE_BITS) - 1;
         let off = mix(self.seed ^ mix(t_us ^ ((side.index() as u64 + 1) << 56))) as usize;
         for (n, p) in pixels.iter_mut().enumerate() {
-            let v = *p as i16 + self.noise[(off.wrapping_add(n.wrapping_mul(7))) & mask] as i16;
+            let v = *p as i16 + self.noise[off.wrapping_add(n) & mask] as i16;
             *p = v.clamp(0, 255) as u8;
         }
     }
@@ -346,7 +346,8 @@ impl Renderer {
             return None;
         }
         let mut t = -c[2] / d[2];
-        for _ in 0..3 {
+        // Hills are centimetres high: two corrections put the hit within a fraction of a mm.
+        for _ in 0..2 {
             let h = world.green().height(c[0] + t * d[0], c[1] + t * d[1]);
             t = (h - c[2]) / d[2];
         }
