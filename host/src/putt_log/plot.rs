@@ -649,7 +649,7 @@ fn draw_success<DB: DrawingBackend>(root: &Area<DB>, table: &StatsTable) -> Resu
     rows.push(&table.all);
     // Each group takes TRIES_SHOWN bar slots and one empty slot as a gap.
     let slots = (TRIES_SHOWN + 1) as u32;
-    let n = rows.len() as u32 * slots;
+    let n = rows.len() as u32 * slots - 1;
     let labels: Vec<String> = rows
         .iter()
         .map(|r| {
