@@ -11,6 +11,7 @@
 //! further motion but Stop.
 
 pub mod hardware;
+pub mod putter_calibration;
 pub mod report;
 pub mod rig_file;
 pub mod sim;

@@ -1,12 +1,257 @@
-//! `arnie play`.
+//! `arnie play`: a putting session. Without `--rig`, a short seeded session on the simulated
+//! rig in-process; with `--rig rig.toml`, the same session on the hardware the rig file names.
 
-use super::JobResult;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{anyhow, Context};
+
+use super::{Failure, JobResult};
+use crate::putt_log::{AbortReason, PuttLog};
+use crate::session::report::{putt_line, summary_table};
+use crate::session::sim::{play_sim_hole, GreenPreset, SimConfig};
+use crate::session::{HoleReport, Policy, PuttReport, SessionConfig, SessionObserver};
+use crate::strategy::PutterTable;
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Number of holes.
+    #[arg(long, default_value_t = 5)]
+    pub holes: u32,
+    /// Seed of the simulated session (cup places, green, strike errors, noise).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Tries per hole.
+    #[arg(long, default_value_t = 3)]
+    pub tries: u32,
+    /// Putting policy: the seed's heuristics, or no feedback between tries.
+    #[arg(long, value_enum, default_value_t = Policy::Arnie)]
+    pub strategy: Policy,
+    /// Simulated green (without --rig).
+    #[arg(long, value_enum, default_value_t = GreenPreset::Default)]
+    pub green: GreenPreset,
+    /// Putts shorter than this (inches from the base) start with hit-hard, longer ones with
+    /// approach.
+    #[arg(long, value_name = "IN")]
+    pub hit_hard_below_in: Option<f64>,
+    /// Putter table (TOML); default: the shipped seed speed-252 table.
+    #[arg(long, value_name = "FILE")]
+    pub table: Option<PathBuf>,
+    /// Record the cameras' frames into DIR as a replayable directory (needs a rig with
+    /// frame-producing cameras: --rig).
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<PathBuf>,
+    /// Say results and adjustments aloud with espeak-ng.
+    #[arg(long)]
+    pub speak: bool,
+    /// Putt log to append to (JSON Lines).
+    #[arg(long, value_name = "FILE", default_value = "arnie-putts.jsonl")]
+    pub log: PathBuf,
+    /// Play on the hardware (or HIL simulator) a rig file describes.
+    #[arg(long, value_name = "FILE")]
+    pub rig: Option<PathBuf>,
+}
 
-pub fn run(_args: Args) -> JobResult {
-    Err(super::Failure::Job(anyhow::anyhow!(
-        "`arnie play` is not built yet"
-    )))
+/// Prints each putt, and speaks it when asked.
+struct Operator {
+    speaker: Option<Speaker>,
+}
+
+impl SessionObserver for Operator {
+    fn putt(&mut self, r: &PuttReport) {
+        println!("{}", putt_line(r));
+        if let Some(s) = &self.speaker {
+            s.say(&spoken(r));
+        }
+    }
+
+    fn aborted(&mut self, hole: u32, reason: AbortReason, message: &str) {
+        println!("hole {hole:3} ended early ({reason}): {message}");
+        if let Some(s) = &self.speaker {
+            s.say(&format!("Hole {hole} stopped. {message}"));
+        }
+    }
+}
+
+fn spoken(r: &PuttReport) -> String {
+    let o = &r.outcome;
+    let mut s = if o.holed() {
+        format!("Hole {}, try {}: in the cup.", r.hole, r.try_number)
+    } else {
+        format!(
+            "Hole {}, try {}: missed {} by {:.0} inches.",
+            r.hole,
+            r.try_number,
+            o.side(),
+            o.closest_distance_mm / crate::strategy::MM_PER_IN
+        )
+    };
+    if let Some(n) = &r.next {
+        s.push(' ');
+        s.push_str(&n.reason);
+    }
+    s
+}
+
+/// espeak-ng, found on the PATH.
+#[derive(Debug)]
+pub struct Speaker {
+    program: PathBuf,
+}
+
+impl Speaker {
+    /// The speaker, or why there is none.
+    pub fn find() -> Result<Speaker, String> {
+        let path = std::env::var_os("PATH").unwrap_or_default();
+        for dir in std::env::split_paths(&path) {
+            let p = dir.join("espeak-ng");
+            if p.is_file() {
+                return Ok(Speaker { program: p });
+            }
+        }
+        Err("espeak-ng is not installed (not found on PATH; on Debian: apt-get install \
+             espeak-ng), so results are printed only"
+            .into())
+    }
+
+    fn say(&self, text: &str) {
+        // Speech is a courtesy: a failure to speak never stops the session.
+        if let Err(e) = Command::new(&self.program).arg(text).status() {
+            eprintln!("arnie: --speak: {e}");
+        }
+    }
+}
+
+/// Session id: the start time and the seed.
+fn session_id(seed: u64) -> String {
+    let now = time::OffsetDateTime::now_utc();
+    format!("play-{}-seed{seed}", now.unix_timestamp())
+}
+
+pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConfig, Failure> {
+    if a.tries == 0 {
+        return Err(Failure::Config(anyhow!("--tries must be at least 1")));
+    }
+    let table = match &a.table {
+        Some(p) => PutterTable::load(p)
+            .with_context(|| format!("--table {}", p.display()))
+            .map_err(Failure::Config)?,
+        None => PutterTable::shipped(),
+    };
+    let mut cfg = SessionConfig {
+        session_id,
+        policy: a.strategy,
+        tries: a.tries,
+        table,
+        ..SessionConfig::default()
+    };
+    if let Some(t) = a.hit_hard_below_in {
+        if !t.is_finite() || t < 0.0 {
+            return Err(Failure::Config(anyhow!(
+                "--hit-hard-below-in must be a distance in inches"
+            )));
+        }
+        cfg.stroke.hit_hard_below_in = t;
+    }
+    Ok(cfg)
+}
+
+/// Stop on Ctrl-C: the flag is checked before every motion.
+fn install_stop() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    if let Err(e) = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst)) {
+        eprintln!("arnie: cannot catch Ctrl-C ({e}); the session cannot be stopped cleanly");
+    }
+    stop
+}
+
+pub fn run(a: Args) -> JobResult {
+    let speaker = if a.speak {
+        match Speaker::find() {
+            Ok(s) => Some(s),
+            Err(why) => {
+                eprintln!("arnie: --speak: {why}");
+                None
+            }
+        }
+    } else {
+        None
+    };
+    let stop = install_stop();
+    let mut observer = Operator { speaker };
+    let id = session_id(a.seed);
+    let cfg = session_config(&a, id)?;
+    let mut log = open_log(&a.log)?;
+    let reports = match &a.rig {
+        Some(rig) => {
+            crate::session::rig_file::play_on_rig(rig, &a, &cfg, &mut log, &mut observer, &stop)?
+        }
+        None => {
+            if a.record.is_some() {
+                return Err(Failure::Config(anyhow!(
+                    "--record needs camera frames; the in-process simulated rig sees through \
+                     its projected cameras without rendering: use --rig (e.g. \
+                     rigs/firmware-sim.toml)"
+                )));
+            }
+            play_simulated(&a, &cfg, &mut log, &mut observer, &stop)?
+        }
+    };
+    finish(&reports, &a.log, stop.load(Ordering::SeqCst))
+}
+
+pub(crate) fn open_log(path: &Path) -> Result<PuttLog, Failure> {
+    PuttLog::open_append(path)
+        .with_context(|| format!("--log {}", path.display()))
+        .map_err(Failure::Config)
+}
+
+fn play_simulated(
+    a: &Args,
+    cfg: &SessionConfig,
+    log: &mut PuttLog,
+    observer: &mut Operator,
+    stop: &AtomicBool,
+) -> Result<Vec<HoleReport>, Failure> {
+    let sim = SimConfig::new(a.green);
+    println!(
+        "simulated rig: {} green, holes {:.0}-{:.0} in, seed {}, {} tries, strategy {}",
+        sim.green.name(),
+        sim.min_distance_in,
+        sim.max_distance_in,
+        a.seed,
+        cfg.tries,
+        cfg.policy.name()
+    );
+    let mut reports = Vec::new();
+    for hole in 1..=a.holes {
+        if stop.load(Ordering::SeqCst) {
+            break;
+        }
+        let seed = super::sim::hole_seed(a.seed, hole as usize - 1);
+        let r = play_sim_hole(cfg, &sim, hole, seed, log, observer, stop)
+            .with_context(|| format!("hole {hole}"))?;
+        reports.push(r);
+    }
+    Ok(reports)
+}
+
+fn finish(reports: &[HoleReport], log: &Path, stopped: bool) -> JobResult {
+    println!();
+    print!("{}", summary_table(reports));
+    println!("putt log: {}", log.display());
+    if stopped {
+        println!("stopped by the operator: both controllers were sent Stop");
+    }
+    let ended_early = reports.iter().filter(|r| r.aborted.is_some()).count();
+    if ended_early > 0 && !stopped {
+        return Err(Failure::Job(anyhow!(
+            "{ended_early} of {} holes ended early (see the messages above)",
+            reports.len()
+        )));
+    }
+    Ok(())
 }

@@ -78,6 +78,8 @@ pub trait Eyes {
     /// After the swing: watch the left camera's bottom row until the ball crosses it, then take
     /// the eight bit-masked snaps (seed §8) and decode them.
     fn track_ball(&mut self) -> Result<SnapSeries, HardwareError>;
+    /// Snap each camera and find a ball at rest in both (`None` when either does not see one).
+    fn find_ball(&mut self) -> Result<Option<(Pixel, Pixel)>, HardwareError>;
     /// The grey level above which a pixel is the ball (seed §8: 250).
     fn ball_threshold(&self) -> u8 {
         BALL_LEVEL

@@ -272,6 +272,8 @@ pub struct SimEyes {
     /// The ground-truth ball position at each snap of the last tracking sequence (for
     /// accuracy checks of the tracker).
     pub last_truth: Vec<(f64, Option<[f64; 3]>)>,
+    /// The last tracking sequence's snaps, as handed to the session.
+    pub last_series: Option<SnapSeries>,
 }
 
 impl SimEyes {
@@ -350,6 +352,13 @@ impl Eyes for SimEyes {
         }
     }
 
+    fn find_ball(&mut self) -> Result<Option<(Pixel, Pixel)>, HardwareError> {
+        let now = self.world.lock().now_us();
+        let (l, _, tl) = self.snap(0, now);
+        let (r, _, _) = self.snap(1, tl + self.lag_us);
+        Ok(l.ball.zip(r.ball))
+    }
+
     fn track_ball(&mut self) -> Result<SnapSeries, HardwareError> {
         let start = self.world.lock().now_us();
         let bottom = f64::from(self.cameras[0].intrinsics.height) - 1.0;
@@ -387,6 +396,7 @@ impl Eyes for SimEyes {
             }
             after = at + self.lag_us;
         }
+        self.last_series = Some(series.clone());
         Ok(series)
     }
 }
@@ -503,6 +513,7 @@ impl SimHole {
                 rest_wait_us: sim.rest_wait.as_micros() as u64,
                 trigger_timeout_us: sim.trigger_timeout.as_micros() as u64,
                 last_truth: Vec::new(),
+                last_series: None,
             },
             feeder: SimFeeder {
                 world: world.clone(),
@@ -517,6 +528,25 @@ impl SimHole {
         })
     }
 
+    /// A world without a cup (for calibrating the putter).
+    pub fn without_cup(sim: &SimConfig, seed: u64) -> Result<Self, SimError> {
+        let h = Self::with_cup(sim, seed, 200.0, 0.0)?;
+        h.world.lock().remove_cup();
+        Ok(h)
+    }
+
+    /// The rig's parts as the session drives them.
+    pub fn rig(&mut self) -> Rig<'_> {
+        Rig {
+            arm: &mut self.arm,
+            base: &mut self.base,
+            eyes: &mut self.eyes,
+            stereo: &self.stereo,
+            feeder: &mut self.feeder,
+            clock: &mut self.clock,
+        }
+    }
+
     /// Play this hole.
     pub fn play(
         &mut self,
@@ -526,14 +556,7 @@ impl SimHole {
         observer: &mut dyn SessionObserver,
         stop: &std::sync::atomic::AtomicBool,
     ) -> Result<HoleReport, SessionError> {
-        let mut rig = Rig {
-            arm: &mut self.arm,
-            base: &mut self.base,
-            eyes: &mut self.eyes,
-            stereo: &self.stereo,
-            feeder: &mut self.feeder,
-            clock: &mut self.clock,
-        };
+        let mut rig = self.rig();
         play_hole(&mut rig, cfg, hole, log, observer, stop)
     }
 }
