@@ -7,6 +7,7 @@ pub mod capture;
 pub mod cli;
 pub mod clock;
 pub mod putt_log;
+pub mod rig;
 pub mod robot;
 pub mod session;
 pub mod sim_rig;
