@@ -20,6 +20,7 @@ pub mod putter;
 pub mod render;
 pub mod robot;
 pub mod scripted;
+pub mod serving;
 pub mod socket;
 
 use rand::SeedableRng;

@@ -4,6 +4,8 @@
 //! the seed's 54 % / 76 % / 92 %.
 //!
 //! `cargo test --release -p firmware-sim --test world_green_stats -- --ignored --nocapture`
+//! (set `ARNIE_GREEN_AMPLITUDE_MM`, `ARNIE_GREEN_TILT` or `ARNIE_GREEN_SIZE_MM` to try another
+//! green).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use firmware_sim::hal::ArmHardware;
@@ -42,11 +44,21 @@ fn default_green_success_rates() {
     let turn_scale_sigma = 0.01;
     let turn_settle_sigma = 0.15f64.to_radians();
     for hole in 0..holes {
-        let mut world = World::new(WorldConfig {
+        let mut cfg = WorldConfig {
             seed: 1_000 + hole,
             ..WorldConfig::default()
-        })
-        .unwrap();
+        };
+        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+        if let Some(a) = env("ARNIE_GREEN_AMPLITUDE_MM") {
+            cfg.green.amplitude_mm = a;
+        }
+        if let Some(t) = env("ARNIE_GREEN_TILT") {
+            cfg.green.tilt = t;
+        }
+        if let Some(s) = env("ARNIE_GREEN_SIZE_MM") {
+            cfg.green.hill_size_mm = s;
+        }
+        let mut world = World::new(cfg).unwrap();
         world.set_drivers_enabled(true);
         let putter: PutterConfig = world.config().putter;
         let d_in = rng.gen_range(120.0..220.0);

@@ -36,6 +36,28 @@ struct Args {
     /// Keep serving when standard input closes.
     #[arg(long)]
     ignore_stdin: bool,
+    /// Run the controllers on the simulated world (green, ball, putter, cameras) instead of
+    /// ideal hardware, and serve the cameras on a Unix socket.
+    #[arg(long)]
+    world: bool,
+    /// Seed of the simulated world (green, strike errors, base slip, sensor noise).
+    #[arg(long, default_value_t = 1)]
+    world_seed: u64,
+    /// A flat, noise-free green, perfect strikes and an exact base.
+    #[arg(long)]
+    flat: bool,
+    /// World time runs this many times faster than wall time (the firmware's timers too).
+    #[arg(long, default_value_t = 1.0)]
+    time_scale: f64,
+    /// Camera socket path (default: a file in the temporary directory).
+    #[arg(long)]
+    cameras: Option<std::path::PathBuf>,
+    /// Cup distance from the base centre, inches.
+    #[arg(long, default_value_t = 170.0)]
+    cup_distance_in: f64,
+    /// Cup bearing, degrees left of straight ahead.
+    #[arg(long, default_value_t = 0.0)]
+    cup_bearing_deg: f64,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -54,7 +76,26 @@ fn main() -> anyhow::Result<()> {
     cfg.faults.validate()?;
     let arm = PtyPort::open().context("arm port")?;
     let base = PtyPort::open().context("base port")?;
-    let line = serde_json::json!({ "arm": arm.path, "base": base.path });
+    let world = if a.world {
+        Some(firmware_sim::world::serving::start(
+            &firmware_sim::world::serving::Options {
+                seed: a.world_seed,
+                flat: a.flat,
+                time_scale: a.time_scale,
+                cameras: a.cameras.clone(),
+                cup_distance_in: a.cup_distance_in,
+                cup_bearing_deg: a.cup_bearing_deg,
+            },
+        )?)
+    } else {
+        None
+    };
+    let line = match &world {
+        Some(w) => {
+            serde_json::json!({ "arm": arm.path, "base": base.path, "cameras": w.socket_path() })
+        }
+        None => serde_json::json!({ "arm": arm.path, "base": base.path }),
+    };
     let mut out = std::io::stdout().lock();
     writeln!(out, "{line}")?;
     out.flush()?;
@@ -67,6 +108,13 @@ fn main() -> anyhow::Result<()> {
             s.store(true, Ordering::Relaxed);
         });
     }
-    serve(&mut IdealPlant::default(), arm, base, &cfg, &stop)?;
+    match world {
+        Some(mut w) => {
+            serve(&mut w.plant, arm, base, &cfg, &stop)?;
+        }
+        None => {
+            serve(&mut IdealPlant::default(), arm, base, &cfg, &stop)?;
+        }
+    }
     Ok(())
 }

@@ -19,9 +19,14 @@ pub const STIMPMETER_RELEASE_MM_S: f64 = 1_830.0;
 pub const MM_PER_FT: f64 = 304.8;
 
 /// What the green looks like to a ball. Defaults describe a lab putting green like the seed's:
-/// a medium-fast surface (Stimp 10 ft) with gentle undulations (hills of about ±12 mm over half
-/// a metre, at most ~1.5 % local slope) on a 0.6 % overall tilt, the kind of break that moves
-/// a 4 m putt by a few centimetres.
+/// a medium-fast surface (Stimp 10 ft) with gentle undulations — hills and hollows of about
+/// ±5 mm over half a metre, local slopes up to about 1 % — on a 0.25 % overall tilt. That is a
+/// well-kept indoor carpet green: a 4 m putt breaks by a few centimetres, enough to miss a
+/// 108 mm cup when it is ignored. With it, the seed's loop (aim, speed-252 equation, half-
+/// difference feedback, with ~0.25° stereo aim error and the default strike and base errors) makes
+/// about 50 % / 78 % / 94 % of 300 holes at 120–220 in within one / two / three tries (test
+/// `world_green_stats`), against the seed's 54 / 76 / 92 %. Amplitude and tilt are the knobs:
+/// 0 / 0 gives 85 / 95 / 99 %, 12 mm / 0.6 % gives 20 / 46 / 74 %.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GreenConfig {
     /// Peak height of a typical hill or depth of a valley, mm. Each bump draws its amplitude
@@ -47,10 +52,10 @@ pub struct GreenConfig {
 impl Default for GreenConfig {
     fn default() -> Self {
         GreenConfig {
-            amplitude_mm: 12.0,
+            amplitude_mm: 5.0,
             hill_size_mm: 550.0,
             hill_density_per_m2: 0.35,
-            tilt: 0.006,
+            tilt: 0.0025,
             tilt_downhill_rad: None,
             stimpmeter_ft: 10.0,
             extent_mm: [-5_000.0, 5_000.0, -2_500.0, 11_000.0],

@@ -4,6 +4,8 @@
 //!
 //! ```text
 //!   request   2 bytes   'F', side            side = 'L' (left) or 'R' (right)
+//!             2 bytes   'B', 'A'             place a ball at address (the rig's ball boy)
+//!   ok        3 bytes   'A' 'K' version(1)   reply to 'B' 'A'
 //!   frame     3 bytes   'A' 'F' version(1)
 //!             1 byte    side ('L' | 'R')
 //!             4 bytes   width  (u32)
@@ -40,6 +42,11 @@ pub const FRAME_HEADER_LEN: usize = 20;
 /// world to get there.
 pub trait FrameSource: Send + Sync {
     fn frame_after(&self, side: CameraSide, after_us: u64) -> Result<Frame, String>;
+
+    /// Put a ball at rest in front of the putter (between tries of a hole).
+    fn place_ball_at_address(&self) -> Result<(), String> {
+        Err("this camera server cannot place balls".into())
+    }
 }
 
 /// A world shared with the loop that runs it (the `firmware-sim` binary's serving loop), plus
@@ -67,6 +74,14 @@ impl SharedWorldCameras {
 }
 
 impl FrameSource for SharedWorldCameras {
+    fn place_ball_at_address(&self) -> Result<(), String> {
+        self.world
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .place_ball_at_address();
+        Ok(())
+    }
+
     fn frame_after(&self, side: CameraSide, after_us: u64) -> Result<Frame, String> {
         let mut target = None;
         loop {
@@ -185,9 +200,19 @@ fn serve_client(mut stream: UnixStream, source: &dyn FrameSource) {
         let side = match req {
             [b'F', b'L'] => CameraSide::Left,
             [b'F', b'R'] => CameraSide::Right,
+            [b'B', b'A'] => {
+                let reply = match source.place_ball_at_address() {
+                    Ok(()) => vec![b'A', b'K', CAMERA_SOCKET_VERSION],
+                    Err(e) => encode_error(&e),
+                };
+                if stream.write_all(&reply).is_err() {
+                    return;
+                }
+                continue;
+            }
             _ => {
                 let _ = stream.write_all(&encode_error(&format!(
-                    "bad request {req:02x?}: expected 'F' then 'L' or 'R'"
+                    "bad request {req:02x?}: expected 'F' then 'L' or 'R', or 'B' 'A'"
                 )));
                 return;
             }

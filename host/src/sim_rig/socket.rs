@@ -11,6 +11,31 @@ use crate::capture::{Camera, CaptureError, GreyFrame, Side, TimedFrame};
 /// Largest frame side the client accepts, pixels.
 const MAX_SIDE: u32 = 8192;
 
+/// Ask the `firmware-sim` world behind the camera socket at `path` to put a ball at address
+/// (between tries of a hole on a HIL rig).
+pub fn place_ball_at_address(path: &Path, timeout: Duration) -> Result<(), CaptureError> {
+    let mut c = SocketCamera::connect(path, Side::Left, timeout)?;
+    c.stream
+        .write_all(b"BA")
+        .map_err(|e| CaptureError::io(path, e))?;
+    let mut head = [0u8; 3];
+    c.read(&mut head)?;
+    match head {
+        [b'A', b'K', 1] => Ok(()),
+        [b'A', b'E', 1] => {
+            let mut n = [0u8; 2];
+            c.read(&mut n)?;
+            let mut msg = vec![0u8; u16::from_le_bytes(n) as usize];
+            c.read(&mut msg)?;
+            Err(c.bad(format!(
+                "camera server error: {}",
+                String::from_utf8_lossy(&msg)
+            )))
+        }
+        other => Err(c.bad(format!("not a camera socket reply (header {other:02x?})"))),
+    }
+}
+
 /// One camera served on a Unix socket.
 #[derive(Debug)]
 pub struct SocketCamera {
