@@ -12,13 +12,13 @@ use host::vision::{binarise_bright, find_ball, BALL_LEVEL};
 const W: u32 = 640;
 const H: u32 = 480;
 
-/// Where the ball is in each camera at time t: rolling up the image from the bottom row,
+/// Where the ball is in each camera at time t: rolling up the image from just below the frame,
 /// slowing to rest at t = 1.5 s. The right camera sees it 40 px to the left.
 fn ball_at(t: Duration, side: Side) -> (f64, f64) {
     let s = t.as_secs_f64().min(1.5);
     let travel = 300.0 * (1.0 - (1.0 - s / 1.5).powi(2));
     let i = 330.0 + 0.2 * travel - if side == Side::Right { 40.0 } else { 0.0 };
-    (i, 478.0 - travel)
+    (i, 490.0 - travel)
 }
 
 /// Textured green below 250 with a white ball of radius 9 px (and an anti-aliased rim at
@@ -44,13 +44,9 @@ fn render(t: Duration, side: Side) -> GreyFrame {
 
 fn path(clock: &VirtualClock, timing: CaptureTiming) -> CapturePath {
     let period = Duration::from_micros(33_333);
-    let left = FnCamera::new(
-        "left",
-        clock.clone(),
-        period,
-        Duration::ZERO,
-        move |t| Ok(render(t, Side::Left)),
-    );
+    let left = FnCamera::new("left", clock.clone(), period, Duration::ZERO, move |t| {
+        Ok(render(t, Side::Left))
+    });
     let right = FnCamera::new(
         "right",
         clock.clone(),
@@ -105,7 +101,12 @@ fn eight_snaps_decode_to_the_eight_balls_exactly() {
         let got = s.ball.clone().expect("ball decoded");
         assert_eq!(got, want, "snap {k}");
         let (ti, tj) = ball_at(rec.t, rec.side);
-        assert!((got.centroid_i - ti).abs() < 0.05 && (got.centroid_j - tj).abs() < 0.05);
+        if tj + 10.0 < H as f64 {
+            // Wholly in view: the centroid is the disc's centre, up to the digitisation of a
+            // 9 px disc.
+            let e = (got.centroid_i - ti).hypot(got.centroid_j - tj);
+            assert!(e < 0.2, "snap {k}: {e} px from the disc centre");
+        }
         if k >= 2 {
             let prev = ball_at(snaps.snaps[k - 2].t, rec.side);
             if (prev.0 - ti).hypot(prev.1 - tj) < 18.0 {

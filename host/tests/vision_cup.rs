@@ -119,12 +119,22 @@ fn small_dark_distractors_are_rejected() {
                 without_cup.distractors.push(blob);
             }
             let s = finder.search(&scene.render());
-            let cup = s.cup.clone().unwrap_or_else(|| panic!("{name}: cup lost: {s:?}"));
+            let cup = s
+                .cup
+                .clone()
+                .unwrap_or_else(|| panic!("{name}: cup lost: {s:?}"));
             let err = (cup.centroid_i - truth.ci).hypot(cup.centroid_j - truth.cj);
             assert!(err < 0.5, "{name}: picked {cup:?}, cup at {truth:?}");
-            assert!(!s.rejected.is_empty(), "the distractors were never looked at");
+            assert!(
+                !s.rejected.is_empty(),
+                "the distractors were never looked at"
+            );
             let s = finder.search(&without_cup.render());
-            assert!(s.cup.is_none(), "{name}: distractor taken for the cup: {:?}", s.cup);
+            assert!(
+                s.cup.is_none(),
+                "{name}: distractor taken for the cup: {:?}",
+                s.cup
+            );
         }
     }
 }

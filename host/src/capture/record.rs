@@ -135,7 +135,10 @@ mod tests {
                 r.record(side, &TimedFrame { t, frame: frame(k) }).unwrap();
             }
         }
-        assert!(Recorder::create(&rec).is_err(), "an existing recording is kept");
+        assert!(
+            Recorder::create(&rec).is_err(),
+            "an existing recording is kept"
+        );
         let (mut l, mut r) = ReplayCamera::open_pair(&rec).unwrap();
         assert_eq!((l.len(), r.len()), (3, 2));
         let a = l.next_frame().unwrap();

@@ -75,7 +75,11 @@ pub fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, CaptureError> {
             return Err(bad(line, "empty file name".into()));
         }
         let file = PathBuf::from(&rec[2]);
-        if file.is_absolute() || file.components().any(|c| c == std::path::Component::ParentDir) {
+        if file.is_absolute()
+            || file
+                .components()
+                .any(|c| c == std::path::Component::ParentDir)
+        {
             return Err(bad(
                 line,
                 format!("file {:?} must be inside the directory", &rec[2]),

@@ -1,12 +1,201 @@
-//! `arnie detect`.
+//! `arnie detect`: find the cup or the ball in grey frames (PNG or PGM) and print one JSON
+//! object per frame; `arnie detect bench DIR` times cup detection over a directory of frames.
 
-use super::JobResult;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::anyhow;
+
+use super::{Failure, JobResult};
+use crate::capture::GreyFrame;
+use crate::vision::{find_ball, CupFinder, CupFinderConfig, ThresholdMethod};
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(subcommand)]
+    pub what: What,
+}
 
-pub fn run(_args: Args) -> JobResult {
-    Err(super::Failure::Job(anyhow::anyhow!(
-        "`arnie detect` is not built yet"
-    )))
+/// The local threshold, as named on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// The iterative optimal threshold (Ridler–Calvard), as in the seed.
+    Optimal,
+    Otsu,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum What {
+    /// Find the cup (matt black on the green) in each frame; exit 1 if a frame has none.
+    Cup {
+        #[arg(required = true, value_name = "FRAME")]
+        frames: Vec<PathBuf>,
+        /// Threshold of each candidate's neighbourhood.
+        #[arg(long, value_enum, default_value_t = MethodArg::Optimal)]
+        method: MethodArg,
+    },
+    /// Find the ball (grey > 250) in each frame; exit 1 if a frame has none.
+    Ball {
+        #[arg(required = true, value_name = "FRAME")]
+        frames: Vec<PathBuf>,
+        /// Bright blobs smaller than this are glints.
+        #[arg(long, default_value_t = 3)]
+        min_area_px: u32,
+    },
+    /// Load every PNG/PGM frame in DIR, then print the median time per frame of cup detection.
+    Bench {
+        dir: PathBuf,
+        /// Passes over the frames.
+        #[arg(long, default_value_t = 50)]
+        passes: u32,
+    },
+}
+
+pub fn run(args: Args) -> JobResult {
+    match args.what {
+        What::Cup { frames, method } => cup(&frames, method),
+        What::Ball {
+            frames,
+            min_area_px,
+        } => ball(&frames, min_area_px),
+        What::Bench { dir, passes } => bench(&dir, passes),
+    }
+}
+
+fn load(path: &Path) -> Result<GreyFrame, Failure> {
+    GreyFrame::load(path).map_err(|e| Failure::Config(anyhow!(e)))
+}
+
+fn write_err(e: std::io::Error) -> Failure {
+    Failure::Job(anyhow!("writing output: {e}"))
+}
+
+fn cup(frames: &[PathBuf], method: MethodArg) -> JobResult {
+    let finder = CupFinder::new(CupFinderConfig {
+        method: match method {
+            MethodArg::Optimal => ThresholdMethod::Optimal,
+            MethodArg::Otsu => ThresholdMethod::Otsu,
+        },
+        ..CupFinderConfig::default()
+    });
+    let mut out = std::io::stdout().lock();
+    let mut missing = Vec::new();
+    for path in frames {
+        let frame = load(path)?;
+        match finder.find(&frame) {
+            Some(c) => {
+                let obj = serde_json::json!({
+                    "frame": path.display().to_string(),
+                    "threshold": c.threshold,
+                    "centroid_i": c.centroid_i,
+                    "centroid_j": c.centroid_j,
+                    "area_px": c.area_px,
+                    "perimeter_px": c.perimeter_px,
+                });
+                writeln!(out, "{obj}").map_err(write_err)?;
+            }
+            None => {
+                eprintln!("{}: no cup found", path.display());
+                missing.push(path.display().to_string());
+            }
+        }
+    }
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::Job(anyhow!(
+            "no cup found in {} of {} frames",
+            missing.len(),
+            frames.len()
+        )))
+    }
+}
+
+fn ball(frames: &[PathBuf], min_area_px: u32) -> JobResult {
+    let mut out = std::io::stdout().lock();
+    let mut missing = 0;
+    for path in frames {
+        let frame = load(path)?;
+        match find_ball(&frame, min_area_px) {
+            Some(b) => {
+                let obj = serde_json::json!({
+                    "frame": path.display().to_string(),
+                    "threshold": b.threshold,
+                    "centroid_i": b.centroid_i,
+                    "centroid_j": b.centroid_j,
+                    "area_px": b.area_px,
+                    "perimeter_px": b.perimeter_px,
+                });
+                writeln!(out, "{obj}").map_err(write_err)?;
+            }
+            None => {
+                eprintln!("{}: no ball found", path.display());
+                missing += 1;
+            }
+        }
+    }
+    if missing == 0 {
+        Ok(())
+    } else {
+        Err(Failure::Job(anyhow!(
+            "no ball found in {missing} of {} frames",
+            frames.len()
+        )))
+    }
+}
+
+fn bench(dir: &Path, passes: u32) -> JobResult {
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| Failure::Config(anyhow!("{}: {e}", dir.display())))?;
+    let mut paths: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension()
+                .and_then(|x| x.to_str())
+                .is_some_and(|x| matches!(x.to_ascii_lowercase().as_str(), "png" | "pgm"))
+        })
+        .collect();
+    paths.sort();
+    if paths.is_empty() {
+        return Err(Failure::Config(anyhow!(
+            "{}: no PNG or PGM frames",
+            dir.display()
+        )));
+    }
+    // Load everything first: only detection is timed.
+    let frames = paths
+        .iter()
+        .map(|p| load(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let finder = CupFinder::default();
+    let mut found = 0usize;
+    for f in &frames {
+        found += usize::from(finder.find(f).is_some());
+    }
+    let mut times_us = Vec::with_capacity(frames.len() * passes.max(1) as usize);
+    for _ in 0..passes.max(1) {
+        for f in &frames {
+            let t0 = Instant::now();
+            let r = finder.find(f);
+            let dt = t0.elapsed();
+            std::hint::black_box(r);
+            times_us.push(dt.as_secs_f64() * 1e6);
+        }
+    }
+    times_us.sort_by(|a, b| a.total_cmp(b));
+    let q = |p: f64| times_us[((times_us.len() - 1) as f64 * p).round() as usize];
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "{} frames ({} with a cup found), {} passes: median {:.1} µs per frame of cup detection (p10 {:.1}, p90 {:.1})",
+        frames.len(),
+        found,
+        passes.max(1),
+        q(0.5),
+        q(0.1),
+        q(0.9)
+    )
+    .map_err(write_err)?;
+    Ok(())
 }

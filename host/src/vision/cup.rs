@@ -95,13 +95,26 @@ pub enum Rejection {
     AtFrameEdge,
     /// No cup is expected at the blob's row.
     NoCupExpected,
-    Area { area_px: u32, expected_px: f64 },
-    Width { width_px: u32, expected_px: f64 },
-    Height { height_px: u32, expected_px: f64 },
+    Area {
+        area_px: u32,
+        expected_px: f64,
+    },
+    Width {
+        width_px: u32,
+        expected_px: f64,
+    },
+    Height {
+        height_px: u32,
+        expected_px: f64,
+    },
     /// Not solid: too few dark pixels in the enclosed region.
-    Fill { fill: f64 },
+    Fill {
+        fill: f64,
+    },
     /// Too rectangular for an ellipse.
-    Boxy { box_fill: f64 },
+    Boxy {
+        box_fill: f64,
+    },
     /// The border could not be followed (never seen; kept so a bad frame cannot panic).
     Trace,
 }
@@ -313,7 +326,8 @@ impl CupFinder {
             if bbox.i0 == 0 || bbox.j0 == 0 || bbox.i1 == w || bbox.j1 == h {
                 return Err(reject(grown, Rejection::AtFrameEdge));
             }
-            let cut = bbox.i0 == win.i0 || bbox.j0 == win.j0 || bbox.i1 == win.i1 || bbox.j1 == win.j1;
+            let cut =
+                bbox.i0 == win.i0 || bbox.j0 == win.j0 || bbox.i1 == win.i1 || bbox.j1 == win.j1;
             if cut {
                 // Re-centre on the blob with room for it and the green around it.
                 let (bw, bh) = (bbox.width() as i64, bbox.height() as i64);
@@ -373,7 +387,8 @@ impl CupFinder {
         };
         let (bw, bh) = (bbox.width(), bbox.height());
         let exp_area = exp.area_px();
-        if (area as f64) < cfg.area_range.0 * exp_area || (area as f64) > cfg.area_range.1 * exp_area
+        if (area as f64) < cfg.area_range.0 * exp_area
+            || (area as f64) > cfg.area_range.1 * exp_area
         {
             return Err(reject(Rejection::Area {
                 area_px: area,

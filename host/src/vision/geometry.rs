@@ -117,7 +117,9 @@ pub struct ExpectedSizes {
 
 impl ExpectedSizes {
     pub fn from_geometry(g: &CameraGeometry, width: u32, height: u32) -> Self {
-        Self::from_fn(width, height, |j| g.expected_at_row(j as f64, width, height))
+        Self::from_fn(width, height, |j| {
+            g.expected_at_row(j as f64, width, height)
+        })
     }
 
     /// Any model of cup size the session has (e.g. from a calibrated rig): `f(row)`.

@@ -84,7 +84,10 @@ impl Histogram {
         let stride = stride.max(1) as usize;
         let mut h = Histogram::default();
         let w = frame.width() as usize;
-        let (i0, i1) = (r.i0.min(frame.width()) as usize, r.i1.min(frame.width()) as usize);
+        let (i0, i1) = (
+            r.i0.min(frame.width()) as usize,
+            r.i1.min(frame.width()) as usize,
+        );
         let (j0, j1) = (
             r.j0.min(frame.height()) as usize,
             r.j1.min(frame.height()) as usize,
