@@ -4,6 +4,8 @@
 //! overcast light with shading, texture and noise; and bare greens, where the scan has to cover
 //! every row before it can say "no cup". Reported per frame (throughput = frames).
 
+#![allow(clippy::unwrap_used)]
+
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use host::capture::GreyFrame;
 use host::vision::synth::{Ellipse, Lighting, Scene};

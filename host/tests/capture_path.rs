@@ -1,6 +1,8 @@
 //! The one capture path: the 8-snap bit-masked sequence on two simulated cameras in virtual
 //! time, decoded back to the ball of every snap exactly, overlapping balls included.
 
+#![allow(clippy::unwrap_used)]
+
 use std::time::Duration;
 
 use host::capture::{

@@ -1,5 +1,7 @@
 //! `arnie detect cup|ball|bench` as an operator runs it.
 
+#![allow(clippy::unwrap_used)]
+
 use std::path::Path;
 use std::process::Command;
 

@@ -2,6 +2,8 @@
 //! of the size the default camera geometry predicts, on textured, shaded green with sensor
 //! noise, under three lighting levels.
 
+#![allow(clippy::unwrap_used)]
+
 use host::vision::synth::{Ellipse, Lighting, Scene};
 use host::vision::{CameraGeometry, CupFinder, ExpectedCup};
 use rand::{Rng, SeedableRng};

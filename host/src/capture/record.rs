@@ -113,6 +113,7 @@ impl Camera for RecordingCamera {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::capture::{GreyFrame, ReplayCamera, VirtualClock};

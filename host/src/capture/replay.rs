@@ -65,7 +65,7 @@ pub fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, CaptureError> {
         let t_s: f64 = rec[0]
             .parse()
             .map_err(|_| bad(line, format!("t_s {:?} is not a number", &rec[0])))?;
-        if !t_s.is_finite() || t_s < 0.0 || t_s > 1e9 {
+        if !(0.0..=1e9).contains(&t_s) {
             return Err(bad(line, format!("t_s {t_s} is not a time in seconds ≥ 0")));
         }
         let side: Side = rec[1]

@@ -172,6 +172,7 @@ impl Camera for V4l2Camera {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -117,6 +117,7 @@ pub fn trigger_crossing(frame: &GreyFrame) -> Option<(u32, u32)> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::vision::synth::{Ellipse, Lighting, Scene};

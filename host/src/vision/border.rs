@@ -168,6 +168,7 @@ pub fn row_spans(c: &Contour) -> Option<(i32, Vec<(i32, i32)>)> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use proptest::prelude::*;

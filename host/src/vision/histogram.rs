@@ -270,6 +270,7 @@ fn map_pixels(frame: &GreyFrame, f: impl Fn(u8) -> u8) -> GreyFrame {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -210,6 +210,7 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
