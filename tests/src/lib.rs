@@ -57,11 +57,17 @@ pub fn binaries() -> Result<&'static Binaries, HilError> {
             .parent()
             .ok_or_else(|| "no target directory".to_string())?
             .to_path_buf();
+        // Benchmarks run from target/release (bench profile), tests from target/debug.
+        let profile = if dir.ends_with("release") {
+            "release"
+        } else {
+            "test"
+        };
         let status = Command::new(env!("CARGO"))
             .args([
                 "build",
                 "--profile",
-                "test",
+                profile,
                 "-p",
                 "host",
                 "-p",
