@@ -1,16 +1,54 @@
 //! The session's hardware traits over the real drivers and cameras: the robot as a
-//! [`session::Rig`](crate::session::Rig), either on the bench or in the full-fidelity simulator.
+//! [`session::Rig`](crate::session::Rig), on the bench or in the full-fidelity simulator.
 //!
 //! - [`links`]: [`ArmDrive`](crate::session::ArmDrive) / [`BaseDrive`](crate::session::BaseDrive)
 //!   for the `robot` drivers, driver errors mapped onto
 //!   [`HardwareError`](crate::session::HardwareError), and the keep-alive that services both
-//!   controller links while the session waits (hold, trigger, rest wait).
+//!   controller links while the session waits (hold, trigger watch, rest wait).
+//! - [`eyes`]: [`CameraEyes`], the session's eyes over the capture path and the vision.
+//! - [`hardware`]: [`HardwareRig`], the robot a rig file describes (serial controllers,
+//!   V4L2 / replay / socket cameras, the calibration file) and [`OperatorFeeder`].
+//! - [`rendered`]: [`RenderedSimRig`], the simulator with the real firmware, rendered frames
+//!   and the real vision.
 //!
-//! The module grows with the eyes, the hardware rig and the rendered simulator.
+//! ```no_run
+//! use std::sync::atomic::AtomicBool;
+//! use host::rig::RenderedSimRig;
+//! use host::session::sim::{GreenPreset, SimConfig};
+//! use host::session::{Quiet, SessionConfig};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let mut log = host::putt_log::PuttLog::open_append("putts.jsonl")?;
+//! let sim = SimConfig::new(GreenPreset::Flat);
+//! let mut rig = RenderedSimRig::for_hole(&sim, 7)?;
+//! let report = rig.play(&SessionConfig::default(), 1, &mut log, &mut Quiet, &AtomicBool::new(false))?;
+//! # let _ = report; Ok(()) }
+//! ```
 
+pub mod eyes;
+pub mod hardware;
 pub mod links;
+pub mod rendered;
 
+pub use eyes::CameraEyes;
+pub use hardware::{FeederMode, HardwareRig, OpenError, OpenOptions, OperatorFeeder};
 pub use links::{
     hardware_error, KeepAliveCamera, KeepAliveClock, LinkTransport, Links, RigArm, RigBase,
     DEFAULT_TURN_RATE_RAD_S, SERVICE_PERIOD,
 };
+pub use rendered::{play_rendered_hole, timing_for, RenderedSimRig, SimBallFeeder};
+
+use crate::session::{HardwareError, SessionError};
+
+/// Building or running a rig failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RigError {
+    #[error("simulated rig: {0}")]
+    Sim(String),
+    #[error("opening the rig: {0}")]
+    Open(#[from] OpenError),
+    #[error("controllers: {0}")]
+    Controllers(#[from] HardwareError),
+    #[error(transparent)]
+    Session(#[from] SessionError),
+}

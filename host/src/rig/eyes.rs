@@ -1,0 +1,147 @@
+//! The session's [`Eyes`] over the one capture path (seed §7–8): raw grey snaps for the cup,
+//! the trigger on the left camera's bottom row and the eight bit-masked snaps for the rolling
+//! ball, and a ball at rest in both cameras.
+//!
+//! Every wait (camera switch and mask lags, the 4 s rest wait, the trigger timeout) is on the
+//! clock the capture path is given, which is the rig's clock: virtual on the simulator, the
+//! system clock on hardware. Frame timestamps come from the cameras themselves.
+
+use crate::capture::{CaptureError, CapturePath, GreyFrame, Side, TimedFrame};
+use crate::clock::Clock;
+use crate::session::{CupSighting, Eyes, HardwareError};
+use crate::tracking::{Pixel, Sighting, SnapSeries};
+use crate::vision::{find_ball, CupFinder, CupSearch};
+
+/// The capture path with the cup and ball finders.
+pub struct CameraEyes {
+    path: CapturePath,
+    finder: CupFinder,
+    clock: Box<dyn Clock>,
+    /// The last tracking sequence's decoded snaps, as handed to the session.
+    last_series: Option<SnapSeries>,
+}
+
+impl std::fmt::Debug for CameraEyes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CameraEyes")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
+fn camera_error(what: &str, e: CaptureError) -> HardwareError {
+    HardwareError::Camera(format!("{what}: {e}"))
+}
+
+fn pixel_of(i: f64, j: f64) -> Pixel {
+    Pixel { i_px: i, j_px: j }
+}
+
+/// Why no cup was accepted in one camera's frame, for the operator.
+fn no_cup(side: Side, search: &CupSearch) -> HardwareError {
+    let mut why = format!(
+        "no cup in the {side} camera's view ({} dark candidates",
+        search.candidates
+    );
+    if let Some(r) = search.rejected.first() {
+        why.push_str(&format!(
+            ", {} blobs rejected, the first {:?} at {:?}",
+            search.rejected.len(),
+            r.reason,
+            r.region
+        ));
+    }
+    why.push(')');
+    HardwareError::CupNotFound(why)
+}
+
+impl CameraEyes {
+    /// Eyes over `path`, finding cups with `finder`, waiting on `clock`.
+    pub fn new(path: CapturePath, finder: CupFinder, clock: Box<dyn Clock>) -> Self {
+        CameraEyes {
+            path,
+            finder,
+            clock,
+            last_series: None,
+        }
+    }
+
+    /// The capture path (for streaming or diagnostics).
+    pub fn path_mut(&mut self) -> &mut CapturePath {
+        &mut self.path
+    }
+
+    /// The snaps of the last tracking sequence.
+    pub fn last_series(&self) -> Option<&SnapSeries> {
+        self.last_series.as_ref()
+    }
+
+    /// A raw grey frame from one camera through the buffer.
+    pub fn grab(&mut self, side: Side) -> Result<TimedFrame, HardwareError> {
+        self.path
+            .grab(side, self.clock.as_mut())
+            .map_err(|e| camera_error(&format!("{side} camera"), e))
+    }
+
+    fn ball_in(&self, frame: &GreyFrame) -> Option<Pixel> {
+        find_ball(frame, self.path.timing().ball_min_area_px)
+            .map(|b| pixel_of(b.centroid_i, b.centroid_j))
+    }
+}
+
+impl Eyes for CameraEyes {
+    fn find_cup(&mut self) -> Result<CupSighting, HardwareError> {
+        let left = self.grab(Side::Left)?;
+        let l = self.finder.search(&left.frame);
+        let l = l.cup.clone().ok_or_else(|| no_cup(Side::Left, &l))?;
+        let right = self.grab(Side::Right)?;
+        let r = self.finder.search(&right.frame);
+        let r = r.cup.clone().ok_or_else(|| no_cup(Side::Right, &r))?;
+        Ok(CupSighting {
+            left: pixel_of(l.centroid_i, l.centroid_j),
+            right: pixel_of(r.centroid_i, r.centroid_j),
+            threshold_left: l.threshold,
+            threshold_right: r.threshold,
+        })
+    }
+
+    fn track_ball(&mut self) -> Result<SnapSeries, HardwareError> {
+        self.last_series = None;
+        match self.path.wait_for_trigger(self.clock.as_mut()) {
+            Ok(_) => {}
+            Err(CaptureError::TriggerTimeout { waited }) => {
+                return Err(HardwareError::BallNeverSeen(format!(
+                    "nothing brighter than the ball level crossed the left camera's bottom row \
+                     within {:.1} s",
+                    waited.as_secs_f64()
+                )))
+            }
+            Err(e) => return Err(camera_error("watching the trigger line", e)),
+        }
+        let snaps = self
+            .path
+            .track_sequence(self.clock.as_mut())
+            .map_err(|e| camera_error("tracking snaps", e))?;
+        let mut series = SnapSeries::default();
+        for s in snaps.decode(self.path.timing().ball_min_area_px) {
+            let sighting = Sighting {
+                t_s: s.t.as_secs_f64(),
+                ball: s.ball.map(|b| pixel_of(b.centroid_i, b.centroid_j)),
+            };
+            match s.side {
+                Side::Left => series.left.push(sighting),
+                Side::Right => series.right.push(sighting),
+            }
+        }
+        self.last_series = Some(series.clone());
+        Ok(series)
+    }
+
+    fn find_ball(&mut self) -> Result<Option<(Pixel, Pixel)>, HardwareError> {
+        let left = self.grab(Side::Left)?;
+        let l = self.ball_in(&left.frame);
+        let right = self.grab(Side::Right)?;
+        let r = self.ball_in(&right.frame);
+        Ok(l.zip(r))
+    }
+}

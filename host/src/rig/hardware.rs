@@ -1,0 +1,292 @@
+//! The robot on the bench or the green, from a rig file: both controllers over serial ports,
+//! the cameras on their backends (V4L2, a replayed recording, the `firmware-sim` camera
+//! socket), the camera calibration, and an operator who puts the ball back.
+//!
+//! Everything waits on the system clock; V4L2 frames are stamped on the same clock. Replayed
+//! and socket frames carry their own timestamps (recorded time, simulator time), which is all
+//! tracking uses; the capture path's trigger timeout is then measured in system time.
+
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use calibration::{RigFileError, StereoRig};
+
+use super::eyes::CameraEyes;
+use super::links::{KeepAliveCamera, KeepAliveClock, Links, RigArm, RigBase};
+use super::RigError;
+use crate::capture::{
+    Camera, CaptureError, CapturePath, CaptureTiming, GreyFrame, Recorder, RecordingCamera,
+    ReplayCamera, Side,
+};
+use crate::clock::SystemClock;
+use crate::robot::{RobotError, SerialTransport};
+use crate::session::rig_file::{CameraBackend, RigFile};
+use crate::session::{BallFeeder, HardwareError, Rig};
+use crate::sim_rig::socket::SocketCamera;
+use crate::vision::CupFinder;
+
+/// Why the hardware rig could not be opened.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OpenError {
+    #[error("{controller} controller on {port}: {source}")]
+    Serial {
+        controller: &'static str,
+        port: String,
+        #[source]
+        source: RobotError,
+    },
+    #[error("handshake: {0}")]
+    Handshake(HardwareError),
+    #[error("{side} camera: {source}")]
+    Camera {
+        side: Side,
+        #[source]
+        source: CaptureError,
+    },
+    #[error(
+        "{side} camera: backend v4l2 ({device}) needs a build with the `v4l2` feature \
+         (cargo build --features v4l2)"
+    )]
+    V4l2Unavailable { side: Side, device: String },
+    #[error("camera calibration: {0}")]
+    Calibration(#[from] RigFileError),
+    #[error("cannot record frames into {dir}: {source}")]
+    Record {
+        dir: PathBuf,
+        #[source]
+        source: CaptureError,
+    },
+}
+
+/// How the ball gets back to address before each try.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FeederMode {
+    /// Ask the operator and wait for Enter (end of input stops the session).
+    Prompt,
+    /// Tell the operator and go on (a simulator or fixture places the ball itself).
+    Announce,
+}
+
+/// Options of [`HardwareRig::open`].
+#[derive(Debug, Clone)]
+pub struct OpenOptions {
+    /// Record every camera frame into this directory (replayable with the `replay` backend).
+    pub record_dir: Option<PathBuf>,
+    /// The capture path's lags, rest wait and trigger timeout.
+    pub timing: CaptureTiming,
+    /// Frame buffer size (the cameras must deliver frames of this size).
+    pub frame_size: (u32, u32),
+    /// How long a socket camera may take for one frame.
+    pub camera_timeout: Duration,
+    /// The base's turning rate, rad/s.
+    pub turn_rate_rad_s: f64,
+    pub feeder: FeederMode,
+}
+
+impl Default for OpenOptions {
+    fn default() -> Self {
+        OpenOptions {
+            record_dir: None,
+            timing: CaptureTiming::default(),
+            frame_size: (GreyFrame::DEFAULT_WIDTH, GreyFrame::DEFAULT_HEIGHT),
+            camera_timeout: Duration::from_secs(5),
+            turn_rate_rad_s: super::links::DEFAULT_TURN_RATE_RAD_S,
+            feeder: FeederMode::Prompt,
+        }
+    }
+}
+
+/// The operator puts the ball back at address.
+pub struct OperatorFeeder {
+    mode: FeederMode,
+    input: Box<dyn BufRead + Send>,
+    output: Box<dyn Write + Send>,
+    tries: u32,
+}
+
+impl std::fmt::Debug for OperatorFeeder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OperatorFeeder")
+            .field("mode", &self.mode)
+            .field("tries", &self.tries)
+            .finish_non_exhaustive()
+    }
+}
+
+impl OperatorFeeder {
+    /// On the terminal: prompts on stderr, answers on stdin.
+    pub fn terminal(mode: FeederMode) -> Self {
+        Self::with_io(
+            mode,
+            Box::new(std::io::BufReader::new(std::io::stdin())),
+            Box::new(std::io::stderr()),
+        )
+    }
+
+    /// With any input and output (tests, a remote console).
+    pub fn with_io(
+        mode: FeederMode,
+        input: Box<dyn BufRead + Send>,
+        output: Box<dyn Write + Send>,
+    ) -> Self {
+        OperatorFeeder {
+            mode,
+            input,
+            output,
+            tries: 0,
+        }
+    }
+}
+
+impl BallFeeder for OperatorFeeder {
+    fn place_ball(&mut self) -> Result<(), HardwareError> {
+        self.tries += 1;
+        let n = self.tries;
+        let console = |e: std::io::Error| HardwareError::Camera(format!("operator console: {e}"));
+        match self.mode {
+            FeederMode::Announce => {
+                writeln!(self.output, "putt {n}: ball at address expected").map_err(console)
+            }
+            FeederMode::Prompt => {
+                write!(
+                    self.output,
+                    "putt {n}: place the ball at address in front of the putter face, then \
+                     press Enter (Ctrl-D stops) "
+                )
+                .and_then(|()| self.output.flush())
+                .map_err(console)?;
+                let mut line = String::new();
+                match self.input.read_line(&mut line).map_err(console)? {
+                    0 => Err(HardwareError::Stopped),
+                    _ => Ok(()),
+                }
+            }
+        }
+    }
+}
+
+/// The real robot behind the session's traits.
+#[derive(Debug)]
+pub struct HardwareRig {
+    links: Links,
+    arm: RigArm,
+    base: RigBase,
+    eyes: CameraEyes,
+    stereo: StereoRig,
+    feeder: OperatorFeeder,
+    clock: KeepAliveClock<SystemClock>,
+}
+
+fn open_camera(
+    side: Side,
+    backend: &CameraBackend,
+    opts: &OpenOptions,
+    #[allow(unused_variables)] clock: &SystemClock,
+) -> Result<Box<dyn Camera>, OpenError> {
+    let cam = |source| OpenError::Camera { side, source };
+    match backend {
+        #[cfg(feature = "v4l2")]
+        CameraBackend::V4l2 { device } => Ok(Box::new(
+            crate::capture::v4l2::V4l2Camera::open(
+                device,
+                opts.frame_size.0,
+                opts.frame_size.1,
+                clock.clone(),
+            )
+            .map_err(cam)?,
+        )),
+        #[cfg(not(feature = "v4l2"))]
+        CameraBackend::V4l2 { device } => Err(OpenError::V4l2Unavailable {
+            side,
+            device: device.clone(),
+        }),
+        CameraBackend::Replay { dir } => Ok(Box::new(ReplayCamera::open(dir, side).map_err(cam)?)),
+        CameraBackend::Socket { path } => Ok(Box::new(
+            SocketCamera::connect(path, side, opts.camera_timeout).map_err(cam)?,
+        )),
+    }
+}
+
+impl HardwareRig {
+    /// Open what `rig` describes: the calibration first (cheapest to get wrong), then the
+    /// cameras, then both serial ports with their handshakes.
+    pub fn open(rig: &RigFile, opts: &OpenOptions) -> Result<Self, RigError> {
+        Ok(Self::open_parts(rig, opts, OperatorFeeder::terminal(opts.feeder))?)
+    }
+
+    /// As [`Self::open`] with a given feeder.
+    pub fn open_parts(
+        rig: &RigFile,
+        opts: &OpenOptions,
+        feeder: OperatorFeeder,
+    ) -> Result<Self, OpenError> {
+        let stereo = StereoRig::load(&rig.calibration)?;
+        let clock = SystemClock::new();
+        let mut left = open_camera(Side::Left, &rig.cameras.left, opts, &clock)?;
+        let mut right = open_camera(Side::Right, &rig.cameras.right, opts, &clock)?;
+        if let Some(dir) = &opts.record_dir {
+            let rec = Recorder::create(dir).map_err(|source| OpenError::Record {
+                dir: dir.clone(),
+                source,
+            })?;
+            let rec = Arc::new(Mutex::new(rec));
+            left = Box::new(RecordingCamera::new(left, Side::Left, rec.clone()));
+            right = Box::new(RecordingCamera::new(right, Side::Right, rec));
+        }
+        let serial = |controller, link: &crate::session::rig_file::SerialLink| {
+            SerialTransport::open(&link.port, link.baud).map_err(|source| OpenError::Serial {
+                controller,
+                port: link.port.clone(),
+                source,
+            })
+        };
+        let arm_t = serial("arm", &rig.arm)?;
+        let base_t = serial("base", &rig.base)?;
+        let links =
+            Links::connect(Box::new(arm_t), Box::new(base_t)).map_err(OpenError::Handshake)?;
+        links.set_turn_rate(opts.turn_rate_rad_s);
+        let path = CapturePath::new(
+            Box::new(KeepAliveCamera::new(left, links.clone())),
+            Box::new(KeepAliveCamera::new(right, links.clone())),
+            opts.frame_size.0,
+            opts.frame_size.1,
+            opts.timing.clone(),
+        );
+        let clock = KeepAliveClock::new(clock, links.clone());
+        let eyes = CameraEyes::new(path, CupFinder::default(), Box::new(clock.clone()));
+        Ok(HardwareRig {
+            arm: links.arm(),
+            base: links.base(),
+            links,
+            eyes,
+            stereo,
+            feeder,
+            clock,
+        })
+    }
+
+    /// Both controller drivers (status, reset, stop handles for Ctrl-C).
+    pub fn links(&self) -> &Links {
+        &self.links
+    }
+
+    /// The calibration the session triangulates with.
+    pub fn stereo(&self) -> &StereoRig {
+        &self.stereo
+    }
+
+    /// The rig's parts as the session drives them.
+    pub fn rig(&mut self) -> Rig<'_> {
+        Rig {
+            arm: &mut self.arm,
+            base: &mut self.base,
+            eyes: &mut self.eyes,
+            stereo: &self.stereo,
+            feeder: &mut self.feeder,
+            clock: &mut self.clock,
+        }
+    }
+}

@@ -1,0 +1,202 @@
+//! The full-fidelity simulated rig: the simulator's world with the real controller firmware
+//! reached by the real drivers through in-process byte lines, rendered camera frames through
+//! the real capture path and vision, on the simulator's virtual clock.
+//!
+//! Compared with the session's fast rig (`session::sim`, ground truth projected with noise),
+//! everything between the session and the world here is the code that drives the robot: the
+//! wire protocol and link timers, the step schedules of the firmware, the frame buffer and its
+//! bit planes, the cup and ball finders. Only the cameras' calibration is made from ground
+//! truth: known 3D points projected through the true cameras, as a surveyed target field would
+//! be (`session::sim::calibrate_cameras`).
+
+use std::sync::atomic::AtomicBool;
+
+use calibration::StereoRig;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::eyes::CameraEyes;
+use super::links::{KeepAliveCamera, KeepAliveClock, Links, RigArm, RigBase};
+use super::RigError;
+use crate::capture::{CapturePath, CaptureTiming, Side};
+use crate::putt_log::PuttSink;
+use crate::session::sim::{calibrate_cameras, SimConfig};
+use crate::session::{
+    play_hole, BallFeeder, HardwareError, HoleReport, Rig, SessionConfig, SessionObserver,
+};
+use crate::sim_rig::{SimClock, SimRig, WorldConfig};
+use crate::strategy::MM_PER_IN;
+use crate::vision::CupFinder;
+
+/// Puts the ball at address through the simulator's set-up API (what the operator does on a
+/// real green).
+#[derive(Debug, Clone)]
+pub struct SimBallFeeder {
+    sim: SimRig,
+}
+
+impl BallFeeder for SimBallFeeder {
+    fn place_ball(&mut self) -> Result<(), HardwareError> {
+        self.sim.place_ball_at_address();
+        Ok(())
+    }
+}
+
+/// The simulated robot, green and cameras behind the session's hardware traits.
+#[derive(Debug)]
+pub struct RenderedSimRig {
+    sim: SimRig,
+    links: Links,
+    arm: RigArm,
+    base: RigBase,
+    eyes: CameraEyes,
+    stereo: StereoRig,
+    feeder: SimBallFeeder,
+    clock: KeepAliveClock<SimClock>,
+}
+
+impl RenderedSimRig {
+    /// A rig on the world `world` describes (no cup yet: cut one through [`Self::sim`]),
+    /// handshaken with both controllers, its cameras calibrated with `calibration_noise_px` of
+    /// pixel noise on the target field. `timing` sets the capture path's lags and waits.
+    pub fn new(
+        world: WorldConfig,
+        calibration_noise_px: f64,
+        timing: CaptureTiming,
+    ) -> Result<Self, RigError> {
+        let seed = world.seed;
+        let (width, height) = (world.cameras.intrinsics.width, world.cameras.intrinsics.height);
+        let sim = SimRig::new(world).map_err(|e| RigError::Sim(e.to_string()))?;
+        let cameras = [sim.true_camera(Side::Left), sim.true_camera(Side::Right)];
+        let stereo = calibrate_cameras(&cameras, calibration_noise_px, seed)
+            .map_err(|e| RigError::Sim(e.to_string()))?;
+        let links = Links::connect(
+            Box::new(sim.arm_transport()),
+            Box::new(sim.base_transport()),
+        )?;
+        let clock = KeepAliveClock::new(sim.clock(), links.clone());
+        let path = CapturePath::new(
+            Box::new(KeepAliveCamera::new(
+                Box::new(sim.camera(Side::Left)),
+                links.clone(),
+            )),
+            Box::new(KeepAliveCamera::new(
+                Box::new(sim.camera(Side::Right)),
+                links.clone(),
+            )),
+            width,
+            height,
+            timing,
+        );
+        let eyes = CameraEyes::new(path, CupFinder::default(), Box::new(clock.clone()));
+        Ok(RenderedSimRig {
+            arm: links.arm(),
+            base: links.base(),
+            feeder: SimBallFeeder { sim: sim.clone() },
+            sim,
+            links,
+            eyes,
+            stereo,
+            clock,
+        })
+    }
+
+    /// The rig for one hole of a simulated session: the world of `sim` seeded `seed`, the cup
+    /// cut at the distance and bearing the fast rig draws for the same seed
+    /// (`session::sim::SimHole::new`), the capture path on `sim`'s rest wait and trigger
+    /// timeout.
+    pub fn for_hole(sim: &SimConfig, seed: u64) -> Result<Self, RigError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x686f_6c65);
+        let distance_in = rng.gen_range(sim.min_distance_in..=sim.max_distance_in);
+        let bearing = rng.gen_range(-sim.max_bearing_rad..=sim.max_bearing_rad);
+        Self::with_cup(sim, seed, distance_in, bearing)
+    }
+
+    /// As [`Self::for_hole`] with the cup `distance_in` from the base centre, `bearing_rad`
+    /// left of forward.
+    pub fn with_cup(
+        sim: &SimConfig,
+        seed: u64,
+        distance_in: f64,
+        bearing_rad: f64,
+    ) -> Result<Self, RigError> {
+        let world = WorldConfig {
+            seed,
+            ..sim.world.clone()
+        };
+        let rig = Self::new(world, sim.calibration_noise_px, timing_for(sim))?;
+        rig.sim
+            .set_cup_from_robot(distance_in * MM_PER_IN, bearing_rad)
+            .map_err(|e| RigError::Sim(e.to_string()))?;
+        Ok(rig)
+    }
+
+    /// The simulator: set-up and ground truth.
+    pub fn sim(&self) -> &SimRig {
+        &self.sim
+    }
+
+    /// Both controller drivers (status, faults, link counters).
+    pub fn links(&self) -> &Links {
+        &self.links
+    }
+
+    /// The capture path and vision (the last tracking snaps).
+    pub fn eyes(&self) -> &CameraEyes {
+        &self.eyes
+    }
+
+    /// The calibration the session triangulates with.
+    pub fn stereo(&self) -> &StereoRig {
+        &self.stereo
+    }
+
+    /// The rig's parts as the session drives them.
+    pub fn rig(&mut self) -> Rig<'_> {
+        Rig {
+            arm: &mut self.arm,
+            base: &mut self.base,
+            eyes: &mut self.eyes,
+            stereo: &self.stereo,
+            feeder: &mut self.feeder,
+            clock: &mut self.clock,
+        }
+    }
+
+    /// Play one hole on this rig.
+    pub fn play(
+        &mut self,
+        cfg: &SessionConfig,
+        hole: u32,
+        log: &mut dyn PuttSink,
+        observer: &mut dyn SessionObserver,
+        stop: &AtomicBool,
+    ) -> Result<HoleReport, RigError> {
+        let mut rig = self.rig();
+        Ok(play_hole(&mut rig, cfg, hole, log, observer, stop)?)
+    }
+}
+
+/// The capture path's timing on the simulated rig: the simulated session's rest wait and
+/// trigger timeout, the capture path's own lags.
+pub fn timing_for(sim: &SimConfig) -> CaptureTiming {
+    CaptureTiming {
+        rest_wait: sim.rest_wait,
+        trigger_timeout: sim.trigger_timeout,
+        ..CaptureTiming::default()
+    }
+}
+
+/// Play hole number `hole` of a simulated session on the rendered rig, seeded `seed` for this
+/// hole: the same hole `session::sim::play_sim_hole` plays on the fast rig.
+pub fn play_rendered_hole(
+    cfg: &SessionConfig,
+    sim: &SimConfig,
+    hole: u32,
+    seed: u64,
+    log: &mut dyn PuttSink,
+    observer: &mut dyn SessionObserver,
+    stop: &AtomicBool,
+) -> Result<HoleReport, RigError> {
+    RenderedSimRig::for_hole(sim, seed)?.play(cfg, hole, log, observer, stop)
+}
