@@ -98,7 +98,12 @@ pub fn run(a: Args) -> JobResult {
     for c in &cal.table.speeds {
         println!(
             "speed {}: pitch = {:.3} + {:.4}·D + {:.6}·D²  (D {:.0}–{:.0} in)",
-            c.speed, c.c0_steps, c.c1_steps_per_in, c.c2_steps_per_in2, c.min_distance_in, c.max_distance_in
+            c.speed,
+            c.c0_steps,
+            c.c1_steps_per_in,
+            c.c2_steps_per_in2,
+            c.min_distance_in,
+            c.max_distance_in
         );
     }
     println!("worst prediction error {:.1}%", 100.0 * worst);

@@ -111,9 +111,11 @@ impl Speaker {
                 return Ok(Speaker { program: p });
             }
         }
-        Err("espeak-ng is not installed (not found on PATH; on Debian: apt-get install \
+        Err(
+            "espeak-ng is not installed (not found on PATH; on Debian: apt-get install \
              espeak-ng), so results are printed only"
-            .into())
+                .into(),
+        )
     }
 
     fn say(&self, text: &str) {

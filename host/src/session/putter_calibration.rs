@@ -89,17 +89,48 @@ pub fn drop_slope_reversals(stops: &mut [PitchStops]) {
     }
 }
 
-/// Least-squares quadratic pitch = c0 + c1·D + c2·D² through (D, pitch) samples.
-pub fn fit_quadratic(samples: &[(f64, f64)]) -> Option<[f64; 3]> {
+/// Weighted least-squares quadratic pitch = c0 + c1·D + c2·D² through (D, pitch) samples.
+fn fit_weighted(samples: &[(f64, f64)], weights: &[f64]) -> Option<[f64; 3]> {
     if samples.len() < 3 {
         return None;
     }
-    // Scale D to ~1 so the normal equations stay well conditioned.
+    // Scale D to ~1 so the equations stay well conditioned.
     let scale = samples.iter().map(|s| s.0.abs()).fold(1.0, f64::max);
-    let a = DMatrix::from_fn(samples.len(), 3, |r, c| (samples[r].0 / scale).powi(c as i32));
-    let b = DVector::from_iterator(samples.len(), samples.iter().map(|s| s.1));
+    let a = DMatrix::from_fn(samples.len(), 3, |r, c| {
+        weights[r] * (samples[r].0 / scale).powi(c as i32)
+    });
+    let b = DVector::from_iterator(
+        samples.len(),
+        samples.iter().zip(weights).map(|(s, w)| w * s.1),
+    );
     let x = a.svd(true, true).solve(&b, 1e-12).ok()?;
-    Some([x[0], x[1] / scale, x[2] / (scale * scale)])
+    let c = [x[0], x[1] / scale, x[2] / (scale * scale)];
+    c.iter().all(|v| v.is_finite()).then_some(c)
+}
+
+/// Fit pitch = c0 + c1·D + c2·D² so that the distances the table predicts are right in
+/// proportion: a pitch residual r at D is a distance error r / pitch'(D), so each sample is
+/// weighted by 1 / (pitch'(D)·D) (iteratively reweighted from an ordinary fit).
+pub fn fit_quadratic(samples: &[(f64, f64)]) -> Option<[f64; 3]> {
+    let mut c = fit_weighted(samples, &vec![1.0; samples.len()])?;
+    for _ in 0..4 {
+        let w: Vec<f64> = samples
+            .iter()
+            .map(|&(d, _)| {
+                let slope = c[1] + 2.0 * c[2] * d;
+                if slope > 0.0 && d > 0.0 {
+                    1.0 / (slope * d)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        if w.iter().filter(|&&x| x > 0.0).count() < 3 {
+            break;
+        }
+        c = fit_weighted(samples, &w)?;
+    }
+    Some(c)
 }
 
 /// Run the procedure on `rig` (a flat green with no cup). `observe` sees each pitch's stops.
@@ -142,7 +173,11 @@ pub fn calibrate_putter(
         let samples: Vec<(f64, f64)> = stops
             .iter()
             .filter(|s| s.kept)
-            .flat_map(|s| s.stops_in.iter().map(move |&d| (d, f64::from(s.pitch_steps))))
+            .flat_map(|s| {
+                s.stops_in
+                    .iter()
+                    .map(move |&d| (d, f64::from(s.pitch_steps)))
+            })
             .collect();
         let kept: Vec<&PitchStops> = stops.iter().filter(|s| s.kept).collect();
         if kept.len() < 3 {
@@ -161,8 +196,10 @@ pub fn calibrate_putter(
             c0_steps: c0,
             c1_steps_per_in: c1,
             c2_steps_per_in2: c2,
-            min_distance_in: means.iter().copied().fold(f64::INFINITY, f64::min),
-            max_distance_in: means.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            // The measured span, widened by the 5 % the fit is trusted to, so that the stops at
+            // its ends are inside it.
+            min_distance_in: 0.95 * means.iter().copied().fold(f64::INFINITY, f64::min),
+            max_distance_in: 1.05 * means.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         };
         for s in &stops {
             observe(s);
@@ -178,10 +215,12 @@ pub fn calibrate_putter(
         ),
         speeds: curves,
     };
-    table.validate().map_err(|e| PutterCalibrationError::BadFit {
-        speed: 0,
-        why: e.to_string(),
-    })?;
+    table
+        .validate()
+        .map_err(|e| PutterCalibrationError::BadFit {
+            speed: 0,
+            why: e.to_string(),
+        })?;
     Ok(PutterCalibration { table, stops: all })
 }
 
@@ -193,7 +232,9 @@ mod tests {
     #[test]
     fn a_quadratic_is_recovered_exactly() {
         let f = |d: f64| 21.865 + 0.116 * d + 0.001 * d * d;
-        let s: Vec<(f64, f64)> = (0..10).map(|k| (30.0 * k as f64, f(30.0 * k as f64))).collect();
+        let s: Vec<(f64, f64)> = (0..10)
+            .map(|k| (30.0 * k as f64, f(30.0 * k as f64)))
+            .collect();
         let c = fit_quadratic(&s).unwrap();
         assert!((c[0] - 21.865).abs() < 1e-9 && (c[1] - 0.116).abs() < 1e-11);
         assert!((c[2] - 0.001).abs() < 1e-13);

@@ -102,7 +102,10 @@ impl RigFile {
         }
         for (name, link) in [("arm", &rig.arm), ("base", &rig.base)] {
             if link.port.trim().is_empty() {
-                return Err(anyhow!("rig file {}: [{name}] port is empty", path.display()));
+                return Err(anyhow!(
+                    "rig file {}: [{name}] port is empty",
+                    path.display()
+                ));
             }
             if link.baud == 0 {
                 return Err(anyhow!("rig file {}: [{name}] baud is 0", path.display()));

@@ -37,7 +37,8 @@ pub struct StrokeConfig {
     pub hit_hard_below_in: f64,
     /// How far past the cup hit-hard aims (seed: about 24 in).
     pub hit_hard_past_in: f64,
-    /// How far past the cup approach aims: enough to reach the hole, well inside a foot.
+    /// How far past the cup approach aims: a foot, so that the ball reaches the hole slowly
+    /// and a miss leaves it within a tap-in.
     pub approach_past_in: f64,
     /// The backswing pitch the arm may take, in wrist steps (seed: 20–280).
     pub min_pitch_steps: i32,
@@ -51,7 +52,7 @@ impl Default for StrokeConfig {
         StrokeConfig {
             hit_hard_below_in: 160.0,
             hit_hard_past_in: 24.0,
-            approach_past_in: 6.0,
+            approach_past_in: 12.0,
             min_pitch_steps: 20,
             max_pitch_steps: 280,
             preferred_speed: None,
@@ -191,7 +192,7 @@ mod tests {
             (21.865 + 0.116 * d + 0.001 * d * d).round() as i32
         );
         let a = plan_stroke(150.0, Strategy::Approach, -10.0, &t, &c).unwrap();
-        assert_eq!(a.target_in, 146.0);
+        assert_eq!(a.target_in, 152.0);
         assert!(a.pitch_steps < p.pitch_steps);
     }
 
@@ -243,10 +244,10 @@ mod tests {
             ..StrokeConfig::default()
         };
         let p = plan_stroke(100.0, Strategy::Approach, 0.0, &t, &c).unwrap();
-        assert_eq!((p.speed, p.pitch_steps), (247, 93));
+        assert_eq!((p.speed, p.pitch_steps), (247, 96));
         // 500 in at 247 needs 290 steps: too far back, so speed 252 is tried and its range
         // (339 in) does not cover it either.
-        let e = plan_stroke(494.0, Strategy::Approach, 0.0, &t, &c).unwrap_err();
+        let e = plan_stroke(488.0, Strategy::Approach, 0.0, &t, &c).unwrap_err();
         assert!(matches!(e, StrokeError::PitchOutOfRange { speed: 247, .. }));
     }
 }
