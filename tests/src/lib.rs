@@ -2,8 +2,8 @@
 //! `firmware-sim` and `arnie` binaries as separate processes.
 //!
 //! The binaries are built once per test process with the same cargo and target directory as
-//! the tests themselves (`cargo build --profile test -p host -p firmware-sim --bins`), so the
-//! tests always run the code of this checkout and the build reuses the test build's libraries.
+//! the tests themselves (`cargo build --profile test -p host -p firmware-sim --bins`, or
+//! `--profile release` for benchmarks), so they always run the code of this checkout.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
