@@ -115,21 +115,69 @@ impl RigFile {
     }
 }
 
-/// Play the session on the rig a rig file describes.
+/// Play the session on the rig a rig file describes: open it (calibration, cameras, both
+/// controllers with their handshakes), then play `--holes` holes. The ball is placed by the
+/// operator, who is asked before each try when the terminal is interactive.
 pub fn play_on_rig(
     path: &Path,
-    _args: &Args,
-    _cfg: &SessionConfig,
-    _log: &mut PuttLog,
-    _observer: &mut dyn SessionObserver,
-    _stop: &AtomicBool,
+    args: &Args,
+    cfg: &SessionConfig,
+    log: &mut PuttLog,
+    observer: &mut dyn SessionObserver,
+    stop: &AtomicBool,
 ) -> Result<Vec<HoleReport>, Failure> {
+    use std::io::IsTerminal;
     let rig = RigFile::load(path).map_err(Failure::Config)?;
-    Err(Failure::Config(anyhow!(
-        "rig {}: driving hardware from a rig file is not available in this build (arm {}, \
-         base {})",
+    let mut cfg = cfg.clone();
+    if let (Some(t), None) = (&rig.putter_table, &args.table) {
+        cfg.table = crate::strategy::PutterTable::load(t)
+            .with_context(|| format!("rig {}: putter_table", path.display()))
+            .map_err(Failure::Config)?;
+    }
+    let opts = crate::rig::OpenOptions {
+        record_dir: args.record.clone(),
+        feeder: if std::io::stdin().is_terminal() {
+            crate::rig::FeederMode::Prompt
+        } else {
+            crate::rig::FeederMode::Announce
+        },
+        ..crate::rig::OpenOptions::default()
+    };
+    let mut hw = match crate::rig::HardwareRig::open(&rig, &opts) {
+        Ok(hw) => hw,
+        // What the rig file names cannot be opened: a configuration error.
+        Err(e @ crate::rig::RigError::Open(_)) => {
+            return Err(Failure::Config(
+                anyhow::Error::new(e).context(format!("rig {}", path.display())),
+            ))
+        }
+        Err(e) => {
+            return Err(Failure::Job(
+                anyhow::Error::new(e).context(format!("rig {}", path.display())),
+            ))
+        }
+    };
+    println!(
+        "rig {}: arm {}, base {}, calibration {}",
         path.display(),
         rig.arm.port,
-        rig.base.port
-    )))
+        rig.base.port,
+        hw.stereo().id
+    );
+    let mut reports = Vec::new();
+    for hole in 1..=args.holes {
+        if stop.load(std::sync::atomic::Ordering::SeqCst) {
+            break;
+        }
+        let r = super::play_hole(&mut hw.rig(), &cfg, hole, log, observer, stop)
+            .with_context(|| format!("hole {hole}"))
+            .map_err(Failure::Job)?;
+        let ended = r.aborted.is_some();
+        reports.push(r);
+        if ended {
+            // A fault or lost link on real hardware needs the operator before anything else.
+            break;
+        }
+    }
+    Ok(reports)
 }
