@@ -155,6 +155,8 @@ pub struct Green {
     nodes: Vec<[f32; 3]>,
     nx: usize,
     ny: usize,
+    /// 1 / grid spacing, for lookups that multiply instead of divide.
+    inv_grid_mm: f64,
     /// Tilt gradient (dz/dx, dz/dy).
     tilt_grad: [f64; 2],
     rolling_mm_s2: f64,
@@ -227,6 +229,7 @@ impl Green {
             nodes,
             nx,
             ny,
+            inv_grid_mm: 1.0 / config.grid_mm,
             tilt_grad,
         })
     }
@@ -278,10 +281,64 @@ impl Green {
         out
     }
 
+    /// Bilinear sample of the hill grid's height only: the same value as `hills_at(x, y)[0]`
+    /// at a third of the work.
+    #[inline]
+    fn hill_height_at(&self, x: f64, y: f64) -> f64 {
+        let [x0, _, y0, _] = self.config.extent_mm;
+        let fx = (x - x0) / self.config.grid_mm;
+        let fy = (y - y0) / self.config.grid_mm;
+        if !(fx >= 0.0 && fy >= 0.0) {
+            return 0.0;
+        }
+        let i = fx as usize;
+        let j = fy as usize;
+        if i + 1 >= self.nx || j + 1 >= self.ny {
+            return 0.0;
+        }
+        let tx = (fx - i as f64) as f32;
+        let ty = (fy - j as f64) as f32;
+        let a = self.nodes[j * self.nx + i][0];
+        let b = self.nodes[j * self.nx + i + 1][0];
+        let c = self.nodes[(j + 1) * self.nx + i][0];
+        let d = self.nodes[(j + 1) * self.nx + i + 1][0];
+        let top = a + (b - a) * tx;
+        let bot = c + (d - c) * tx;
+        (top + (bot - top) * ty) as f64
+    }
+
+    /// The hills alone at (x, y): (height mm, d/dx, d/dy), bilinear in the grid, zero off it.
+    /// For the renderer, which reads it per pixel: it agrees with [`Green::surface`] less the
+    /// tilt to float rounding, with a multiply where that divides.
+    #[inline]
+    pub(crate) fn hills_fast(&self, x: f64, y: f64) -> [f32; 3] {
+        let [x0, _, y0, _] = self.config.extent_mm;
+        let fx = (x - x0) * self.inv_grid_mm;
+        let fy = (y - y0) * self.inv_grid_mm;
+        if !(fx >= 0.0 && fy >= 0.0) {
+            return [0.0; 3];
+        }
+        let i = fx as usize;
+        let j = fy as usize;
+        if i + 1 >= self.nx || j + 1 >= self.ny {
+            return [0.0; 3];
+        }
+        let tx = (fx - i as f64) as f32;
+        let ty = (fy - j as f64) as f32;
+        let row = j * self.nx + i;
+        let (a, b) = (self.nodes[row], self.nodes[row + 1]);
+        let (c, d) = (self.nodes[row + self.nx], self.nodes[row + self.nx + 1]);
+        std::array::from_fn(|k| {
+            let top = a[k] + (b[k] - a[k]) * tx;
+            let bot = c[k] + (d[k] - c[k]) * tx;
+            top + (bot - top) * ty
+        })
+    }
+
     /// Surface height at (x, y), mm.
     #[inline]
     pub fn height(&self, x: f64, y: f64) -> f64 {
-        self.hills_at(x, y)[0] + self.tilt_grad[0] * x + self.tilt_grad[1] * y
+        self.hill_height_at(x, y) + self.tilt_grad[0] * x + self.tilt_grad[1] * y
     }
 
     /// Surface gradient (dz/dx, dz/dy) at (x, y).

@@ -9,6 +9,10 @@
 //! Cup and ball edges are anti-aliased by supersampling each pixel, and a ball in the hole is
 //! seen only through the hole's opening and not through its wall.
 //!
+//! The green is ray-cast per pixel: each viewing ray meets the tilt plane in closed form and two
+//! Newton steps on the height field add the hills; the texture octaves reuse their lattice
+//! corners along a row and the mowing stripes come from a table.
+//!
 //! Frames are a pure function of the world's state and the frame time: sensor noise is drawn
 //! from a table indexed by a hash of (seed, camera, time), so rendering order does not matter.
 //! Not modelled: shadows, motion blur, lens vignetting.
@@ -17,6 +21,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::camera::{dot, CameraSide, PinholeCamera};
+use super::green::Green;
 use super::putter::sample;
 use super::World;
 
@@ -167,6 +172,8 @@ pub struct Renderer {
     seed: u64,
     cache: [Option<Background>; 2],
     sun: [f64; 3],
+    /// The mowing stripes over one period (linear between samples half a millimetre apart).
+    stripes: Vec<f32>,
 }
 
 fn mix(mut h: u64) -> u64 {
@@ -177,31 +184,121 @@ fn mix(mut h: u64) -> u64 {
     h ^ (h >> 33)
 }
 
-/// Value noise in [-1, 1] on a lattice of `cell` mm.
+/// `floor` of `v` as both a float and an integer, without the libm call: identical to
+/// `v.floor()` for every finite `v` within the range of `i64`.
 #[inline]
-fn value_noise(seed: u64, x: f64, y: f64, cell: f64) -> f32 {
-    let fx = x / cell;
-    let fy = y / cell;
-    let ix = fx.floor();
-    let iy = fy.floor();
-    let tx = (fx - ix) as f32;
-    let ty = (fy - iy) as f32;
-    let (ix, iy) = (ix as i64, iy as i64);
-    let corner = |a: i64, b: i64| -> f32 {
-        let h = mix(seed
-            ^ (a as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
-            ^ (b as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f));
-        (h >> 40) as f32 / (1u64 << 23) as f32 - 1.0
-    };
-    let sx = tx * tx * (3.0 - 2.0 * tx);
-    let sy = ty * ty * (3.0 - 2.0 * ty);
-    let a = corner(ix, iy);
-    let b = corner(ix + 1, iy);
-    let c = corner(ix, iy + 1);
-    let d = corner(ix + 1, iy + 1);
-    let top = a + (b - a) * sx;
-    let bot = c + (d - c) * sx;
-    top + (bot - top) * sy
+fn floor_split(v: f64) -> (f64, i64) {
+    let t = v as i64;
+    let f = t as f64;
+    if f > v {
+        (f - 1.0, t - 1)
+    } else {
+        (f, t)
+    }
+}
+
+/// The hashed lattice value of one value-noise corner, in [-1, 1).
+#[inline]
+fn lattice(seed: u64, a: i64, b: i64) -> f32 {
+    let h = mix(seed
+        ^ (a as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        ^ (b as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f));
+    (h >> 40) as f32 / (1u64 << 23) as f32 - 1.0
+}
+
+/// One octave of value noise in [-1, 1] on a lattice of `cell` mm, remembering the corners of
+/// the last cell it was read in: neighbouring pixels of a row mostly land in the same cell or
+/// the next one, so corner hashes are reused instead of recomputed. The value at a point does
+/// not depend on what was read before.
+#[derive(Debug, Clone, Copy)]
+struct Octave {
+    seed: u64,
+    inv_cell: f64,
+    ix: i64,
+    iy: i64,
+    corners: [f32; 4],
+}
+
+impl Octave {
+    fn new(seed: u64, cell: f64) -> Octave {
+        Octave {
+            seed,
+            inv_cell: 1.0 / cell,
+            ix: i64::MIN,
+            iy: i64::MIN,
+            corners: [0.0; 4],
+        }
+    }
+
+    #[inline(always)]
+    fn at(&mut self, x: f64, y: f64) -> f32 {
+        let fx = x * self.inv_cell;
+        let fy = y * self.inv_cell;
+        let (flx, ix) = floor_split(fx);
+        let (fly, iy) = floor_split(fy);
+        let tx = (fx - flx) as f32;
+        let ty = (fy - fly) as f32;
+        if ix != self.ix || iy != self.iy {
+            let s = self.seed;
+            let [a, b, c, d] = self.corners;
+            self.corners = if iy == self.iy && ix == self.ix.wrapping_add(1) {
+                [b, lattice(s, ix + 1, iy), d, lattice(s, ix + 1, iy + 1)]
+            } else if iy == self.iy && ix == self.ix.wrapping_sub(1) {
+                [lattice(s, ix, iy), a, lattice(s, ix, iy + 1), c]
+            } else {
+                [
+                    lattice(s, ix, iy),
+                    lattice(s, ix + 1, iy),
+                    lattice(s, ix, iy + 1),
+                    lattice(s, ix + 1, iy + 1),
+                ]
+            };
+            self.ix = ix;
+            self.iy = iy;
+        }
+        let [a, b, c, d] = self.corners;
+        let sx = tx * tx * (3.0 - 2.0 * tx);
+        let sy = ty * ty * (3.0 - 2.0 * ty);
+        let top = a + (b - a) * sx;
+        let bot = c + (d - c) * sx;
+        top + (bot - top) * sy
+    }
+}
+
+/// Samples per period of the mowing-stripe table.
+const STRIPE_SAMPLES: usize = 4096;
+/// Period of the mowing stripes across X, mm: a light and a dark stripe, a metre each.
+const STRIPE_PERIOD_MM: f64 = 2_000.0;
+
+/// The mowing-stripe term `0.035 · clamp(sin(πx/1000), ±0.7) / 0.7` over one period, one more
+/// sample than [`STRIPE_SAMPLES`] so interpolation never wraps.
+fn stripe_table() -> Vec<f32> {
+    (0..=STRIPE_SAMPLES)
+        .map(|n| {
+            let x = n as f64 * STRIPE_PERIOD_MM / STRIPE_SAMPLES as f64;
+            0.035 * ((x * std::f64::consts::PI / 1000.0).sin() as f32).clamp(-0.7, 0.7) / 0.7
+        })
+        .collect()
+}
+
+/// The green's texture octaves (and the floor's grain) for one pass over the image.
+#[derive(Debug, Clone, Copy)]
+struct Texture {
+    fringe: Octave,
+    fine: Octave,
+    patch_large: Octave,
+    patch_small: Octave,
+}
+
+impl Texture {
+    fn new(seed: u64) -> Texture {
+        Texture {
+            fringe: Octave::new(seed ^ 0xf1, 20.0),
+            fine: Octave::new(seed ^ 0x11, 6.0),
+            patch_large: Octave::new(seed ^ 0x22, 900.0),
+            patch_small: Octave::new(seed ^ 0x33, 350.0),
+        }
+    }
 }
 
 impl Renderer {
@@ -229,6 +326,7 @@ impl Renderer {
             seed: world.config().seed,
             cache: [None, None],
             sun: [ce * ca, ce * sa, se],
+            stripes: stripe_table(),
         }
     }
 
@@ -313,48 +411,76 @@ impl Renderer {
         }
     }
 
-    /// Grey level of the green (or floor beyond it) at a world point, without the cup.
+    /// The mowing-stripe term at `x` from the table.
     #[inline]
-    fn ground_grey(&self, world: &World, x: f64, y: f64) -> f32 {
+    fn stripe(&self, x: f64) -> f32 {
+        let u = x * (1.0 / STRIPE_PERIOD_MM);
+        let (fl, _) = floor_split(u);
+        let pos = (u - fl) * STRIPE_SAMPLES as f64;
+        let n = (pos as usize).min(STRIPE_SAMPLES - 1);
+        let f = (pos - n as f64) as f32;
+        let a = self.stripes[n];
+        a + (self.stripes[n + 1] - a) * f
+    }
+
+    /// Grey level of the green (or floor beyond it) at world point (x, y) whose surface
+    /// gradient is `grad`, without the cup.
+    #[inline(always)]
+    fn ground_grey(&self, world: &World, tex: &mut Texture, x: f64, y: f64, grad: [f64; 2]) -> f32 {
         let l = &self.cfg.lighting;
-        let green = world.green();
-        let [x0, x1, y0, y1] = green.config().extent_mm;
-        let n = green.normal(x, y);
-        let lambert = dot(n, self.sun).max(0.0) / self.sun[2].max(0.05);
-        // Normalised so a level patch under this sun has shading 1.
+        let [x0, x1, y0, y1] = world.green().config().extent_mm;
+        // Lambert on the unit normal (−g, 1)/√(1 + g²), normalised so a level patch under
+        // this sun has shading 1.
+        let [gx, gy] = grad;
+        let cos_in = (self.sun[2] - gx * self.sun[0] - gy * self.sun[1]).max(0.0);
+        let lambert = cos_in / ((1.0 + gx * gx + gy * gy).sqrt() * self.sun[2].max(0.05));
         let shade = (l.ambient + (1.0 - l.ambient) * lambert) as f32;
         let c = l.texture_contrast as f32;
         if x < x0 || x > x1 || y < y0 || y > y1 {
-            let grain = 0.04 * value_noise(self.seed ^ 0xf1, x, y, 20.0);
+            let grain = 0.04 * tex.fringe.at(x, y);
             return l.fringe_grey as f32 * shade * (1.0 + c * grain);
         }
-        let s = self.seed;
-        let fine = 0.07 * value_noise(s ^ 0x11, x, y, 6.0);
-        let patch =
-            0.10 * value_noise(s ^ 0x22, x, y, 900.0) + 0.05 * value_noise(s ^ 0x33, x, y, 350.0);
+        let fine = 0.07 * tex.fine.at(x, y);
+        let patch = 0.10 * tex.patch_large.at(x, y) + 0.05 * tex.patch_small.at(x, y);
         // Mowing stripes along +Y, a metre wide.
-        let stripe =
-            0.035 * ((x * std::f64::consts::PI / 1000.0).sin() as f32).clamp(-0.7, 0.7) / 0.7;
+        let stripe = self.stripe(x);
         l.green_grey as f32 * shade * (1.0 + c * (fine + patch + stripe))
     }
 
-    /// Where a world ray from `c` along `d` meets the green (a few fixed-point steps on the
-    /// height field). `None` if it runs off towards the horizon.
+    /// Where a world ray from `c` along `d` meets the green, and the surface gradient there.
+    /// `None` if it runs off towards the horizon (or beyond 60 m).
+    ///
+    /// The tilt is a plane through the origin, so the ray meets it in closed form; the hills
+    /// (millimetres high) are then added by two Newton steps on
+    /// f(t) = c_z + t·d_z − tilt(p(t)) − hills(p(t)), whose tilt part is linear in t.
     #[inline]
-    fn hit_ground(world: &World, c: [f64; 3], d: [f64; 3]) -> Option<[f64; 2]> {
+    fn hit_ground(green: &Green, c: [f64; 3], d: [f64; 3]) -> Option<([f64; 2], [f64; 2])> {
         if d[2] >= -1e-4 {
             return None;
         }
-        let mut t = -c[2] / d[2];
-        // Hills are centimetres high: two corrections put the hit within a fraction of a mm.
-        for _ in 0..2 {
-            let h = world.green().height(c[0] + t * d[0], c[1] + t * d[1]);
-            t = (h - c[2]) / d[2];
-        }
-        if t > 60_000.0 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().recip() {
+        let tg = green.tilt_gradient();
+        // d/dt of c_z + t·d_z − tilt(p(t)).
+        let slope = d[2] - tg[0] * d[0] - tg[1] * d[1];
+        if slope >= -1e-9 {
             return None;
         }
-        Some([c[0] + t * d[0], c[1] + t * d[1]])
+        let t0 = (tg[0] * c[0] + tg[1] * c[1] - c[2]) / slope;
+        if t0 > 60_000.0 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().recip() {
+            return None;
+        }
+        let mut t = t0;
+        let mut grad = tg;
+        for _ in 0..2 {
+            let (x, y) = (c[0] + t * d[0], c[1] + t * d[1]);
+            let [h, hx, hy] = green.hills_fast(x, y);
+            let f = (t - t0) * slope - h as f64;
+            let df = slope - hx as f64 * d[0] - hy as f64 * d[1];
+            grad = [tg[0] + hx as f64, tg[1] + hy as f64];
+            if df < -1e-9 {
+                t -= f / df;
+            }
+        }
+        Some(([c[0] + t * d[0], c[1] + t * d[1]], grad))
     }
 
     fn render_background(&self, world: &World, side: CameraSide) -> Vec<u8> {
@@ -364,14 +490,17 @@ impl Renderer {
         let (sh, ch) = world.heading_rad().sin_cos();
         let wall = (self.cfg.lighting.fringe_grey * 1.1).min(235.0) as u8;
         let mut out = Vec::with_capacity(self.rays[k].len());
+        let mut tex = Texture::new(self.seed);
         for r in &self.rays[k] {
             let d = [
                 ch * r[0] as f64 - sh * r[1] as f64,
                 sh * r[0] as f64 + ch * r[1] as f64,
                 r[2] as f64,
             ];
-            let g = match Self::hit_ground(world, c, d) {
-                Some([x, y]) => self.ground_grey(world, x, y).clamp(0.0, 255.0) as u8,
+            let g = match Self::hit_ground(world.green(), c, d) {
+                Some(([x, y], grad)) => self
+                    .ground_grey(world, &mut tex, x, y, grad)
+                    .clamp(0.0, 255.0) as u8,
                 None => wall,
             };
             out.push(g);
@@ -429,6 +558,7 @@ impl Renderer {
         let inv = 1.0 / s as f64;
         let width = cam.intrinsics.width as i64;
         let cup_grey = self.cfg.lighting.cup_grey as f32;
+        let mut tex = Texture::new(self.seed);
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let mut sum = 0f32;
@@ -450,7 +580,8 @@ impl Renderer {
                             sum += cup_grey;
                             inside += 1;
                         } else {
-                            sum += self.ground_grey(world, p[0], p[1]);
+                            let grad = world.green().gradient(p[0], p[1]);
+                            sum += self.ground_grey(world, &mut tex, p[0], p[1], grad);
                         }
                     }
                 }
@@ -612,4 +743,100 @@ fn cylinder_exit(c: [f64; 3], d: [f64; 3], h: [f64; 3], r: f64) -> Option<f64> {
         return None;
     }
     Some((-qb + disc.sqrt()) / (2.0 * qa))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::world::green::GreenConfig;
+
+    /// The value noise written out plainly, without the corner cache.
+    fn value_noise(seed: u64, x: f64, y: f64, cell: f64) -> f32 {
+        let fx = x / cell;
+        let fy = y / cell;
+        let (ix, iy) = (fx.floor(), fy.floor());
+        let (tx, ty) = ((fx - ix) as f32, (fy - iy) as f32);
+        let (ix, iy) = (ix as i64, iy as i64);
+        let sx = tx * tx * (3.0 - 2.0 * tx);
+        let sy = ty * ty * (3.0 - 2.0 * ty);
+        let top = lattice(seed, ix, iy) + (lattice(seed, ix + 1, iy) - lattice(seed, ix, iy)) * sx;
+        let bot = lattice(seed, ix, iy + 1)
+            + (lattice(seed, ix + 1, iy + 1) - lattice(seed, ix, iy + 1)) * sx;
+        top + (bot - top) * sy
+    }
+
+    #[test]
+    fn floor_split_is_floor() {
+        for v in [
+            -3.0, -2.5, -1e-12, 0.0, 1e-12, 0.999_999, 1.0, 7.25, -1234.75, 1e15,
+        ] {
+            let (f, i) = floor_split(v);
+            assert_eq!(f, v.floor(), "{v}");
+            assert_eq!(i, v.floor() as i64, "{v}");
+        }
+    }
+
+    #[test]
+    fn cached_octave_matches_plain_value_noise_in_any_order() {
+        let mut o = Octave::new(42, 6.0);
+        // A row walked forwards, then backwards, then jumps.
+        let mut pts: Vec<(f64, f64)> = (0..400)
+            .map(|n| (-600.0 + n as f64 * 2.7, 1_234.5))
+            .collect();
+        pts.extend((0..400).rev().map(|n| (-600.0 + n as f64 * 3.1, -77.0)));
+        pts.extend([
+            (5_000.0, 9_000.0),
+            (-4_999.9, -2_499.1),
+            (0.0, 0.0),
+            (5_000.0, 9_000.0),
+        ]);
+        for (x, y) in pts {
+            let want = value_noise(42, x, y, 6.0);
+            let got = o.at(x, y);
+            assert!((want - got).abs() < 1e-5, "({x}, {y}): {got} vs {want}");
+            assert!((-1.0..=1.0).contains(&got));
+        }
+    }
+
+    #[test]
+    fn stripe_table_matches_the_stripe_formula() {
+        let w = crate::world::World::new(crate::world::WorldConfig::default()).unwrap();
+        let r = Renderer::new(&w);
+        for n in 0..2_000 {
+            let x = -4_321.0 + n as f64 * 4.37;
+            let want =
+                0.035 * ((x * std::f64::consts::PI / 1000.0).sin() as f32).clamp(-0.7, 0.7) / 0.7;
+            assert!((r.stripe(x) - want).abs() < 1e-5, "{x}");
+        }
+    }
+
+    #[test]
+    fn ray_hits_lie_on_the_hilly_surface() {
+        let cfg = GreenConfig {
+            amplitude_mm: 12.0,
+            ..GreenConfig::default()
+        };
+        let green = Green::generate(&cfg, 5).unwrap();
+        let c = [30.0, 100.0, 550.0];
+        let mut hits = 0;
+        for n in 0..200 {
+            let a = n as f64 * 0.013;
+            let d = [a.sin() * 0.3, 1.0, -0.04 - 0.002 * (n % 50) as f64];
+            let Some(([x, y], grad)) = Renderer::hit_ground(&green, c, d) else {
+                continue;
+            };
+            hits += 1;
+            // The hit is on the ray (height there from its forward distance) ...
+            let t = (y - c[1]) / d[1];
+            assert!((c[0] + t * d[0] - x).abs() < 1e-6 * t.max(1.0));
+            let z = c[2] + t * d[2];
+            // ... and on the surface, to well under a millimetre ...
+            let (h, g) = green.surface(x, y);
+            assert!((z - h).abs() < 0.05, "ray {n}: z {z} surface {h}");
+            // ... with the surface's slope for shading.
+            assert!((g[0] - grad[0]).abs() < 2e-3 && (g[1] - grad[1]).abs() < 2e-3);
+        }
+        assert!(hits > 150, "{hits}");
+    }
 }
