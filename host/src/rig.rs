@@ -39,6 +39,9 @@ pub use rendered::{play_rendered_hole, timing_for, RenderedSimRig, SimBallFeeder
 
 use crate::session::{HardwareError, SessionError};
 
+#[cfg(test)]
+mod tests;
+
 /// Building or running a rig failed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

@@ -1,0 +1,141 @@
+//! The driver-error mapping, the operator feeder, and opening a rig file that cannot work.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::io::Cursor;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use protocol::{ErrorCode, Fault};
+
+use super::hardware::{FeederMode, HardwareRig, OpenError, OpenOptions, OperatorFeeder};
+use super::links::hardware_error;
+use crate::capture::Side;
+use crate::robot::RobotError;
+use crate::session::rig_file::{CameraBackend, Cameras, RigFile, SerialLink};
+use crate::session::sim::calibrate_cameras;
+use crate::session::{BallFeeder, HardwareError};
+use crate::sim_rig::{SimRig, WorldConfig};
+
+#[test]
+fn driver_errors_map_onto_the_sessions_kinds() {
+    let kind = |e| match hardware_error("arm", e) {
+        HardwareError::Fault(m) => ("fault", m),
+        HardwareError::LinkLost(m) => ("link", m),
+        HardwareError::Refused(m) => ("refused", m),
+        HardwareError::Stopped => ("stopped", String::new()),
+        other => panic!("unexpected {other:?}"),
+    };
+    assert_eq!(kind(RobotError::Faulted(Fault::Watchdog)).0, "fault");
+    let (k, m) = kind(RobotError::Timeout {
+        what: "Done",
+        after: Duration::from_secs(2),
+    });
+    assert_eq!(k, "link");
+    assert!(m.starts_with("arm: "), "{m}");
+    assert_eq!(kind(RobotError::LinkLost("silence".into())).0, "link");
+    assert_eq!(
+        kind(RobotError::Refused {
+            command: "Step",
+            code: ErrorCode::LimitExceeded
+        })
+        .0,
+        "refused"
+    );
+    assert_eq!(kind(RobotError::NotHomed).0, "refused");
+    assert_eq!(kind(RobotError::Interrupted).0, "stopped");
+}
+
+#[test]
+fn the_operator_is_prompted_and_end_of_input_stops() {
+    let mut f = OperatorFeeder::with_io(
+        FeederMode::Prompt,
+        Box::new(Cursor::new(b"\n".to_vec())),
+        Box::new(Vec::new()),
+    );
+    assert_eq!(f.place_ball(), Ok(()));
+    assert_eq!(f.place_ball(), Err(HardwareError::Stopped));
+    let mut a = OperatorFeeder::with_io(
+        FeederMode::Announce,
+        Box::new(Cursor::new(Vec::new())),
+        Box::new(Vec::new()),
+    );
+    assert_eq!(a.place_ball(), Ok(()));
+}
+
+fn rig_file(dir: &Path, left: CameraBackend) -> RigFile {
+    RigFile {
+        calibration: dir.join("rig-calibration.toml"),
+        putter_table: None,
+        arm: SerialLink {
+            port: dir.join("no-such-tty").display().to_string(),
+            baud: 115_200,
+        },
+        base: SerialLink {
+            port: dir.join("no-such-tty-either").display().to_string(),
+            baud: 115_200,
+        },
+        cameras: Cameras {
+            left,
+            right: CameraBackend::Replay {
+                dir: dir.join("replay"),
+            },
+        },
+    }
+}
+
+fn write_calibration(path: &Path) {
+    let sim = SimRig::new(WorldConfig::default()).unwrap();
+    let cams = [sim.true_camera(Side::Left), sim.true_camera(Side::Right)];
+    calibrate_cameras(&cams, 0.0, 1).unwrap().save(path).unwrap();
+}
+
+fn open(rig: &RigFile) -> OpenError {
+    let feeder = OperatorFeeder::with_io(
+        FeederMode::Announce,
+        Box::new(Cursor::new(Vec::new())),
+        Box::new(Vec::new()),
+    );
+    HardwareRig::open_parts(rig, &OpenOptions::default(), feeder).expect_err("cannot open")
+}
+
+#[test]
+fn a_rig_that_cannot_be_opened_says_which_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let replay: PathBuf = dir.path().join("replay");
+    let rig = rig_file(dir.path(), CameraBackend::Replay { dir: replay.clone() });
+    // No calibration file.
+    let e = open(&rig);
+    assert!(matches!(e, OpenError::Calibration(_)), "{e}");
+    assert!(e.to_string().contains("rig-calibration.toml"), "{e}");
+    // Calibration, but no recording.
+    write_calibration(&rig.calibration);
+    let e = open(&rig);
+    assert!(
+        matches!(e, OpenError::Camera { side: Side::Left, .. }),
+        "{e}"
+    );
+    // Cameras, but no serial port.
+    std::fs::create_dir_all(&replay).unwrap();
+    std::fs::write(replay.join("index.csv"), "t_s,camera,file\n").unwrap();
+    let e = open(&rig);
+    assert!(
+        matches!(e, OpenError::Serial { controller: "arm", .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("no-such-tty"), "{e}");
+    #[cfg(not(feature = "v4l2"))]
+    {
+        let rig = RigFile {
+            calibration: rig.calibration.clone(),
+            ..rig_file(
+                dir.path(),
+                CameraBackend::V4l2 {
+                    device: "/dev/video0".into(),
+                },
+            )
+        };
+        let e = open(&rig);
+        assert!(matches!(e, OpenError::V4l2Unavailable { .. }), "{e}");
+        assert!(e.to_string().contains("--features v4l2"), "{e}");
+    }
+}
