@@ -281,6 +281,27 @@ fn stripe_table() -> Vec<f32> {
         .collect()
 }
 
+/// Pixels of a row between two fully worked-out ground samples.
+const SPAN: usize = 4;
+
+/// Which ground a ray meets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Ground {
+    Green,
+    /// The lab floor beyond the green's extent.
+    Fringe,
+}
+
+/// The slowly varying terms of one pixel's ground, for interpolating its neighbours.
+#[derive(Debug, Clone, Copy)]
+struct GroundSample {
+    ground: Ground,
+    /// Ray parameter of the hit over that of the tilt-plane hit: the hills' lift.
+    ratio: f64,
+    base: f32,
+    gain: f32,
+}
+
 /// The green's texture octaves (and the floor's grain) for one pass over the image.
 #[derive(Debug, Clone, Copy)]
 struct Texture {
@@ -423,10 +444,18 @@ impl Renderer {
         a + (self.stripes[n + 1] - a) * f
     }
 
-    /// Grey level of the green (or floor beyond it) at world point (x, y) whose surface
-    /// gradient is `grad`, without the cup.
+    /// The slowly varying part of the ground's grey at world point (x, y) with surface
+    /// gradient `grad` — Lambert shading times the texture's patches and stripes — and the
+    /// weight of its fine detail: grey = base + gain · [`Renderer::detail`].
     #[inline(always)]
-    fn ground_grey(&self, world: &World, tex: &mut Texture, x: f64, y: f64, grad: [f64; 2]) -> f32 {
+    fn ground_terms(
+        &self,
+        world: &World,
+        tex: &mut Texture,
+        x: f64,
+        y: f64,
+        grad: [f64; 2],
+    ) -> (Ground, f32, f32) {
         let l = &self.cfg.lighting;
         let [x0, x1, y0, y1] = world.green().config().extent_mm;
         // Lambert on the unit normal (−g, 1)/√(1 + g²), normalised so a level patch under
@@ -437,29 +466,46 @@ impl Renderer {
         let shade = (l.ambient + (1.0 - l.ambient) * lambert) as f32;
         let c = l.texture_contrast as f32;
         if x < x0 || x > x1 || y < y0 || y > y1 {
-            let grain = 0.04 * tex.fringe.at(x, y);
-            return l.fringe_grey as f32 * shade * (1.0 + c * grain);
+            // The lab floor: its grain is the only texture.
+            let lit = l.fringe_grey as f32 * shade;
+            return (Ground::Fringe, lit, lit * c * 0.04);
         }
-        let fine = 0.07 * tex.fine.at(x, y);
         let patch = 0.10 * tex.patch_large.at(x, y) + 0.05 * tex.patch_small.at(x, y);
         // Mowing stripes along +Y, a metre wide.
         let stripe = self.stripe(x);
-        l.green_grey as f32 * shade * (1.0 + c * (fine + patch + stripe))
+        let lit = l.green_grey as f32 * shade;
+        (
+            Ground::Green,
+            lit * (1.0 + c * (patch + stripe)),
+            lit * c * 0.07,
+        )
     }
 
-    /// Where a world ray from `c` along `d` meets the green, and the surface gradient there.
-    /// `None` if it runs off towards the horizon (or beyond 60 m).
-    ///
-    /// The tilt is a plane through the origin, so the ray meets it in closed form; the hills
-    /// (millimetres high) are then added by two Newton steps on
-    /// f(t) = c_z + t·d_z − tilt(p(t)) − hills(p(t)), whose tilt part is linear in t.
+    /// The fine texture at (x, y): grass grain on the green, the floor's grain beyond it.
+    #[inline(always)]
+    fn detail(tex: &mut Texture, ground: Ground, x: f64, y: f64) -> f32 {
+        match ground {
+            Ground::Green => tex.fine.at(x, y),
+            Ground::Fringe => tex.fringe.at(x, y),
+        }
+    }
+
+    /// Grey level of the green (or floor beyond it) at world point (x, y) whose surface
+    /// gradient is `grad`, without the cup.
     #[inline]
-    fn hit_ground(green: &Green, c: [f64; 3], d: [f64; 3]) -> Option<([f64; 2], [f64; 2])> {
+    fn ground_grey(&self, world: &World, tex: &mut Texture, x: f64, y: f64, grad: [f64; 2]) -> f32 {
+        let (ground, base, gain) = self.ground_terms(world, tex, x, y, grad);
+        base + gain * Self::detail(tex, ground, x, y)
+    }
+
+    /// Where a world ray from `c` along `d` meets the tilt plane (the green without its
+    /// hills, a plane through the origin): the ray parameter t₀ and d/dt of the ray's height
+    /// above that plane. `None` if it runs off towards the horizon (or beyond 60 m).
+    #[inline(always)]
+    fn tilt_hit(tg: [f64; 2], c: [f64; 3], d: [f64; 3]) -> Option<(f64, f64)> {
         if d[2] >= -1e-4 {
             return None;
         }
-        let tg = green.tilt_gradient();
-        // d/dt of c_z + t·d_z − tilt(p(t)).
         let slope = d[2] - tg[0] * d[0] - tg[1] * d[1];
         if slope >= -1e-9 {
             return None;
@@ -468,6 +514,15 @@ impl Renderer {
         if t0 > 60_000.0 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().recip() {
             return None;
         }
+        Some((t0, slope))
+    }
+
+    /// From the tilt-plane hit, the hills (millimetres high) are added by two Newton steps on
+    /// f(t) = c_z + t·d_z − tilt(p(t)) − hills(p(t)), whose tilt part is linear in t: the ray
+    /// parameter of the hit and the surface gradient there.
+    #[inline(always)]
+    fn newton(green: &Green, c: [f64; 3], d: [f64; 3], t0: f64, slope: f64) -> (f64, [f64; 2]) {
+        let tg = green.tilt_gradient();
         let mut t = t0;
         let mut grad = tg;
         for _ in 0..2 {
@@ -480,30 +535,113 @@ impl Renderer {
                 t -= f / df;
             }
         }
+        (t, grad)
+    }
+
+    /// Where a world ray from `c` along `d` meets the green, and the surface gradient there.
+    /// `None` if it runs off towards the horizon (or beyond 60 m).
+    #[cfg(test)]
+    fn hit_ground(green: &Green, c: [f64; 3], d: [f64; 3]) -> Option<([f64; 2], [f64; 2])> {
+        let (t0, slope) = Self::tilt_hit(green.tilt_gradient(), c, d)?;
+        let (t, grad) = Self::newton(green, c, d, t0, slope);
         Some(([c[0] + t * d[0], c[1] + t * d[1]], grad))
     }
 
+    /// One pixel of ground worked out in full: its grey and its slowly varying terms.
+    #[inline(always)]
+    fn ground_pixel(
+        &self,
+        world: &World,
+        tex: &mut Texture,
+        c: [f64; 3],
+        d: [f64; 3],
+    ) -> Option<(GroundSample, f32)> {
+        let green = world.green();
+        let (t0, slope) = Self::tilt_hit(green.tilt_gradient(), c, d)?;
+        let (t, grad) = Self::newton(green, c, d, t0, slope);
+        let (x, y) = (c[0] + t * d[0], c[1] + t * d[1]);
+        let (ground, base, gain) = self.ground_terms(world, tex, x, y, grad);
+        let grey = base + gain * Self::detail(tex, ground, x, y);
+        Some((
+            GroundSample {
+                ground,
+                ratio: t / t0,
+                base,
+                gain,
+            },
+            grey,
+        ))
+    }
+
+    /// The green (or floor, or the lab wall above the horizon) behind everything else.
+    ///
+    /// Shading, patches, stripes and the hills' lift of the hit point vary over tens of
+    /// centimetres, a pixel covers a few millimetres: they are worked out in full at every
+    /// [`SPAN`]th pixel of a row and interpolated between, while each pixel still meets the
+    /// tilt plane itself and reads the fine texture at its own hit point. Spans whose ends see
+    /// different ground (green edge, horizon) are worked out pixel by pixel.
     fn render_background(&self, world: &World, side: CameraSide) -> Vec<u8> {
         let k = side.index();
         let cam = &self.cams[k];
         let c = world.robot_to_world(cam.pose.centre_mm);
         let (sh, ch) = world.heading_rad().sin_cos();
+        let tg = world.green().tilt_gradient();
         let wall = (self.cfg.lighting.fringe_grey * 1.1).min(235.0) as u8;
-        let mut out = Vec::with_capacity(self.rays[k].len());
+        let w = cam.intrinsics.width as usize;
+        let mut out = vec![wall; self.rays[k].len()];
         let mut tex = Texture::new(self.seed);
-        for r in &self.rays[k] {
-            let d = [
+        let dir = |r: [f32; 3]| -> [f64; 3] {
+            [
                 ch * r[0] as f64 - sh * r[1] as f64,
                 sh * r[0] as f64 + ch * r[1] as f64,
                 r[2] as f64,
-            ];
-            let g = match Self::hit_ground(world.green(), c, d) {
-                Some(([x, y], grad)) => self
-                    .ground_grey(world, &mut tex, x, y, grad)
-                    .clamp(0.0, 255.0) as u8,
-                None => wall,
-            };
-            out.push(g);
+            ]
+        };
+        let grey = |v: f32| v.clamp(0.0, 255.0) as u8;
+        for (rays, row) in self.rays[k].chunks_exact(w).zip(out.chunks_exact_mut(w)) {
+            let mut prev: Option<(usize, Option<GroundSample>)> = None;
+            let mut a = 0;
+            loop {
+                let here = self.ground_pixel(world, &mut tex, c, dir(rays[a]));
+                if let Some((_, g)) = here {
+                    row[a] = grey(g);
+                }
+                let here = here.map(|h| h.0);
+                if let Some((pa, before)) = prev {
+                    match (before, here) {
+                        (Some(p), Some(q)) if p.ground == q.ground => {
+                            let inv = 1.0 / (a - pa) as f64;
+                            for i in pa + 1..a {
+                                let d = dir(rays[i]);
+                                let Some((t0, _)) = Self::tilt_hit(tg, c, d) else {
+                                    continue;
+                                };
+                                let f = (i - pa) as f64 * inv;
+                                let t = t0 * (p.ratio + (q.ratio - p.ratio) * f);
+                                let (x, y) = (c[0] + t * d[0], c[1] + t * d[1]);
+                                let f = f as f32;
+                                let base = p.base + (q.base - p.base) * f;
+                                let gain = p.gain + (q.gain - p.gain) * f;
+                                row[i] = grey(base + gain * Self::detail(&mut tex, p.ground, x, y));
+                            }
+                        }
+                        _ => {
+                            for i in pa + 1..a {
+                                if let Some((_, g)) =
+                                    self.ground_pixel(world, &mut tex, c, dir(rays[i]))
+                                {
+                                    row[i] = grey(g);
+                                }
+                            }
+                        }
+                    }
+                }
+                prev = Some((a, here));
+                if a + 1 >= w {
+                    break;
+                }
+                a = (a + SPAN).min(w - 1);
+            }
         }
         if let Some(cup) = world.cup_world_mm() {
             self.draw_cup(world, side, cup, &mut out);
@@ -838,5 +976,42 @@ mod tests {
             assert!((g[0] - grad[0]).abs() < 2e-3 && (g[1] - grad[1]).abs() < 2e-3);
         }
         assert!(hits > 150, "{hits}");
+    }
+
+    #[test]
+    fn interpolated_background_matches_pixel_by_pixel_ground() {
+        for preset in LightingPreset::ALL {
+            let mut cfg = crate::world::WorldConfig::default();
+            cfg.render.lighting = preset.lighting();
+            let mut w = crate::world::World::new(cfg).unwrap();
+            w.set_robot_pose([100.0, 50.0], 0.4);
+            let r = Renderer::new(&w);
+            let bg = r.render_background(&w, CameraSide::Left);
+            let cam = &r.cams[0];
+            let c = w.robot_to_world(cam.pose.centre_mm);
+            let (sh, ch) = w.heading_rad().sin_cos();
+            let mut tex = Texture::new(r.seed);
+            let wall = (r.cfg.lighting.fringe_grey * 1.1).min(235.0) as u8;
+            let (mut off_by_one, mut worse) = (0usize, 0usize);
+            for (n, ray) in r.rays[0].iter().enumerate() {
+                let d = [
+                    ch * ray[0] as f64 - sh * ray[1] as f64,
+                    sh * ray[0] as f64 + ch * ray[1] as f64,
+                    ray[2] as f64,
+                ];
+                let full = r
+                    .ground_pixel(&w, &mut tex, c, d)
+                    .map_or(wall, |p| p.1.clamp(0.0, 255.0) as u8);
+                match full.abs_diff(bg[n]) {
+                    0 => {}
+                    1 => off_by_one += 1,
+                    _ => worse += 1,
+                }
+            }
+            // Interpolating the slow terms moves a grey level across a rounding step now and
+            // then; more than a level only where a span straddles an edge.
+            assert!(off_by_one < bg.len() / 100, "{preset:?}: {off_by_one}");
+            assert!(worse < 50, "{preset:?}: {worse}");
+        }
     }
 }
