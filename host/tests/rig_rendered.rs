@@ -33,7 +33,9 @@ fn rendered_holes_on_a_flat_noise_free_green_drop_on_the_first_try() {
             RenderedSimRig::with_cup(&sim, seed, d_in, f64::to_radians(bearing_deg)).unwrap();
         let mut log: Vec<PuttRecord> = Vec::new();
         let t0 = Instant::now();
-        let report = rig.play(&one_try(), 1, &mut log, &mut Quiet, &stop).unwrap();
+        let report = rig
+            .play(&one_try(), 1, &mut log, &mut Quiet, &stop)
+            .unwrap();
         eprintln!(
             "{d_in} in {bearing_deg}°: {:.1} s wall, {:.1} s virtual, outcome {:?}",
             t0.elapsed().as_secs_f64(),
@@ -76,7 +78,11 @@ fn assert_aborted_without_swing(
         PuttEvent::HoleAborted(a) => assert_eq!(a.reason, reason),
         other => panic!("expected an aborted hole, got {other:?}"),
     }
-    assert_eq!(rig.sim().with_world(|w| w.strikes()), 0, "the club hit the ball");
+    assert_eq!(
+        rig.sim().with_world(|w| w.strikes()),
+        0,
+        "the club hit the ball"
+    );
     assert!(rig.sim().putt_truth().is_none());
 }
 
@@ -95,11 +101,7 @@ fn a_controller_fault_ends_the_hole_as_a_fault_without_a_swing() {
     let message = report.aborted.unwrap().1;
     assert!(message.contains("arm"), "{message}");
     // The base link stayed up through the long homing: it still answers.
-    assert!(rig
-        .links()
-        .with_base(|b| b.status())
-        .unwrap()
-        .is_ok());
+    assert!(rig.links().with_base(|b| b.status()).unwrap().is_ok());
 }
 
 /// No cup on the green: the rendered frames hold no cup, the cup finder says so for the left
@@ -143,7 +145,11 @@ fn rendered_holes_on_the_standard_green_complete() {
         );
         assert_eq!(report.aborted, None, "seed {seed}");
         assert_eq!(log.len(), report.putts.len());
-        assert_eq!(report.holed_on.is_some(), rig.sim().ball_in_cup(), "seed {seed}");
+        assert_eq!(
+            report.holed_on.is_some(),
+            rig.sim().ball_in_cup(),
+            "seed {seed}"
+        );
         holed += usize::from(report.holed_on.is_some());
     }
     eprintln!("{holed} of 6 holed within three tries");

@@ -214,7 +214,11 @@ impl HardwareRig {
     /// Open what `rig` describes: the calibration first (cheapest to get wrong), then the
     /// cameras, then both serial ports with their handshakes.
     pub fn open(rig: &RigFile, opts: &OpenOptions) -> Result<Self, RigError> {
-        Ok(Self::open_parts(rig, opts, OperatorFeeder::terminal(opts.feeder))?)
+        Ok(Self::open_parts(
+            rig,
+            opts,
+            OperatorFeeder::terminal(opts.feeder),
+        )?)
     }
 
     /// As [`Self::open`] with a given feeder.

@@ -115,15 +115,15 @@ impl Shared {
     fn service(&self, which: Which) {
         let r = match which {
             Which::Arm => match self.arm.try_lock() {
-                Ok(mut g) => g
-                    .as_mut()
-                    .map_or(Ok(()), |a| a.service().map_err(|e| hardware_error("arm", e))),
+                Ok(mut g) => g.as_mut().map_or(Ok(()), |a| {
+                    a.service().map_err(|e| hardware_error("arm", e))
+                }),
                 Err(_) => Ok(()),
             },
             Which::Base => match self.base.try_lock() {
-                Ok(mut g) => g
-                    .as_mut()
-                    .map_or(Ok(()), |b| b.service().map_err(|e| hardware_error("base", e))),
+                Ok(mut g) => g.as_mut().map_or(Ok(()), |b| {
+                    b.service().map_err(|e| hardware_error("base", e))
+                }),
                 Err(_) => Ok(()),
             },
         };
@@ -286,7 +286,7 @@ pub struct RigArm(Links);
 impl ArmDrive for RigArm {
     fn home(&mut self) -> Result<(), HardwareError> {
         self.0.check()?;
-        self.0.with_arm(|a| ArmDrive::home(a))?
+        self.0.with_arm(ArmDrive::home)?
     }
 
     fn step(&mut self, speed: u8, steps: [i32; 6]) -> Result<(), HardwareError> {
@@ -296,7 +296,7 @@ impl ArmDrive for RigArm {
 
     /// Stop is sent even after a failed wait: it is what ends a hole.
     fn stop(&mut self) -> Result<(), HardwareError> {
-        let r = self.0.with_arm(|a| ArmDrive::stop(a))?;
+        let r = self.0.with_arm(ArmDrive::stop)?;
         self.0.take_pending();
         r
     }
@@ -318,7 +318,7 @@ impl BaseDrive for RigBase {
     }
 
     fn stop(&mut self) -> Result<(), HardwareError> {
-        let r = self.0.with_base(|b| BaseDrive::stop(b))?;
+        let r = self.0.with_base(BaseDrive::stop)?;
         self.0.take_pending();
         r
     }

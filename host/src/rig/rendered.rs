@@ -65,7 +65,10 @@ impl RenderedSimRig {
         timing: CaptureTiming,
     ) -> Result<Self, RigError> {
         let seed = world.seed;
-        let (width, height) = (world.cameras.intrinsics.width, world.cameras.intrinsics.height);
+        let (width, height) = (
+            world.cameras.intrinsics.width,
+            world.cameras.intrinsics.height,
+        );
         let sim = SimRig::new(world).map_err(|e| RigError::Sim(e.to_string()))?;
         let cameras = [sim.true_camera(Side::Left), sim.true_camera(Side::Right)];
         let stereo = calibrate_cameras(&cameras, calibration_noise_px, seed)

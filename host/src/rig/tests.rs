@@ -86,7 +86,10 @@ fn rig_file(dir: &Path, left: CameraBackend) -> RigFile {
 fn write_calibration(path: &Path) {
     let sim = SimRig::new(WorldConfig::default()).unwrap();
     let cams = [sim.true_camera(Side::Left), sim.true_camera(Side::Right)];
-    calibrate_cameras(&cams, 0.0, 1).unwrap().save(path).unwrap();
+    calibrate_cameras(&cams, 0.0, 1)
+        .unwrap()
+        .save(path)
+        .unwrap();
 }
 
 fn open(rig: &RigFile) -> OpenError {
@@ -102,7 +105,12 @@ fn open(rig: &RigFile) -> OpenError {
 fn a_rig_that_cannot_be_opened_says_which_part() {
     let dir = tempfile::tempdir().unwrap();
     let replay: PathBuf = dir.path().join("replay");
-    let rig = rig_file(dir.path(), CameraBackend::Replay { dir: replay.clone() });
+    let rig = rig_file(
+        dir.path(),
+        CameraBackend::Replay {
+            dir: replay.clone(),
+        },
+    );
     // No calibration file.
     let e = open(&rig);
     assert!(matches!(e, OpenError::Calibration(_)), "{e}");
@@ -111,7 +119,13 @@ fn a_rig_that_cannot_be_opened_says_which_part() {
     write_calibration(&rig.calibration);
     let e = open(&rig);
     assert!(
-        matches!(e, OpenError::Camera { side: Side::Left, .. }),
+        matches!(
+            e,
+            OpenError::Camera {
+                side: Side::Left,
+                ..
+            }
+        ),
         "{e}"
     );
     // Cameras, but no serial port.
@@ -119,7 +133,13 @@ fn a_rig_that_cannot_be_opened_says_which_part() {
     std::fs::write(replay.join("index.csv"), "t_s,camera,file\n").unwrap();
     let e = open(&rig);
     assert!(
-        matches!(e, OpenError::Serial { controller: "arm", .. }),
+        matches!(
+            e,
+            OpenError::Serial {
+                controller: "arm",
+                ..
+            }
+        ),
         "{e}"
     );
     assert!(e.to_string().contains("no-such-tty"), "{e}");
