@@ -12,8 +12,6 @@
 use std::sync::atomic::AtomicBool;
 
 use calibration::StereoRig;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 use super::eyes::CameraEyes;
 use super::links::{KeepAliveCamera, KeepAliveClock, Links, RigArm, RigBase};
@@ -109,9 +107,7 @@ impl RenderedSimRig {
     /// (`session::sim::SimHole::new`), the capture path on `sim`'s rest wait and trigger
     /// timeout.
     pub fn for_hole(sim: &SimConfig, seed: u64) -> Result<Self, RigError> {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x686f_6c65);
-        let distance_in = rng.gen_range(sim.min_distance_in..=sim.max_distance_in);
-        let bearing = rng.gen_range(-sim.max_bearing_rad..=sim.max_bearing_rad);
+        let (distance_in, bearing) = sim.draw_cup(seed);
         Self::with_cup(sim, seed, distance_in, bearing)
     }
 

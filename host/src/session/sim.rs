@@ -99,6 +99,16 @@ pub struct SimConfig {
 }
 
 impl SimConfig {
+    /// The cup of hole seed `seed`: its distance from the base centre (inches) and bearing
+    /// (radians, left of forward), drawn within this configuration's ranges. Every simulated
+    /// rig draws its holes here, so one seed is the same hole on each of them.
+    pub fn draw_cup(&self, seed: u64) -> (f64, f64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x686f_6c65);
+        let distance_in = rng.gen_range(self.min_distance_in..=self.max_distance_in);
+        let bearing = rng.gen_range(-self.max_bearing_rad..=self.max_bearing_rad);
+        (distance_in, bearing)
+    }
+
     /// The rig for a preset.
     ///
     /// The default green is where the seed's results (54 % first try, 76 % within two, 92 %
@@ -492,9 +502,7 @@ impl SimHole {
     /// Build the world for hole seed `seed`: draw the cup's distance and bearing, cut it,
     /// and calibrate the cameras.
     pub fn new(sim: &SimConfig, seed: u64) -> Result<Self, SimError> {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x686f_6c65);
-        let distance_in = rng.gen_range(sim.min_distance_in..=sim.max_distance_in);
-        let bearing = rng.gen_range(-sim.max_bearing_rad..=sim.max_bearing_rad);
+        let (distance_in, bearing) = sim.draw_cup(seed);
         Self::with_cup(sim, seed, distance_in, bearing)
     }
 
