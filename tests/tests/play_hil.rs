@@ -15,12 +15,10 @@ use firmware_sim::world::robot::RobotConfig;
 use firmware_sim::world::{World, WorldConfig};
 use hil_tests::{arnie, binaries};
 
-/// Not yet passing: on this (heavily loaded) machine the base controller answered the first
-/// Rotate with "command before handshake" at `--time-scale 4`, and at 1 the hole outlives the
-/// 120 s budget. Run by hand:
-/// `cargo test -p hil-tests --test play_hil -- --ignored --nocapture`
+/// The world runs in real time (`--time-scale 1`), so the firmware's watchdog and link timers
+/// see the host's keepalives as a real controller would. The simulator's ball return (the rig
+/// file's `[feeder]`) puts the ball at address once the base has aimed.
 #[test]
-#[ignore]
 fn one_full_hole_through_arnie_play_rig() {
     let bins = binaries().unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -62,7 +60,8 @@ fn one_full_hole_through_arnie_play_rig() {
         format!(
             "calibration = {cal:?}\n\n[arm]\nport = {arm:?}\n\n[base]\nport = {base:?}\n\n\
              [cameras.left]\nbackend = \"socket\"\npath = {cams:?}\n\n\
-             [cameras.right]\nbackend = \"socket\"\npath = {cams:?}\n",
+             [cameras.right]\nbackend = \"socket\"\npath = {cams:?}\n\n\
+             [feeder]\nbackend = \"socket\"\npath = {cams:?}\n",
             cal = calibration.display().to_string(),
             arm = s("arm"),
             base = s("base"),
@@ -82,6 +81,7 @@ fn one_full_hole_through_arnie_play_rig() {
             "1",
             "--log",
             log.to_str().unwrap(),
+
         ],
         Duration::from_secs(120),
     )
@@ -102,4 +102,10 @@ fn one_full_hole_through_arnie_play_rig() {
     let rec: serde_json::Value = serde_json::from_str(records.lines().next().unwrap()).unwrap();
     assert_eq!(rec["kind"], "putt");
     assert_eq!(rec["holed"], true);
+    // The tracked path came from the rendered frames, through the calibration: it starts near
+    // the ball's address and ends at the cup, 150 in out.
+    let path = rec["path"].as_array().unwrap();
+    assert!(path.len() >= 8, "{} path samples", path.len());
+    let d = rec["distance_in"].as_f64().unwrap();
+    assert!((d - 150.0).abs() < 2.0, "measured D {d} in");
 }

@@ -62,12 +62,15 @@ pub enum OpenError {
 }
 
 /// How the ball gets back to address before each try.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum FeederMode {
     /// Ask the operator and wait for Enter (end of input stops the session).
     Prompt,
-    /// Tell the operator and go on (a simulator or fixture places the ball itself).
+    /// Tell the operator and go on (someone or something else places the ball).
     Announce,
+    /// Ask the `firmware-sim` world behind this camera socket to put a ball at address (its
+    /// ball return), and wait for it to say so.
+    Socket(PathBuf),
 }
 
 /// Options of [`HardwareRig::open`].
@@ -146,7 +149,7 @@ impl BallFeeder for OperatorFeeder {
         self.tries += 1;
         let n = self.tries;
         let console = |e: std::io::Error| HardwareError::Camera(format!("operator console: {e}"));
-        match self.mode {
+        match &self.mode {
             FeederMode::Announce => {
                 writeln!(self.output, "putt {n}: ball at address expected").map_err(console)
             }
@@ -163,6 +166,20 @@ impl BallFeeder for OperatorFeeder {
                     0 => Err(HardwareError::Stopped),
                     _ => Ok(()),
                 }
+            }
+            FeederMode::Socket(path) => {
+                crate::sim_rig::socket::place_ball_at_address(path, Duration::from_secs(5))
+                    .map_err(|e| {
+                        HardwareError::Camera(format!(
+                            "ball return on {}: {e}",
+                            path.display()
+                        ))
+                    })?;
+                writeln!(
+                    self.output,
+                    "putt {n}: ball placed at address by the simulator's ball return"
+                )
+                .map_err(console)
             }
         }
     }
@@ -217,7 +234,7 @@ impl HardwareRig {
         Ok(Self::open_parts(
             rig,
             opts,
-            OperatorFeeder::terminal(opts.feeder),
+            OperatorFeeder::terminal(opts.feeder.clone()),
         )?)
     }
 

@@ -11,7 +11,7 @@ use super::hardware::{FeederMode, HardwareRig, OpenError, OpenOptions, OperatorF
 use super::links::hardware_error;
 use crate::capture::Side;
 use crate::robot::RobotError;
-use crate::session::rig_file::{CameraBackend, Cameras, RigFile, SerialLink};
+use crate::session::rig_file::{CameraBackend, Cameras, Feeder, RigFile, SerialLink};
 use crate::session::sim::calibrate_cameras;
 use crate::session::{BallFeeder, HardwareError};
 use crate::sim_rig::{SimRig, WorldConfig};
@@ -80,6 +80,7 @@ fn rig_file(dir: &Path, left: CameraBackend) -> RigFile {
                 dir: dir.join("replay"),
             },
         },
+        feeder: Feeder::Operator,
     }
 }
 
@@ -157,5 +158,47 @@ fn a_rig_that_cannot_be_opened_says_which_part() {
         let e = open(&rig);
         assert!(matches!(e, OpenError::V4l2Unavailable { .. }), "{e}");
         assert!(e.to_string().contains("--features v4l2"), "{e}");
+    }
+}
+
+#[test]
+fn the_simulators_ball_return_puts_the_ball_at_address() {
+    use firmware_sim::world::socket::{CameraServer, SharedWorldCameras};
+    use firmware_sim::world::World;
+    use std::sync::{Arc, Mutex};
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cameras.sock");
+    let mut world = World::new(WorldConfig::default()).unwrap();
+    world.place_ball_at_address();
+    let address = world.ball_world_mm().unwrap();
+    world.place_ball(1500.0, 300.0).unwrap();
+    let world = Arc::new(Mutex::new(world));
+    let _server = CameraServer::bind(
+        &path,
+        Arc::new(SharedWorldCameras::new(world.clone())),
+    )
+    .unwrap();
+    let mut f = OperatorFeeder::with_io(
+        FeederMode::Socket(path.clone()),
+        Box::new(Cursor::new(Vec::new())),
+        Box::new(Vec::new()),
+    );
+    assert_eq!(f.place_ball(), Ok(()));
+    let ball = world.lock().unwrap().ball_world_mm().unwrap();
+    for k in 0..3 {
+        assert!((ball[k] - address[k]).abs() < 1e-9, "{ball:?} vs {address:?}");
+    }
+
+    // No simulator there: the error names the socket.
+    let gone = dir.path().join("no-such.sock");
+    let mut f = OperatorFeeder::with_io(
+        FeederMode::Socket(gone.clone()),
+        Box::new(Cursor::new(Vec::new())),
+        Box::new(Vec::new()),
+    );
+    match f.place_ball() {
+        Err(HardwareError::Camera(m)) => assert!(m.contains("no-such.sock"), "{m}"),
+        other => panic!("unexpected {other:?}"),
     }
 }

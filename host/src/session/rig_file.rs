@@ -21,6 +21,9 @@
 //! [cameras.right]
 //! backend = "v4l2"
 //! device = "/dev/video1"
+//!
+//! [feeder]                    # optional; default: the operator
+//! backend = "operator"        # or "socket" (path = ...): firmware-sim's ball return
 //! ```
 //!
 //! Relative paths are taken from the rig file's directory.
@@ -65,6 +68,17 @@ pub struct Cameras {
     pub right: CameraBackend,
 }
 
+/// Who puts the ball back at address before each try.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize)]
+#[serde(tag = "backend", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Feeder {
+    /// A person: asked and waited for when the terminal is interactive, told otherwise.
+    #[default]
+    Operator,
+    /// The `firmware-sim` world's ball return, asked over its camera socket.
+    Socket { path: PathBuf },
+}
+
 /// The whole rig file.
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -74,6 +88,8 @@ pub struct RigFile {
     pub arm: SerialLink,
     pub base: SerialLink,
     pub cameras: Cameras,
+    #[serde(default)]
+    pub feeder: Feeder,
 }
 
 impl RigFile {
@@ -100,6 +116,9 @@ impl RigFile {
                 CameraBackend::V4l2 { .. } => {}
             }
         }
+        if let Feeder::Socket { path } = &mut rig.feeder {
+            fix(path);
+        }
         for (name, link) in [("arm", &rig.arm), ("base", &rig.base)] {
             if link.port.trim().is_empty() {
                 return Err(anyhow!(
@@ -117,7 +136,8 @@ impl RigFile {
 
 /// Play the session on the rig a rig file describes: open it (calibration, cameras, both
 /// controllers with their handshakes), then play `--holes` holes. The ball is placed by the
-/// operator, who is asked before each try when the terminal is interactive.
+/// rig's feeder: the operator (asked before each try when the terminal is interactive) or the
+/// simulator's ball return.
 pub fn play_on_rig(
     path: &Path,
     args: &Args,
@@ -136,10 +156,10 @@ pub fn play_on_rig(
     }
     let opts = crate::rig::OpenOptions {
         record_dir: args.record.clone(),
-        feeder: if std::io::stdin().is_terminal() {
-            crate::rig::FeederMode::Prompt
-        } else {
-            crate::rig::FeederMode::Announce
+        feeder: match &rig.feeder {
+            Feeder::Socket { path } => crate::rig::FeederMode::Socket(path.clone()),
+            Feeder::Operator if std::io::stdin().is_terminal() => crate::rig::FeederMode::Prompt,
+            Feeder::Operator => crate::rig::FeederMode::Announce,
         },
         ..crate::rig::OpenOptions::default()
     };
