@@ -83,3 +83,54 @@ fn a_malformed_rig_file_is_a_config_error() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("malformed rig file"));
 }
+
+#[test]
+fn the_rendered_rig_records_each_holes_frames_for_replay() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = dir.path().join("frames");
+    let out = arnie()
+        .args([
+            "play", "--holes", "1", "--tries", "1", "--seed", "2", "--log",
+        ])
+        .arg(dir.path().join("l.jsonl"))
+        .arg("--record")
+        .arg(&frames)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("simulated rig (rendered)"), "{text}");
+    let index = std::fs::read_to_string(frames.join("hole-001").join("index.csv")).unwrap();
+    let rows: Vec<&str> = index.lines().skip(1).collect();
+    // The cup sightings (L R, three times) and the trigger watch and snaps at least.
+    assert!(rows.len() >= 14, "{} frames recorded", rows.len());
+    for side in ["left", "right"] {
+        let row = rows.iter().find(|r| r.contains(side)).unwrap();
+        let file = row.rsplit(',').next().unwrap();
+        assert!(frames.join("hole-001").join(file).is_file(), "{row}");
+    }
+    // A second session into the same directory refuses rather than overwrites.
+    let again = arnie()
+        .args(["play", "--holes", "1", "--log"])
+        .arg(dir.path().join("l.jsonl"))
+        .arg("--record")
+        .arg(&frames)
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("hole-001"));
+}
+
+#[test]
+fn recording_the_fast_rig_is_a_config_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = arnie()
+        .args(["play", "--sim-rig", "fast", "--holes", "1", "--log"])
+        .arg(dir.path().join("l.jsonl"))
+        .arg("--record")
+        .arg(dir.path().join("frames"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--sim-rig rendered"));
+    assert!(!dir.path().join("frames").exists());
+}

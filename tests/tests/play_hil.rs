@@ -81,7 +81,6 @@ fn one_full_hole_through_arnie_play_rig() {
             "1",
             "--log",
             log.to_str().unwrap(),
-
         ],
         Duration::from_secs(120),
     )

@@ -20,13 +20,12 @@ pub const MM_PER_FT: f64 = 304.8;
 
 /// What the green looks like to a ball. Defaults describe a lab putting green like the seed's:
 /// a medium-fast surface (Stimp 10 ft) with gentle undulations — hills and hollows of about
-/// ±5 mm over half a metre, local slopes up to about 1 % — on a 0.25 % overall tilt. That is a
-/// well-kept indoor carpet green: a 4 m putt breaks by a few centimetres, enough to miss a
-/// 108 mm cup when it is ignored. With it, the seed's loop (aim, speed-252 equation, half-
-/// difference feedback, with ~0.25° stereo aim error and the default strike and base errors) makes
-/// about 50 % / 78 % / 94 % of 300 holes at 120–220 in within one / two / three tries (test
-/// `world_green_stats`), against the seed's 54 / 76 / 92 %. Amplitude and tilt are the knobs:
-/// 0 / 0 gives 85 / 95 / 99 %, 12 mm / 0.6 % gives 20 / 46 / 74 %.
+/// ±4 mm over half a metre, local slopes up to about 1 % — on a 0.15 % overall fall (1.5 mm per
+/// metre: an indoor carpet green laid on a floor). A 4 m putt breaks by a few centimetres,
+/// enough to miss a 108 mm cup when it is ignored, and the same on every try from the same spot,
+/// so feedback can learn it. This is the green `arnie play` and `arnie sim` play by default,
+/// where the seed's 54 / 76 / 92 % (first try / within two / within three at 120–220 in) are
+/// reproduced; [`GreenConfig::outdoor`] breaks more. Amplitude and tilt are the knobs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GreenConfig {
     /// Peak height of a typical hill or depth of a valley, mm. Each bump draws its amplitude
@@ -52,10 +51,10 @@ pub struct GreenConfig {
 impl Default for GreenConfig {
     fn default() -> Self {
         GreenConfig {
-            amplitude_mm: 5.0,
+            amplitude_mm: 4.0,
             hill_size_mm: 550.0,
             hill_density_per_m2: 0.35,
-            tilt: 0.0025,
+            tilt: 0.0015,
             tilt_downhill_rad: None,
             stimpmeter_ft: 10.0,
             extent_mm: [-5_000.0, 5_000.0, -2_500.0, 11_000.0],
@@ -65,6 +64,16 @@ impl Default for GreenConfig {
 }
 
 impl GreenConfig {
+    /// A faster-breaking green, like a well-kept outdoor practice green: ±5 mm hills on a 0.25 %
+    /// tilt. First putts from 120–220 in miss by a median of about 5 in, mostly break.
+    pub fn outdoor() -> Self {
+        GreenConfig {
+            amplitude_mm: 5.0,
+            tilt: 0.0025,
+            ..GreenConfig::default()
+        }
+    }
+
     /// A billiard-table green: no hills, no tilt, same speed.
     pub fn flat() -> Self {
         GreenConfig {

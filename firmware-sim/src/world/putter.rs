@@ -61,7 +61,7 @@ impl Default for PutterConfig {
             exponent: 0.3106,
             smash_factor: 1.6,
             contact_sigma: 0.02,
-            face_sigma_rad: 0.25f64.to_radians(),
+            face_sigma_rad: PutterConfig::FACE_SIGMA_DEG.to_radians(),
             offset_mm: 2.5 * 25.4,
             ball_ahead_mm: 300.0,
             roll_rad_per_step: 100f64.to_radians() / 280.0,
@@ -70,6 +70,16 @@ impl Default for PutterConfig {
 }
 
 impl PutterConfig {
+    /// The seed's robot holds a cut-down putter between two gripper fingers; its face turns by
+    /// about half a degree (1 σ) at impact, a good amateur golfer's face-angle spread.
+    pub const FACE_SIGMA_DEG: f64 = 0.55;
+
+    /// A putter clamped in a rigid fixture: a quarter of a degree of face error.
+    pub fn rigid(mut self) -> Self {
+        self.face_sigma_rad = 0.25f64.to_radians();
+        self
+    }
+
     /// The same putter with perfect strikes (no contact or face error).
     pub fn ideal(mut self) -> Self {
         self.contact_sigma = 0.0;

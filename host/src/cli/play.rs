@@ -32,6 +32,11 @@ pub struct Args {
     /// Simulated green (without --rig).
     #[arg(long, value_enum, default_value_t = GreenPreset::Default)]
     pub green: GreenPreset,
+    /// Simulated rig (without --rig): `rendered` runs the controller firmware behind the wire
+    /// protocol and sees rendered camera frames through the capture path and vision; `fast`
+    /// projects the true cup and ball into the cameras with pixel noise (what `arnie sim` runs).
+    #[arg(long, value_enum, default_value_t = SimRigKind::Rendered)]
+    pub sim_rig: SimRigKind,
     /// Putts shorter than this (inches from the base) start with hit-hard, longer ones with
     /// approach.
     #[arg(long, value_name = "IN")]
@@ -39,8 +44,8 @@ pub struct Args {
     /// Putter table (TOML); default: the shipped seed speed-252 table.
     #[arg(long, value_name = "FILE")]
     pub table: Option<PathBuf>,
-    /// Record the cameras' frames into DIR as a replayable directory (needs a rig with
-    /// frame-producing cameras: --rig).
+    /// Record the cameras' frames into DIR as a replayable directory (with --rig, or on the
+    /// rendered simulated rig, one DIR/hole-NNN per hole).
     #[arg(long, value_name = "DIR")]
     pub record: Option<PathBuf>,
     /// Say results and adjustments aloud with espeak-ng.
@@ -52,6 +57,22 @@ pub struct Args {
     /// Play on the hardware (or HIL simulator) a rig file describes.
     #[arg(long, value_name = "FILE")]
     pub rig: Option<PathBuf>,
+}
+
+/// Which in-process simulated rig `arnie play` drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SimRigKind {
+    Rendered,
+    Fast,
+}
+
+impl SimRigKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            SimRigKind::Rendered => "rendered",
+            SimRigKind::Fast => "fast",
+        }
+    }
 }
 
 /// Prints each putt, and speaks it when asked.
@@ -192,11 +213,10 @@ pub fn run(a: Args) -> JobResult {
             crate::session::rig_file::play_on_rig(rig, &a, &cfg, &mut log, &mut observer, &stop)?
         }
         None => {
-            if a.record.is_some() {
+            if a.record.is_some() && a.sim_rig == SimRigKind::Fast {
                 return Err(Failure::Config(anyhow!(
-                    "--record needs camera frames; the in-process simulated rig sees through \
-                     its projected cameras without rendering: use --rig (e.g. \
-                     rigs/firmware-sim.toml)"
+                    "--record needs camera frames; the fast simulated rig projects the cup and \
+                     ball without rendering: use --sim-rig rendered or --rig"
                 )));
             }
             play_simulated(&a, &cfg, &mut log, &mut observer, &stop)?
@@ -220,7 +240,8 @@ fn play_simulated(
 ) -> Result<Vec<HoleReport>, Failure> {
     let sim = SimConfig::new(a.green);
     println!(
-        "simulated rig: {} green, holes {:.0}-{:.0} in, seed {}, {} tries, strategy {}",
+        "simulated rig ({}): {} green, holes {:.0}-{:.0} in, seed {}, {} tries, strategy {}",
+        a.sim_rig.name(),
         sim.green.name(),
         sim.min_distance_in,
         sim.max_distance_in,
@@ -234,8 +255,26 @@ fn play_simulated(
             break;
         }
         let seed = super::sim::hole_seed(a.seed, hole as usize - 1);
-        let r = play_sim_hole(cfg, &sim, hole, seed, log, observer, stop)
-            .with_context(|| format!("hole {hole}"))?;
+        let r = match a.sim_rig {
+            SimRigKind::Fast => play_sim_hole(cfg, &sim, hole, seed, log, observer, stop)
+                .with_context(|| format!("hole {hole}"))?,
+            SimRigKind::Rendered => {
+                let recorder = match &a.record {
+                    Some(dir) => {
+                        let d = dir.join(format!("hole-{hole:03}"));
+                        let rec = crate::capture::Recorder::create(&d)
+                            .with_context(|| format!("--record {}", d.display()))
+                            .map_err(Failure::Config)?;
+                        Some(Arc::new(std::sync::Mutex::new(rec)))
+                    }
+                    None => None,
+                };
+                crate::rig::rendered::play_rendered_hole_recording(
+                    cfg, &sim, hole, seed, recorder, log, observer, stop,
+                )
+                .with_context(|| format!("hole {hole}"))?
+            }
+        };
         reports.push(r);
     }
     Ok(reports)

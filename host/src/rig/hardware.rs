@@ -170,10 +170,7 @@ impl BallFeeder for OperatorFeeder {
             FeederMode::Socket(path) => {
                 crate::sim_rig::socket::place_ball_at_address(path, Duration::from_secs(5))
                     .map_err(|e| {
-                        HardwareError::Camera(format!(
-                            "ball return on {}: {e}",
-                            path.display()
-                        ))
+                        HardwareError::Camera(format!("ball return on {}: {e}", path.display()))
                     })?;
                 writeln!(
                     self.output,

@@ -10,13 +10,14 @@
 //! be (`session::sim::calibrate_cameras`).
 
 use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
 
 use calibration::StereoRig;
 
 use super::eyes::CameraEyes;
 use super::links::{KeepAliveCamera, KeepAliveClock, Links, RigArm, RigBase};
 use super::RigError;
-use crate::capture::{CapturePath, CaptureTiming, Side};
+use crate::capture::{Camera, CapturePath, CaptureTiming, Recorder, RecordingCamera, Side};
 use crate::putt_log::PuttSink;
 use crate::session::sim::{calibrate_cameras, SimConfig};
 use crate::session::{
@@ -62,6 +63,17 @@ impl RenderedSimRig {
         calibration_noise_px: f64,
         timing: CaptureTiming,
     ) -> Result<Self, RigError> {
+        Self::recording(world, calibration_noise_px, timing, None)
+    }
+
+    /// As [`Self::new`], writing every frame the capture path takes into `recorder` (a
+    /// directory the `replay` camera backend plays back).
+    pub fn recording(
+        world: WorldConfig,
+        calibration_noise_px: f64,
+        timing: CaptureTiming,
+        recorder: Option<Arc<Mutex<Recorder>>>,
+    ) -> Result<Self, RigError> {
         let seed = world.seed;
         let (width, height) = (
             world.cameras.intrinsics.width,
@@ -76,15 +88,17 @@ impl RenderedSimRig {
             Box::new(sim.base_transport()),
         )?;
         let clock = KeepAliveClock::new(sim.clock(), links.clone());
+        let camera = |side| -> Box<dyn Camera> {
+            let cam: Box<dyn Camera> = Box::new(sim.camera(side));
+            let cam = match &recorder {
+                Some(rec) => Box::new(RecordingCamera::new(cam, side, rec.clone())),
+                None => cam,
+            };
+            Box::new(KeepAliveCamera::new(cam, links.clone()))
+        };
         let path = CapturePath::new(
-            Box::new(KeepAliveCamera::new(
-                Box::new(sim.camera(Side::Left)),
-                links.clone(),
-            )),
-            Box::new(KeepAliveCamera::new(
-                Box::new(sim.camera(Side::Right)),
-                links.clone(),
-            )),
+            camera(Side::Left),
+            camera(Side::Right),
             width,
             height,
             timing,
@@ -119,11 +133,22 @@ impl RenderedSimRig {
         distance_in: f64,
         bearing_rad: f64,
     ) -> Result<Self, RigError> {
+        Self::with_cup_recording(sim, seed, distance_in, bearing_rad, None)
+    }
+
+    /// As [`Self::with_cup`], recording the frames into `recorder`.
+    pub fn with_cup_recording(
+        sim: &SimConfig,
+        seed: u64,
+        distance_in: f64,
+        bearing_rad: f64,
+        recorder: Option<Arc<Mutex<Recorder>>>,
+    ) -> Result<Self, RigError> {
         let world = WorldConfig {
             seed,
             ..sim.world.clone()
         };
-        let rig = Self::new(world, sim.calibration_noise_px, timing_for(sim))?;
+        let rig = Self::recording(world, sim.calibration_noise_px, timing_for(sim), recorder)?;
         rig.sim
             .set_cup_from_robot(distance_in * MM_PER_IN, bearing_rad)
             .map_err(|e| RigError::Sim(e.to_string()))?;
@@ -198,4 +223,21 @@ pub fn play_rendered_hole(
     stop: &AtomicBool,
 ) -> Result<HoleReport, RigError> {
     RenderedSimRig::for_hole(sim, seed)?.play(cfg, hole, log, observer, stop)
+}
+
+/// As [`play_rendered_hole`], recording the hole's frames into `recorder`.
+#[allow(clippy::too_many_arguments)]
+pub fn play_rendered_hole_recording(
+    cfg: &SessionConfig,
+    sim: &SimConfig,
+    hole: u32,
+    seed: u64,
+    recorder: Option<Arc<Mutex<Recorder>>>,
+    log: &mut dyn PuttSink,
+    observer: &mut dyn SessionObserver,
+    stop: &AtomicBool,
+) -> Result<HoleReport, RigError> {
+    let (distance_in, bearing) = sim.draw_cup(seed);
+    RenderedSimRig::with_cup_recording(sim, seed, distance_in, bearing, recorder)?
+        .play(cfg, hole, log, observer, stop)
 }

@@ -174,11 +174,8 @@ fn the_simulators_ball_return_puts_the_ball_at_address() {
     let address = world.ball_world_mm().unwrap();
     world.place_ball(1500.0, 300.0).unwrap();
     let world = Arc::new(Mutex::new(world));
-    let _server = CameraServer::bind(
-        &path,
-        Arc::new(SharedWorldCameras::new(world.clone())),
-    )
-    .unwrap();
+    let _server =
+        CameraServer::bind(&path, Arc::new(SharedWorldCameras::new(world.clone()))).unwrap();
     let mut f = OperatorFeeder::with_io(
         FeederMode::Socket(path.clone()),
         Box::new(Cursor::new(Vec::new())),
@@ -187,7 +184,10 @@ fn the_simulators_ball_return_puts_the_ball_at_address() {
     assert_eq!(f.place_ball(), Ok(()));
     let ball = world.lock().unwrap().ball_world_mm().unwrap();
     for k in 0..3 {
-        assert!((ball[k] - address[k]).abs() < 1e-9, "{ball:?} vs {address:?}");
+        assert!(
+            (ball[k] - address[k]).abs() < 1e-9,
+            "{ball:?} vs {address:?}"
+        );
     }
 
     // No simulator there: the error names the socket.

@@ -38,12 +38,13 @@ use crate::tracking::{Pixel, Sighting, SnapSeries};
 /// A named simulated green.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum GreenPreset {
-    /// The session's standard green, a lab putting surface like the seed's: the simulator's
-    /// green model with a 0.15 % tilt and ±4 mm undulations, and a putter whose face is off by
-    /// 0.55° (1 σ) at impact. See [`SimConfig::new`] for why.
+    /// The simulator's default world (`WorldConfig::default()`, also what `firmware-sim
+    /// --world` serves): a lab putting surface like the seed's, a 0.15 % tilt with ±4 mm
+    /// undulations, and a putter whose face is off by 0.55° (1 σ) at impact. See
+    /// [`SimConfig::new`] for why.
     Default,
-    /// The simulator's own default green (0.6 % tilt, ±12 mm hills) and putter: a faster-
-    /// breaking outdoor green.
+    /// A faster-breaking outdoor green (`GreenConfig::outdoor()`: 0.25 % tilt, ±5 mm hills)
+    /// and a rigidly clamped putter (0.25° face error).
     Rough,
     /// A flat green, with the standard strike and base errors.
     Flat,
@@ -114,24 +115,24 @@ impl SimConfig {
     /// The default green is where the seed's results (54 % first try, 76 % within two, 92 %
     /// within three at 120–220 in) are reproduced. What sets those rates is the balance between
     /// errors the feedback can learn — the green's break, the same on every try from the same
-    /// spot — and errors it cannot, which differ on every strike. The simulator's own default
-    /// (0.6 % tilt, ±12 mm hills, 0.25° face error) is mostly break: first putts miss by a median
-    /// 5 in and feedback then fixes most of it (22 % / 53 % / 77 % measured over 300 holes). A
-    /// laboratory green like the seed's is flatter — a 0.15 % fall (1.5 mm per metre, a carpet
-    /// or indoor green laid on a floor) with undulations of ±4 mm over half a metre — and the
-    /// seed's robot holds a cut-down putter between two gripper fingers, whose face turns by
-    /// about half a degree at impact (a good amateur's face-angle spread). With those values
-    /// the session measures 53 % / 79 % / 90 % over 300 holes.
+    /// spot — and errors it cannot, which differ on every strike. An outdoor green (0.25 %
+    /// tilt, ±5 mm hills) with a rigidly clamped putter (0.25° face error) is mostly break:
+    /// first putts miss by a median 5 in and feedback then fixes most of it (22 % / 53 % / 77 %
+    /// measured over 300 holes). A laboratory green like the seed's is flatter — a 0.15 % fall
+    /// (1.5 mm per metre, a carpet or indoor green laid on a floor) with undulations of ±4 mm
+    /// over half a metre — and the seed's robot holds a cut-down putter between two gripper
+    /// fingers, whose face turns by about half a degree at impact (a good amateur's face-angle
+    /// spread). That is the simulator's default world; on it the session measures 53 % / 79 % /
+    /// 90 % over 300 holes.
     pub fn new(green: GreenPreset) -> Self {
         let mut world = WorldConfig::default();
         let (centroid, calib) = match green {
-            GreenPreset::Default => {
-                world.green.tilt = 0.0015;
-                world.green.amplitude_mm = 4.0;
-                world.putter.face_sigma_rad = 0.55f64.to_radians();
+            GreenPreset::Default => (0.25, 0.2),
+            GreenPreset::Rough => {
+                world.green = GreenConfig::outdoor();
+                world.putter = world.putter.rigid();
                 (0.25, 0.2)
             }
-            GreenPreset::Rough => (0.25, 0.2),
             GreenPreset::Flat => {
                 world.green = GreenConfig::flat();
                 (0.25, 0.2)
