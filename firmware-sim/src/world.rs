@@ -22,6 +22,7 @@ pub mod robot;
 pub mod scripted;
 pub mod serving;
 pub mod socket;
+pub mod survey;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -12,7 +12,9 @@ pub mod geometry;
 pub mod histogram;
 pub mod synth;
 
-pub use ball::{find_ball, find_ball_where, trigger_crossing, BallDetection, BALL_LEVEL};
+pub use ball::{
+    find_ball, find_ball_where, trigger_crossing, trigger_crossing_band, BallDetection, BALL_LEVEL,
+};
 pub use cup::{CupDetection, CupFinder, CupFinderConfig, CupSearch, Rejected, Rejection};
 pub use geometry::{CameraGeometry, ExpectedCup, ExpectedSizes};
 pub use histogram::{

@@ -1,34 +1,34 @@
-//! Hardware in the loop: one full hole through `arnie play --rig`, with `firmware-sim` as a
+//! Hardware in the loop: full holes through `arnie play --rig`, with `firmware-sim` as a
 //! separate process serving the arm and base controllers on pseudo-terminals and the rendered
-//! cameras on its Unix socket. The cameras are calibrated beforehand, as on a real rig, from
-//! known points projected through the simulator's cameras; the session itself only ever sees
-//! the rig file and what comes over the wire and the socket.
+//! cameras on its Unix socket. The test does what an engineer at the bench does: start the
+//! simulator with `--rig-dir`, calibrate its cameras from the survey it wrote with
+//! `arnie calibrate cameras`, and play with the rig file. The session only ever sees the rig
+//! file, the wire and the socket.
+//!
+//! The world runs in real time (`--time-scale 1`), so the firmware's watchdog and link timers
+//! see the host's keepalives as a real controller would; the simulator's ball return (the rig
+//! file's `[feeder]`) puts the ball at address once the base has aimed.
 #![allow(clippy::unwrap_used)]
 
 use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use firmware_sim::world::green::GreenConfig;
-use firmware_sim::world::putter::PutterConfig;
-use firmware_sim::world::robot::RobotConfig;
-use firmware_sim::world::{World, WorldConfig};
 use hil_tests::{arnie, binaries};
 
-/// The world runs in real time (`--time-scale 1`), so the firmware's watchdog and link timers
-/// see the host's keepalives as a real controller would. The simulator's ball return (the rig
-/// file's `[feeder]`) puts the ball at address once the base has aimed.
-#[test]
-fn one_full_hole_through_arnie_play_rig() {
+/// Start `firmware-sim --world` with a rig directory in `dir`; returns the process (its stdin
+/// held: closing it stops the simulator) and the rig file's path.
+fn start_sim(dir: &Path, world: &[&str]) -> (Child, String) {
     let bins = binaries().unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let socket = dir.path().join("cameras.sock");
-    let seed = 3u64;
     let mut sim = Command::new(&bins.firmware_sim)
-        .args(["--world", "--flat", "--world-seed", &seed.to_string()])
-        .args(["--time-scale", "1", "--cup-distance-in", "150"])
+        .arg("--world")
+        .args(world)
+        .args(["--time-scale", "1", "--survey-noise-px", "0.1"])
         .arg("--cameras")
-        .arg(&socket)
+        .arg(dir.join("cameras.sock"))
+        .arg("--rig-dir")
+        .arg(dir)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
@@ -38,73 +38,155 @@ fn one_full_hole_through_arnie_play_rig() {
     BufReader::new(sim.stdout.take().unwrap())
         .read_line(&mut line)
         .unwrap();
-    let ports: serde_json::Value = serde_json::from_str(&line).unwrap();
+    let info: serde_json::Value = serde_json::from_str(&line).unwrap();
+    assert_eq!(
+        info["survey"].as_str().unwrap(),
+        dir.join("survey.csv").to_str().unwrap()
+    );
+    (sim, info["rig"].as_str().unwrap().to_string())
+}
 
-    // The same world the binary built (`--flat`), for its cameras only: calibrate them from a
-    // target field, as a surveyor would on the real rig.
-    let world = World::new(WorldConfig {
-        green: GreenConfig::flat(),
-        putter: PutterConfig::default().ideal(),
-        robot: RobotConfig::default().ideal(),
-        ..WorldConfig::flat_ideal(seed)
-    })
-    .unwrap();
-    let stereo = host::session::sim::calibrate_cameras(world.cameras(), 0.1, seed).unwrap();
-    let calibration = dir.path().join("calibration.toml");
-    stereo.save(&calibration).unwrap();
-
-    let rig = dir.path().join("rig.toml");
-    let s = |k: &str| ports[k].as_str().unwrap().to_string();
-    std::fs::write(
-        &rig,
-        format!(
-            "calibration = {cal:?}\n\n[arm]\nport = {arm:?}\n\n[base]\nport = {base:?}\n\n\
-             [cameras.left]\nbackend = \"socket\"\npath = {cams:?}\n\n\
-             [cameras.right]\nbackend = \"socket\"\npath = {cams:?}\n\n\
-             [feeder]\nbackend = \"socket\"\npath = {cams:?}\n",
-            cal = calibration.display().to_string(),
-            arm = s("arm"),
-            base = s("base"),
-            cams = s("cameras"),
-        ),
+/// `arnie calibrate cameras` from the survey, then `arnie play --rig`; returns play's stdout
+/// and the putt log's records.
+fn calibrate_and_play(dir: &Path, rig: &str, tries: &str) -> (String, Vec<serde_json::Value>) {
+    let cal = arnie(
+        &[
+            "calibrate",
+            "cameras",
+            "--points",
+            dir.join("survey.csv").to_str().unwrap(),
+            "--out",
+            dir.join("calibration.toml").to_str().unwrap(),
+        ],
+        Duration::from_secs(30),
     )
     .unwrap();
-    let log = dir.path().join("putts.jsonl");
+    assert!(
+        cal.status.success(),
+        "calibrate cameras: {}",
+        String::from_utf8_lossy(&cal.stderr)
+    );
+    let log = dir.join("putts.jsonl");
     let out = arnie(
         &[
             "play",
             "--rig",
-            rig.to_str().unwrap(),
+            rig,
             "--holes",
             "1",
             "--tries",
-            "1",
+            tries,
             "--log",
             log.to_str().unwrap(),
         ],
         Duration::from_secs(120),
     )
     .unwrap();
-    let _ = sim.kill();
-    let _ = sim.wait();
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
     let stderr = String::from_utf8_lossy(&out.stderr);
     eprintln!("{stdout}\n{stderr}");
     assert!(out.status.success(), "arnie play --rig failed: {stderr}");
-    // One putt line, holed on the flat, noise-free green, and its log record.
+    let records = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (stdout, records)
+}
+
+fn stop(mut sim: Child) {
+    drop(sim.stdin.take());
+    let _ = sim.kill();
+    let _ = sim.wait();
+}
+
+#[test]
+fn a_flat_noise_free_hole_is_holed_first_try_through_the_rig() {
+    let dir = tempfile::tempdir().unwrap();
+    let (sim, rig) = start_sim(
+        dir.path(),
+        &["--flat", "--world-seed", "3", "--cup-distance-in", "150"],
+    );
+    let (stdout, records) = calibrate_and_play(dir.path(), &rig, "1");
+    stop(sim);
     let putt = stdout
         .lines()
         .find(|l| l.starts_with("hole   1 try 1"))
         .unwrap();
     assert!(putt.contains("HOLED"), "{putt}");
-    let records = std::fs::read_to_string(&log).unwrap();
-    let rec: serde_json::Value = serde_json::from_str(records.lines().next().unwrap()).unwrap();
+    assert_eq!(records.len(), 1);
+    let rec = &records[0];
     assert_eq!(rec["kind"], "putt");
     assert_eq!(rec["holed"], true);
-    // The tracked path came from the rendered frames, through the calibration: it starts near
-    // the ball's address and ends at the cup, 150 in out.
+    // The tracked path came from the rendered frames through the calibration, and the cup
+    // was measured where the simulator cut it.
     let path = rec["path"].as_array().unwrap();
     assert!(path.len() >= 8, "{} path samples", path.len());
     let d = rec["distance_in"].as_f64().unwrap();
     assert!((d - 150.0).abs() < 2.0, "measured D {d} in");
+}
+
+#[test]
+fn a_hole_on_the_default_green_logs_every_try_and_turns_on_feedback() {
+    let dir = tempfile::tempdir().unwrap();
+    // A 200 in putt 5° left on the default green, its strike and base errors included.
+    let (sim, rig) = start_sim(
+        dir.path(),
+        &[
+            "--world-seed",
+            "5",
+            "--cup-distance-in",
+            "200",
+            "--cup-bearing-deg",
+            "5",
+        ],
+    );
+    let (stdout, records) = calibrate_and_play(dir.path(), &rig, "3");
+    stop(sim);
+    let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("hole ")).collect();
+    assert!(!lines.is_empty(), "{stdout}");
+    assert_eq!(records.len(), lines.len(), "one record per putt line");
+    for (k, rec) in records.iter().enumerate() {
+        assert_eq!(rec["kind"], "putt", "{rec}");
+        assert_eq!(rec["try"], k as u64 + 1);
+        let d = rec["distance_in"].as_f64().unwrap();
+        assert!((d - 200.0).abs() < 4.0, "measured D {d} in");
+        // θ3 turned the base left towards a cup on the left.
+        assert!(rec["theta3_rad"].as_f64().unwrap() > 0.0, "{rec}");
+    }
+    // Holed, or three tries; after a miss the next try carries the feedback's adjustment.
+    let last = records.last().unwrap();
+    assert!(last["holed"] == true || records.len() == 3, "{stdout}");
+    if records.len() > 1 {
+        assert_ne!(records[1]["adjustment_rad"].as_f64().unwrap(), 0.0);
+    }
+}
+
+#[test]
+fn a_rig_dir_without_a_world_or_where_none_can_be_written_is_refused() {
+    let bins = binaries().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(&bins.firmware_sim)
+        .arg("--rig-dir")
+        .arg(dir.path())
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--rig-dir needs --world"));
+    // A file where the directory should be.
+    let file = dir.path().join("not-a-dir");
+    std::fs::write(&file, "x").unwrap();
+    let out = Command::new(&bins.firmware_sim)
+        .args(["--world", "--rig-dir"])
+        .arg(&file)
+        .arg("--cameras")
+        .arg(dir.path().join("c.sock"))
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not-a-dir"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
 }

@@ -58,6 +58,14 @@ struct Args {
     /// Cup bearing, degrees left of straight ahead.
     #[arg(long, default_value_t = 0.0)]
     cup_bearing_deg: f64,
+    /// With --world: write DIR/rig.toml (these ports, the camera socket, the ball return) and
+    /// DIR/survey.csv (the cameras surveyed on a target field) for `arnie calibrate cameras`
+    /// and `arnie play --rig`.
+    #[arg(long, value_name = "DIR")]
+    rig_dir: Option<std::path::PathBuf>,
+    /// Reading noise of the survey's pixels, 1 σ.
+    #[arg(long, default_value_t = 0.2, value_name = "PX")]
+    survey_noise_px: f64,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -74,6 +82,15 @@ fn main() -> anyhow::Result<()> {
         ..ServeConfig::default()
     };
     cfg.faults.validate()?;
+    if a.rig_dir.is_some() && !a.world {
+        anyhow::bail!("--rig-dir needs --world (the rig's cameras are the world's)");
+    }
+    if !(a.survey_noise_px.is_finite() && a.survey_noise_px >= 0.0) {
+        anyhow::bail!(
+            "--survey-noise-px must be 0 or more, got {}",
+            a.survey_noise_px
+        );
+    }
     let arm = PtyPort::open().context("arm port")?;
     let base = PtyPort::open().context("base port")?;
     let world = if a.world {
@@ -90,11 +107,24 @@ fn main() -> anyhow::Result<()> {
     } else {
         None
     };
-    let line = match &world {
-        Some(w) => {
+    let line = match (&world, &a.rig_dir) {
+        (Some(w), Some(dir)) => {
+            let written = firmware_sim::world::serving::write_rig_dir(
+                dir,
+                &arm.path,
+                &base.path,
+                w,
+                a.survey_noise_px,
+            )?;
+            serde_json::json!({
+                "arm": arm.path, "base": base.path, "cameras": w.socket_path(),
+                "rig": written.rig, "survey": written.survey,
+            })
+        }
+        (Some(w), None) => {
             serde_json::json!({ "arm": arm.path, "base": base.path, "cameras": w.socket_path() })
         }
-        None => serde_json::json!({ "arm": arm.path, "base": base.path }),
+        (None, _) => serde_json::json!({ "arm": arm.path, "base": base.path }),
     };
     let mut out = std::io::stdout().lock();
     writeln!(out, "{line}")?;

@@ -2,7 +2,7 @@
 //! ball at address, the plant the serving loop drives, and the camera socket.
 
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, PoisonError};
 
 use super::green::GreenConfig;
 use super::plant::WorldPlant;
@@ -30,6 +30,12 @@ pub enum ServingError {
     World(#[from] WorldError),
     #[error("--time-scale must be a positive number, got {0}")]
     TimeScale(f64),
+    #[error("cannot write {path}: {source}")]
+    RigDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("cannot serve the cameras on {path}: {source}")]
     Socket {
         path: PathBuf,
@@ -49,6 +55,79 @@ impl ServedWorld {
     pub fn socket_path(&self) -> &Path {
         self.server.path()
     }
+}
+
+/// What [`write_rig_dir`] wrote.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RigDir {
+    /// The rig file for `arnie play --rig`.
+    pub rig: PathBuf,
+    /// The surveyed target field for `arnie calibrate cameras --points`.
+    pub survey: PathBuf,
+    /// Where the rig file expects the calibration (`arnie calibrate cameras --out`).
+    pub calibration: PathBuf,
+}
+
+/// Write a hardware-in-the-loop rig directory for this served world: `rig.toml` naming the
+/// arm and base pseudo-terminals, the camera socket for both cameras and as the ball return,
+/// and `calibration.toml`; and `survey.csv`, the world's cameras surveyed on the target field
+/// with `survey_noise_px` of reading noise. Both files are rewritten on every start (the ports
+/// change); the calibration is left alone, and must be redone when the world seed changes.
+pub fn write_rig_dir(
+    dir: &Path,
+    arm_port: &str,
+    base_port: &str,
+    served: &ServedWorld,
+    survey_noise_px: f64,
+) -> Result<RigDir, ServingError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| ServingError::RigDir { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let (cameras, seed) = {
+        let w = served.plant.shared();
+        let w = w.lock().unwrap_or_else(PoisonError::into_inner);
+        (*w.cameras(), w.config().seed)
+    };
+    let points = super::survey::survey(&cameras, survey_noise_px.max(0.0), seed);
+    let out = RigDir {
+        rig: dir.join("rig.toml"),
+        survey: dir.join("survey.csv"),
+        calibration: dir.join("calibration.toml"),
+    };
+    std::fs::write(&out.survey, super::survey::survey_csv(&points)).map_err(io(&out.survey))?;
+    let socket = toml_str(&served.socket_path().display().to_string());
+    let rig = format!(
+        "# Written by firmware-sim for its world (seed {seed}); rewritten on every start.\n\
+         # Calibrate first:  arnie calibrate cameras --points survey.csv --out calibration.toml\n\
+         # Then:             arnie play --rig rig.toml\n\n\
+         calibration = \"calibration.toml\"\n\n\
+         [arm]\nport = {arm}\n\n[base]\nport = {base}\n\n\
+         [cameras.left]\nbackend = \"socket\"\npath = {socket}\n\n\
+         [cameras.right]\nbackend = \"socket\"\npath = {socket}\n\n\
+         [feeder]\nbackend = \"socket\"\npath = {socket}\n",
+        arm = toml_str(arm_port),
+        base = toml_str(base_port),
+    );
+    std::fs::write(&out.rig, rig).map_err(io(&out.rig))?;
+    Ok(out)
+}
+
+/// A TOML basic string.
+fn toml_str(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if c.is_control() => out.push_str(&format!("\\u{:04X}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
 }
 
 pub fn start(o: &Options) -> Result<ServedWorld, ServingError> {

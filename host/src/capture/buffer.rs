@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use super::{Camera, CaptureError, GreyFrame, Side, TimedFrame};
 use crate::clock::Clock;
-use crate::vision::ball::{find_ball_where, trigger_crossing, BallDetection, BALL_LEVEL};
+use crate::vision::ball::{find_ball_where, trigger_crossing_band, BallDetection, BALL_LEVEL};
 
 /// The single 8-bit frame buffer with its write mask.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -100,6 +100,9 @@ pub struct CaptureTiming {
     pub rest_wait: Duration,
     /// How long to watch the trigger line before giving up.
     pub trigger_timeout: Duration,
+    /// Rows above the trigger line (the bottom row) in which a ball that crossed it between
+    /// two frames is still caught (`vision::ball::trigger_crossing_band`).
+    pub trigger_band_rows: u32,
     /// Bright blobs smaller than this are glints, not the ball.
     pub ball_min_area_px: u32,
 }
@@ -111,6 +114,7 @@ impl Default for CaptureTiming {
             vmask_lag: Duration::from_millis(2),
             rest_wait: Duration::from_secs(4),
             trigger_timeout: Duration::from_secs(10),
+            trigger_band_rows: 96,
             ball_min_area_px: 3,
         }
     }
@@ -304,7 +308,8 @@ impl CapturePath {
     }
 
     /// Watch the bottom row of the left camera until the ball (grey > 250) crosses it
-    /// (seed §8 step 2), or fail after `trigger_timeout` on `clock`.
+    /// (seed §8 step 2; a ball already within `trigger_band_rows` above it has crossed it
+    /// between frames), or fail after `trigger_timeout` on `clock`.
     pub fn wait_for_trigger(&mut self, clock: &mut dyn Clock) -> Result<Trigger, CaptureError> {
         self.set_camera(Side::Left, clock);
         let start = clock.now();
@@ -312,7 +317,11 @@ impl CapturePath {
         loop {
             let tf = self.left.next_frame()?;
             frames_watched += 1;
-            if let Some(columns) = trigger_crossing(&tf.frame) {
+            if let Some(columns) = trigger_crossing_band(
+                &tf.frame,
+                self.timing.trigger_band_rows,
+                self.timing.ball_min_area_px,
+            ) {
                 return Ok(Trigger {
                     t: tf.t,
                     columns,

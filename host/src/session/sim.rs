@@ -19,7 +19,7 @@ use std::time::Duration;
 
 use calibration::{calibrate, Correspondence, Method, StereoRig};
 use firmware_sim::hal::{ArmHardware, BaseHardware};
-use firmware_sim::world::camera::PinholeCamera;
+use firmware_sim::world::camera::{CameraSide, PinholeCamera};
 use firmware_sim::world::green::GreenConfig;
 use firmware_sim::world::putter::PutterConfig;
 use firmware_sim::world::robot::RobotConfig;
@@ -437,38 +437,23 @@ impl Eyes for SimEyes {
     }
 }
 
-/// Calibrate both simulated cameras from a target field of known points in front of the
-/// robot, projected through the true cameras with `noise_px` of pixel noise.
+/// Calibrate both simulated cameras from the simulator's surveyed target field
+/// (`firmware_sim::world::survey`): known points in front of the robot, projected through the
+/// true cameras with `noise_px` of pixel noise.
 pub fn calibrate_cameras(
     cameras: &[PinholeCamera; 2],
     noise_px: f64,
     seed: u64,
 ) -> Result<StereoRig, SimError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6361_6c69_6272_6174);
-    let mut field = Vec::new();
-    for &y in &[1500.0, 2200.0, 3000.0, 4000.0, 5500.0, 7000.0] {
-        for k in -3..=3 {
-            for &z in &[0.0, 300.0] {
-                let x = f64::from(k) * y * 0.07;
-                field.push([x, y, z]);
-            }
-        }
-    }
+    let survey = firmware_sim::world::survey::survey(cameras, noise_px, seed);
     let mut solved = Vec::new();
-    for cam in cameras {
-        let points: Vec<Correspondence> = field
+    for side in [CameraSide::Left, CameraSide::Right] {
+        let points: Vec<Correspondence> = survey
             .iter()
-            .filter_map(|&p| {
-                let ij = cam.project(p)?;
-                cam.in_frame(ij).then(|| {
-                    Correspondence::new(
-                        p[0],
-                        p[1],
-                        p[2],
-                        ij.0 + gauss(&mut rng, noise_px),
-                        ij.1 + gauss(&mut rng, noise_px),
-                    )
-                })
+            .filter(|p| p.side == side)
+            .map(|p| {
+                let [x, y, z] = p.xyz_mm;
+                Correspondence::new(x, y, z, p.ij_px.0, p.ij_px.1)
             })
             .collect();
         solved.push(

@@ -110,10 +110,39 @@ pub fn find_ball_where(
 /// Where the ball crosses the trigger line — the bottom row of the (left camera's) frame: the
 /// first and last column brighter than `BALL_LEVEL`, if any.
 pub fn trigger_crossing(frame: &GreyFrame) -> Option<(u32, u32)> {
-    let row = frame.row(frame.height() - 1);
-    let first = row.iter().position(|&p| p > BALL_LEVEL)?;
-    let last = row.iter().rposition(|&p| p > BALL_LEVEL)?;
-    Some((first as u32, last as u32))
+    trigger_crossing_band(frame, 1, 1)
+}
+
+/// Whether the ball has crossed the trigger line by this frame. The putted ball enters the
+/// view from below, and between two frames it can move further than its own image is tall
+/// (about 30 px per frame near the bottom at 30 fps for a 5 m putt), so the one frame in which
+/// it lies on the bottom row can fall between frames, or be skipped by a late reader. The
+/// line counts as crossed when at least `min_px` pixels brighter than `BALL_LEVEL` lie in
+/// the `band_rows` rows that end at the bottom row. Returns the first and last bright column
+/// on the lowest row of the band that has any.
+pub fn trigger_crossing_band(frame: &GreyFrame, band_rows: u32, min_px: u32) -> Option<(u32, u32)> {
+    let h = frame.height();
+    let top = h.saturating_sub(band_rows.max(1));
+    let mut count = 0u32;
+    let mut lowest = None;
+    for j in (top..h).rev() {
+        let row = frame.row(j);
+        let n = row.iter().filter(|&&p| p > BALL_LEVEL).count() as u32;
+        if n == 0 {
+            continue;
+        }
+        count += n;
+        if lowest.is_none() {
+            let first = row.iter().position(|&p| p > BALL_LEVEL).unwrap_or(0);
+            let last = row.iter().rposition(|&p| p > BALL_LEVEL).unwrap_or(first);
+            lowest = Some((first as u32, last as u32));
+        }
+    }
+    if count >= min_px.max(1) {
+        lowest
+    } else {
+        None
+    }
 }
 
 #[cfg(test)]
@@ -151,5 +180,32 @@ mod tests {
         });
         let (a, b) = trigger_crossing(&s.render()).unwrap();
         assert!(a > 305 && a < 320 && b > 320 && b < 335, "{a} {b}");
+    }
+
+    #[test]
+    fn a_ball_that_crossed_between_frames_is_caught_by_the_band() {
+        let mut s = Scene::green(4, Lighting::AFTERNOON);
+        // Wholly above the bottom row: 40 rows up, 15 px tall.
+        s.balls.push(Ellipse {
+            ci: 200.0,
+            cj: 440.0,
+            a: 9.0,
+            b: 7.0,
+        });
+        let f = s.render();
+        assert!(trigger_crossing(&f).is_none());
+        let (a, b) = trigger_crossing_band(&f, 64, 3).unwrap();
+        assert!(
+            (191..=200).contains(&a) && (200..210).contains(&b),
+            "{a} {b}"
+        );
+        // Higher than the band: not yet (or no longer) crossing.
+        assert!(trigger_crossing_band(&f, 30, 3).is_none());
+        // A single hot pixel is not a ball.
+        let mut px = Scene::green(4, Lighting::AFTERNOON).render();
+        let w = px.width() as usize;
+        px.pixels_mut()[470 * w + 100] = 255;
+        assert!(trigger_crossing_band(&px, 64, 3).is_none());
+        assert!(trigger_crossing_band(&px, 64, 1).is_some());
     }
 }
