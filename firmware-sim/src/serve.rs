@@ -38,7 +38,15 @@ pub trait Plant {
     fn advance_to(&mut self, now_us: u64);
     fn arm(&mut self) -> &mut Self::Arm;
     fn base(&mut self) -> &mut Self::Base;
+    /// Plant seconds per wall second (a sped-up world's > 1).
+    fn time_scale(&self) -> f64 {
+        1.0
+    }
 }
+
+/// The most firmware ticks one pass of the serving loop catches up; a loop that fell further
+/// behind finishes catching up on the next passes.
+const MAX_CATCH_UP_TICKS: u32 = 5_000;
 
 /// Ideal hardware for both controllers.
 #[derive(Debug, Default)]
@@ -319,9 +327,14 @@ pub fn serve<P: Plant>(
     let start = Instant::now();
     let mut buf = vec![0u8; 4096];
     let mut bytes = Vec::new();
+    // The controllers tick every `cfg.tick` of plant time, however late this loop runs: a
+    // loop that slept too long (a loaded host) catches up tick by tick, so the firmware's step
+    // pulses keep their schedule in plant time and the world sees the stroke the firmware
+    // planned, not the operating system's scheduling.
+    let tick_us = ((cfg.tick.as_micros() as f64 / plant.time_scale().max(1.0)) as u64).max(1);
+    let mut plant_us = 0u64;
     while !stop.load(Ordering::Relaxed) {
         let now = start.elapsed().as_micros() as u64;
-        plant.advance_to(now);
         // Host → device.
         for w in [&mut aw, &mut bw] {
             let n = w.pty.read_available(&mut buf)?;
@@ -333,8 +346,17 @@ pub fn serve<P: Plant>(
         bytes.clear();
         bw.to_device.take(now, &mut bytes);
         base.feed(&bytes);
-        arm.tick(plant.arm());
-        base.tick(plant.base());
+        let mut ticks = 0;
+        loop {
+            plant_us = (plant_us + tick_us).min(now.max(plant_us));
+            plant.advance_to(plant_us);
+            arm.tick(plant.arm());
+            base.tick(plant.base());
+            ticks += 1;
+            if plant_us >= now || ticks >= MAX_CATCH_UP_TICKS {
+                break;
+            }
+        }
         // Device → host.
         let n = arm.drain_tx(&mut buf);
         aw.to_host.put(&buf[..n], now);

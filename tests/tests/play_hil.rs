@@ -5,9 +5,9 @@
 //! `arnie calibrate cameras`, and play with the rig file. The session only ever sees the rig
 //! file, the wire and the socket.
 //!
-//! The world runs in real time (`--time-scale 1`), so the firmware's watchdog and link timers
-//! see the host's keepalives as a real controller would; the simulator's ball return (the rig
-//! file's `[feeder]`) puts the ball at address once the base has aimed.
+//! The firmware's watchdog and link timers run on world time, which runs in real time or a
+//! little faster (then `--rig-dir` writes a faster `heartbeat_ms`); the simulator's ball return
+//! (the rig file's `[feeder]`) puts the ball at address once the base has aimed.
 #![allow(clippy::unwrap_used)]
 
 use std::io::{BufRead, BufReader};
@@ -19,12 +19,12 @@ use hil_tests::{arnie, binaries};
 
 /// Start `firmware-sim --world` with a rig directory in `dir`; returns the process (its stdin
 /// held: closing it stops the simulator) and the rig file's path.
-fn start_sim(dir: &Path, world: &[&str]) -> (Child, String) {
+fn start_sim(dir: &Path, time_scale: &str, world: &[&str]) -> (Child, String) {
     let bins = binaries().unwrap();
     let mut sim = Command::new(&bins.firmware_sim)
         .arg("--world")
         .args(world)
-        .args(["--time-scale", "1", "--survey-noise-px", "0.1"])
+        .args(["--time-scale", time_scale, "--survey-noise-px", "0.1"])
         .arg("--cameras")
         .arg(dir.join("cameras.sock"))
         .arg("--rig-dir")
@@ -105,6 +105,7 @@ fn a_flat_noise_free_hole_is_holed_first_try_through_the_rig() {
     let dir = tempfile::tempdir().unwrap();
     let (sim, rig) = start_sim(
         dir.path(),
+        "1",
         &["--flat", "--world-seed", "3", "--cup-distance-in", "150"],
     );
     let (stdout, records) = calibrate_and_play(dir.path(), &rig, "1");
@@ -129,18 +130,24 @@ fn a_flat_noise_free_hole_is_holed_first_try_through_the_rig() {
 #[test]
 fn a_hole_on_the_default_green_logs_every_try_and_turns_on_feedback() {
     let dir = tempfile::tempdir().unwrap();
-    // A 200 in putt 5° left on the default green, its strike and base errors included.
+    // A 210 in putt 5° left on the default green, its strike and base errors included (this
+    // seed misses twice before its third try), with the world at twice real time: the rig
+    // file asks for a heartbeat twice as often.
     let (sim, rig) = start_sim(
         dir.path(),
+        "2",
         &[
             "--world-seed",
-            "5",
+            "3",
             "--cup-distance-in",
-            "200",
+            "210",
             "--cup-bearing-deg",
             "5",
         ],
     );
+    assert!(std::fs::read_to_string(&rig)
+        .unwrap()
+        .contains("heartbeat_ms = 50"));
     let (stdout, records) = calibrate_and_play(dir.path(), &rig, "3");
     stop(sim);
     let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("hole ")).collect();
@@ -150,15 +157,18 @@ fn a_hole_on_the_default_green_logs_every_try_and_turns_on_feedback() {
         assert_eq!(rec["kind"], "putt", "{rec}");
         assert_eq!(rec["try"], k as u64 + 1);
         let d = rec["distance_in"].as_f64().unwrap();
-        assert!((d - 200.0).abs() < 4.0, "measured D {d} in");
+        assert!((d - 210.0).abs() < 4.0, "measured D {d} in");
         // θ3 turned the base left towards a cup on the left.
         assert!(rec["theta3_rad"].as_f64().unwrap() > 0.0, "{rec}");
     }
-    // Holed, or three tries; after a miss the next try carries the feedback's adjustment.
+    // Holed, or three tries; after a miss the next try is a different putt (turned, or
+    // struck with another pitch).
     let last = records.last().unwrap();
     assert!(last["holed"] == true || records.len() == 3, "{stdout}");
-    if records.len() > 1 {
-        assert_ne!(records[1]["adjustment_rad"].as_f64().unwrap(), 0.0);
+    for pair in records.windows(2) {
+        let turned = pair[1]["adjustment_rad"] != pair[0]["adjustment_rad"];
+        let pitched = pair[1]["pitch_steps"] != pair[0]["pitch_steps"];
+        assert!(turned || pitched, "{stdout}");
     }
 }
 

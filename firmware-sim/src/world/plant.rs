@@ -85,6 +85,11 @@ impl WorldPlant {
     pub fn shared(&self) -> Arc<Mutex<World>> {
         self.arm.shared()
     }
+
+    /// World seconds per wall second.
+    pub fn time_scale(&self) -> f64 {
+        self.time_scale
+    }
 }
 
 impl Plant for WorldPlant {
@@ -102,5 +107,9 @@ impl Plant for WorldPlant {
 
     fn base(&mut self) -> &mut WorldHandle {
         &mut self.base
+    }
+
+    fn time_scale(&self) -> f64 {
+        self.time_scale
     }
 }

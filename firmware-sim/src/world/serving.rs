@@ -98,11 +98,25 @@ pub fn write_rig_dir(
     };
     std::fs::write(&out.survey, super::survey::survey_csv(&points)).map_err(io(&out.survey))?;
     let socket = toml_str(&served.socket_path().display().to_string());
+    // The firmware's watchdog and session timeout run on world time: a host must ping k times
+    // as often when the world runs k times faster than real time.
+    let scale = served.plant.time_scale();
+    let heartbeat = if scale > 1.0 {
+        let ms = (100.0 / scale).floor().max(5.0);
+        let warn = if 100.0 / scale < 5.0 {
+            " (too slow for this time scale: expect watchdog stops)"
+        } else {
+            ""
+        };
+        format!("# World time runs {scale}x faster than wall time{warn}.\nheartbeat_ms = {ms}\n")
+    } else {
+        String::new()
+    };
     let rig = format!(
         "# Written by firmware-sim for its world (seed {seed}); rewritten on every start.\n\
          # Calibrate first:  arnie calibrate cameras --points survey.csv --out calibration.toml\n\
          # Then:             arnie play --rig rig.toml\n\n\
-         calibration = \"calibration.toml\"\n\n\
+         calibration = \"calibration.toml\"\n{heartbeat}\n\
          [arm]\nport = {arm}\n\n[base]\nport = {base}\n\n\
          [cameras.left]\nbackend = \"socket\"\npath = {socket}\n\n\
          [cameras.right]\nbackend = \"socket\"\npath = {socket}\n\n\

@@ -22,6 +22,7 @@
 //! closed. Any number of clients may connect; each connection has its own thread.
 
 use std::io::{Read, Write};
+use std::os::unix::fs::MetadataExt;
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -108,6 +109,8 @@ impl FrameSource for SharedWorldCameras {
 #[derive(Debug)]
 pub struct CameraServer {
     path: PathBuf,
+    /// The socket file's (device, inode): on drop it is removed only if it is still ours.
+    file_id: Option<(u64, u64)>,
     stop: Arc<AtomicBool>,
     accept: Option<JoinHandle<()>>,
 }
@@ -119,6 +122,9 @@ impl CameraServer {
             std::fs::remove_file(path)?;
         }
         let listener = UnixListener::bind(path)?;
+        let file_id = std::fs::symlink_metadata(path)
+            .ok()
+            .map(|m| (m.dev(), m.ino()));
         listener.set_nonblocking(true)?;
         let stop = Arc::new(AtomicBool::new(false));
         let stop2 = stop.clone();
@@ -142,6 +148,7 @@ impl CameraServer {
             })?;
         Ok(CameraServer {
             path: path.to_path_buf(),
+            file_id,
             stop,
             accept: Some(accept),
         })
@@ -158,7 +165,15 @@ impl Drop for CameraServer {
         if let Some(h) = self.accept.take() {
             let _ = h.join();
         }
-        let _ = std::fs::remove_file(&self.path);
+        // Another server may have been bound at the same path since (the file replaced):
+        // leave its socket alone.
+        let still_ours = std::fs::symlink_metadata(&self.path)
+            .ok()
+            .map(|m| (m.dev(), m.ino()))
+            == self.file_id;
+        if still_ours {
+            let _ = std::fs::remove_file(&self.path);
+        }
     }
 }
 
@@ -227,5 +242,29 @@ fn serve_client(mut stream: UnixStream, source: &dyn FrameSource) {
         if stream.write_all(&reply).is_err() {
             return;
         }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::world::WorldConfig;
+
+    #[test]
+    fn a_stopped_server_leaves_a_newer_servers_socket_alone() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.sock");
+        let world = || {
+            let w = World::new(WorldConfig::default()).unwrap();
+            Arc::new(SharedWorldCameras::new(Arc::new(Mutex::new(w))))
+        };
+        let old = CameraServer::bind(&path, world()).unwrap();
+        let new = CameraServer::bind(&path, world()).unwrap();
+        drop(old);
+        assert!(path.exists(), "the newer server's socket was removed");
+        UnixStream::connect(&path).unwrap();
+        drop(new);
+        assert!(!path.exists());
     }
 }

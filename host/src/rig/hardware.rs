@@ -87,6 +87,8 @@ pub struct OpenOptions {
     /// The base's turning rate, rad/s.
     pub turn_rate_rad_s: f64,
     pub feeder: FeederMode,
+    /// Heartbeat on an idle controller link (`Links::connect_with`).
+    pub heartbeat: Duration,
 }
 
 impl Default for OpenOptions {
@@ -98,6 +100,7 @@ impl Default for OpenOptions {
             camera_timeout: Duration::from_secs(5),
             turn_rate_rad_s: super::links::DEFAULT_TURN_RATE_RAD_S,
             feeder: FeederMode::Prompt,
+            heartbeat: Duration::from_micros(protocol::link::HEARTBEAT_US),
         }
     }
 }
@@ -263,8 +266,8 @@ impl HardwareRig {
         };
         let arm_t = serial("arm", &rig.arm)?;
         let base_t = serial("base", &rig.base)?;
-        let links =
-            Links::connect(Box::new(arm_t), Box::new(base_t)).map_err(OpenError::Handshake)?;
+        let links = Links::connect_with(Box::new(arm_t), Box::new(base_t), opts.heartbeat)
+            .map_err(OpenError::Handshake)?;
         links.set_turn_rate(opts.turn_rate_rad_s);
         let path = CapturePath::new(
             Box::new(KeepAliveCamera::new(left, links.clone())),

@@ -13,6 +13,8 @@
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError, Weak};
 use std::time::Duration;
 
+use protocol::link::{LinkConfig, HEARTBEAT_US};
+
 use crate::capture::{Camera, CaptureError, TimedFrame};
 use crate::clock::Clock;
 use crate::robot::{Arm, Base, RobotError, Transport};
@@ -28,6 +30,9 @@ pub const DEFAULT_TURN_RATE_RAD_S: f64 = 0.5;
 /// How often a wait services the links. The firmware's watchdog is 500 ms and the drivers
 /// send a heartbeat when one is due; 50 ms leaves a wide margin.
 pub const SERVICE_PERIOD: Duration = Duration::from_millis(50);
+
+/// The fastest heartbeat [`Links::connect_with`] accepts.
+pub const MIN_HEARTBEAT: Duration = Duration::from_millis(5);
 
 /// A driver error as the session sees it.
 ///
@@ -94,8 +99,9 @@ enum Which {
     Base,
 }
 
-#[derive(Default)]
 struct Shared {
+    /// How often waits service the links (half the heartbeat at most).
+    service_period: Duration,
     arm: Mutex<Option<Arm<LinkTransport>>>,
     base: Mutex<Option<Base<LinkTransport>>>,
     turn_rate_rad_s: Mutex<f64>,
@@ -144,6 +150,7 @@ pub struct LinkTransport {
     inner: DynTransport,
     which: Which,
     shared: Weak<Shared>,
+    service_period: Duration,
     last_service: Duration,
 }
 
@@ -164,9 +171,9 @@ impl Transport for LinkTransport {
         let end = self.inner.now() + timeout;
         loop {
             let left = end.saturating_sub(self.inner.now());
-            let n = self.inner.recv(buf, left.min(SERVICE_PERIOD))?;
+            let n = self.inner.recv(buf, left.min(self.service_period))?;
             let now = self.inner.now();
-            if now.saturating_sub(self.last_service) >= SERVICE_PERIOD {
+            if now.saturating_sub(self.last_service) >= self.service_period {
                 self.last_service = now;
                 if let Some(shared) = self.shared.upgrade() {
                     shared.service(match self.which {
@@ -202,19 +209,43 @@ impl std::fmt::Debug for Links {
 impl Links {
     /// Handshake with both controllers (arm first) over their byte links.
     pub fn connect(arm: DynTransport, base: DynTransport) -> Result<Self, HardwareError> {
+        Self::connect_with(arm, base, Duration::from_micros(HEARTBEAT_US))
+    }
+
+    /// As [`Self::connect`], pinging an idle controller every `heartbeat` instead of the
+    /// protocol's 100 ms: a controller whose clock runs `k` times faster than the host's (a
+    /// sped-up simulator) needs a heartbeat `k` times as often to stay inside its 500 ms
+    /// watchdog and session timeout. Waits then service the links every half heartbeat.
+    pub fn connect_with(
+        arm: DynTransport,
+        base: DynTransport,
+        heartbeat: Duration,
+    ) -> Result<Self, HardwareError> {
+        let heartbeat = heartbeat.clamp(MIN_HEARTBEAT, Duration::from_micros(HEARTBEAT_US));
+        let service_period = SERVICE_PERIOD.min(heartbeat / 2);
         let shared = Arc::new(Shared {
+            service_period,
             turn_rate_rad_s: Mutex::new(DEFAULT_TURN_RATE_RAD_S),
-            ..Shared::default()
+            arm: Mutex::default(),
+            base: Mutex::default(),
+            pending: Mutex::default(),
         });
         let link = |inner: DynTransport, which: Which| LinkTransport {
             inner,
             which,
             shared: Arc::downgrade(&shared),
+            service_period,
             last_service: Duration::ZERO,
         };
-        let a = Arm::connect(link(arm, Which::Arm)).map_err(|e| hardware_error("arm", e))?;
+        let config = LinkConfig {
+            heartbeat_us: heartbeat.as_micros() as u64,
+            ..LinkConfig::default()
+        };
+        let a = Arm::connect_with(link(arm, Which::Arm), config)
+            .map_err(|e| hardware_error("arm", e))?;
         *lock(&shared.arm) = Some(a);
-        let b = Base::connect(link(base, Which::Base)).map_err(|e| hardware_error("base", e))?;
+        let b = Base::connect_with(link(base, Which::Base), config)
+            .map_err(|e| hardware_error("base", e))?;
         *lock(&shared.base) = Some(b);
         Ok(Links(shared))
     }
@@ -345,8 +376,9 @@ impl<C: Clock> Clock for KeepAliveClock<C> {
 
     fn sleep(&mut self, d: Duration) {
         let mut left = d;
+        let period = self.links.0.service_period;
         while !left.is_zero() {
-            let slice = left.min(SERVICE_PERIOD);
+            let slice = left.min(period);
             self.inner.sleep(slice);
             left -= slice;
             self.links.service();

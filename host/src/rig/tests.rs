@@ -66,6 +66,7 @@ fn rig_file(dir: &Path, left: CameraBackend) -> RigFile {
     RigFile {
         calibration: dir.join("rig-calibration.toml"),
         putter_table: None,
+        heartbeat_ms: None,
         arm: SerialLink {
             port: dir.join("no-such-tty").display().to_string(),
             baud: 115_200,
@@ -200,5 +201,37 @@ fn the_simulators_ball_return_puts_the_ball_at_address() {
     match f.place_ball() {
         Err(HardwareError::Camera(m)) => assert!(m.contains("no-such.sock"), "{m}"),
         other => panic!("unexpected {other:?}"),
+    }
+}
+
+#[test]
+fn a_heartbeat_outside_the_watchdogs_reach_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("rig.toml");
+    let body = "calibration = \"c.toml\"\n\n[arm]\nport = \"/dev/ttyUSB0\"\n\n\
+                [base]\nport = \"/dev/ttyUSB1\"\n\n[cameras.left]\nbackend = \"replay\"\n\
+                dir = \"rec\"\n\n[cameras.right]\nbackend = \"replay\"\ndir = \"rec\"\n";
+    for (h, ok) in [
+        (None, true),
+        (Some(25), true),
+        (Some(2), false),
+        (Some(400), false),
+    ] {
+        let text = match h {
+            Some(ms) => format!("heartbeat_ms = {ms}\n{body}"),
+            None => body.to_string(),
+        };
+        std::fs::write(&path, text).unwrap();
+        match RigFile::load(&path) {
+            Ok(rig) => {
+                assert!(ok, "{h:?} accepted");
+                assert_eq!(rig.heartbeat_ms, h);
+                assert_eq!(rig.feeder, Feeder::Operator);
+            }
+            Err(e) => {
+                assert!(!ok, "{h:?}: {e:#}");
+                assert!(format!("{e:#}").contains("heartbeat_ms"), "{e:#}");
+            }
+        }
     }
 }

@@ -8,7 +8,7 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use protocol::limits::{check_step, MOTION_QUEUE_DEPTH};
-use protocol::link::LinkStats;
+use protocol::link::{LinkConfig, LinkStats};
 use protocol::motion::{Profile, HOMING_MAX_TRAVEL_STEPS, HOMING_RATE_STEPS_S};
 use protocol::{ArmCommand, ArmReply, ArmStatus, DeviceKind, ErrorCode, Fault, HelloAck, Step};
 
@@ -60,7 +60,12 @@ impl<T: Transport> Arm<T> {
     /// Open a session on `transport` and read the controller's status (which reports a fault
     /// latched before this connection, e.g. a watchdog stop).
     pub fn connect(transport: T) -> Result<Self, RobotError> {
-        let mut ch = Channel::new(transport);
+        Self::connect_with(transport, LinkConfig::default())
+    }
+
+    /// As [`Self::connect`] with the link layer's timers set by `config`.
+    pub fn connect_with(transport: T, config: LinkConfig) -> Result<Self, RobotError> {
+        let mut ch = Channel::with_config(transport, config);
         ch.handshake(DeviceKind::Arm)?;
         let mut arm = Arm {
             ch,

@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use protocol::limits::{MAX_ROTATE_MRAD_S, MAX_TRANSLATE_MM_S};
-use protocol::link::LinkStats;
+use protocol::link::{LinkConfig, LinkStats};
 use protocol::{
     BaseCommand, BaseReply, BaseStatus, DeviceKind, ErrorCode, HelloAck, Rotate, Translate,
 };
@@ -71,7 +71,12 @@ pub struct Base<T: Transport> {
 impl<T: Transport> Base<T> {
     /// Open a session and read the controller's status.
     pub fn connect(transport: T) -> Result<Self, RobotError> {
-        let mut ch = Channel::new(transport);
+        Self::connect_with(transport, LinkConfig::default())
+    }
+
+    /// As [`Self::connect`] with the link layer's timers set by `config`.
+    pub fn connect_with(transport: T, config: LinkConfig) -> Result<Self, RobotError> {
+        let mut ch = Channel::with_config(transport, config);
         ch.handshake(DeviceKind::Base)?;
         let mut b = Base {
             ch,

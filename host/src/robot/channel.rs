@@ -75,7 +75,9 @@ fn us(d: Duration) -> u64 {
 }
 
 impl<T: Transport, R: Reply> Channel<T, R> {
-    pub fn new(t: T) -> Self {
+    /// A channel on `t` whose link layer's timers are set by `config` (a faster heartbeat for
+    /// a controller whose clock runs faster than the host's, as a sped-up simulator's does).
+    pub fn with_config(t: T, config: LinkConfig) -> Self {
         let now = us(t.now());
         // A nonce that differs between connections: time since the transport's origin mixed
         // with the process id and wall-clock nanoseconds.
@@ -87,7 +89,7 @@ impl<T: Transport, R: Reply> Channel<T, R> {
             .wrapping_mul(0x9E37_79B9_7F4A_7C15);
         Channel {
             t,
-            link: Link::new(Role::Host, LinkConfig::default(), now),
+            link: Link::new(Role::Host, config, now),
             dec: FrameDecoder::new(),
             sent: VecDeque::new(),
             immediate: HashMap::new(),

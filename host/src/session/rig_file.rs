@@ -5,6 +5,7 @@
 //! ```toml
 //! calibration = "rig-calibration.toml"   # written by `arnie calibrate cameras`
 //! putter_table = "putter_table.toml"     # optional; default: the shipped seed table
+//! heartbeat_ms = 100                      # optional; idle-link ping, 5–100 ms (default 100)
 //!
 //! [arm]
 //! port = "/dev/ttyUSB0"
@@ -85,6 +86,9 @@ pub enum Feeder {
 pub struct RigFile {
     pub calibration: PathBuf,
     pub putter_table: Option<PathBuf>,
+    /// Ping an idle controller link this often, ms (the protocol's 100 ms by default; a
+    /// simulator running k times faster than real time needs 100/k).
+    pub heartbeat_ms: Option<u64>,
     pub arm: SerialLink,
     pub base: SerialLink,
     pub cameras: Cameras,
@@ -118,6 +122,15 @@ impl RigFile {
         }
         if let Feeder::Socket { path } = &mut rig.feeder {
             fix(path);
+        }
+        if let Some(h) = rig.heartbeat_ms {
+            if !(5..=100).contains(&h) {
+                return Err(anyhow!(
+                    "rig file {}: heartbeat_ms = {h}: must be 5-100 ms (the controllers' \
+                     watchdog is 500 ms)",
+                    path.display()
+                ));
+            }
         }
         for (name, link) in [("arm", &rig.arm), ("base", &rig.base)] {
             if link.port.trim().is_empty() {
@@ -156,6 +169,11 @@ pub fn play_on_rig(
     }
     let opts = crate::rig::OpenOptions {
         record_dir: args.record.clone(),
+        heartbeat: rig
+            .heartbeat_ms
+            .map_or(crate::rig::OpenOptions::default().heartbeat, |ms| {
+                std::time::Duration::from_millis(ms)
+            }),
         feeder: match &rig.feeder {
             Feeder::Socket { path } => crate::rig::FeederMode::Socket(path.clone()),
             Feeder::Operator if std::io::stdin().is_terminal() => crate::rig::FeederMode::Prompt,
