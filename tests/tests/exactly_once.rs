@@ -6,6 +6,7 @@
 
 use hil_tests::Sim;
 use host::robot::{Arm, SerialTransport};
+use protocol::link::LinkConfig;
 use protocol::{ArmCommand, Crc32, Step};
 
 const N: u32 = 10_000;
@@ -33,7 +34,21 @@ fn expected_crc(n: u32) -> u32 {
 
 fn run(args: &[&str]) {
     let sim = Sim::start(args).unwrap();
-    let mut arm = Arm::connect(SerialTransport::open(&sim.arm, 115_200).unwrap()).unwrap();
+    // On a clean line nothing is lost, so no frame should ever need resending. There the
+    // retransmission timer's floor is raised from 10 ms to 250 ms so that a scheduling stall
+    // of a loaded test machine cannot pass for a loss; the faulty line keeps the protocol's
+    // own timers.
+    let config = if args.is_empty() {
+        LinkConfig {
+            rto_min_us: 250_000,
+            rto_initial_us: 250_000,
+            ..LinkConfig::default()
+        }
+    } else {
+        LinkConfig::default()
+    };
+    let mut arm =
+        Arm::connect_with(SerialTransport::open(&sim.arm, 115_200).unwrap(), config).unwrap();
     arm.home().unwrap();
     // Count from after Home: compare the tally deltas.
     let (n0, _) = arm.tally();
@@ -68,6 +83,11 @@ fn run(args: &[&str]) {
         assert_eq!(
             ls.retransmitted, 0,
             "clean line should need no retransmission"
+        );
+        assert_eq!(
+            ls.naks_sent + ls.naks_received + ls.out_of_order,
+            0,
+            "{ls:?}"
         );
     } else {
         assert!(

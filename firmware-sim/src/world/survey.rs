@@ -80,7 +80,9 @@ pub fn survey_csv(points: &[SurveyPoint]) -> String {
     s
 }
 
-fn gauss(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
+/// One normal draw with standard deviation `sigma` by the Box–Muller transform (two uniform
+/// draws; none for `sigma` = 0): the reading noise of surveys and simulated centroids.
+pub fn gauss(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
     if sigma == 0.0 {
         return 0.0;
     }

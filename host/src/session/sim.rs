@@ -23,6 +23,7 @@ use firmware_sim::world::camera::{CameraSide, PinholeCamera};
 use firmware_sim::world::green::GreenConfig;
 use firmware_sim::world::putter::PutterConfig;
 use firmware_sim::world::robot::RobotConfig;
+use firmware_sim::world::survey::gauss;
 use firmware_sim::world::{scripted, World, WorldConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -281,16 +282,6 @@ impl Clock for SimClock {
     fn sleep(&mut self, d: Duration) {
         self.world.lock().advance_by(d.as_micros() as u64);
     }
-}
-
-/// Gaussian sample (Box–Muller), σ = `sigma`.
-fn gauss(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
-    if sigma == 0.0 {
-        return 0.0;
-    }
-    let u1: f64 = rng.gen_range(f64::EPSILON..1.0);
-    let u2: f64 = rng.gen();
-    sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// The eyes: the world seen through its true cameras at their frame times.
