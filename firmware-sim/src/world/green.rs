@@ -64,12 +64,12 @@ impl Default for GreenConfig {
 }
 
 impl GreenConfig {
-    /// A faster-breaking green, like a well-kept outdoor practice green: ±5 mm hills on a 0.25 %
-    /// tilt. First putts from 120–220 in miss by a median of about 5 in, mostly break.
+    /// A strongly breaking green, like an outdoor practice green with real contours: ±12 mm
+    /// hills on a 0.6 % tilt. First putts from 120–220 in mostly miss on the break.
     pub fn outdoor() -> Self {
         GreenConfig {
-            amplitude_mm: 5.0,
-            tilt: 0.0025,
+            amplitude_mm: 12.0,
+            tilt: 0.006,
             ..GreenConfig::default()
         }
     }

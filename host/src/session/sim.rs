@@ -44,7 +44,7 @@ pub enum GreenPreset {
     /// undulations, and a putter whose face is off by 0.55° (1 σ) at impact. See
     /// [`SimConfig::new`] for why.
     Default,
-    /// A faster-breaking outdoor green (`GreenConfig::outdoor()`: 0.25 % tilt, ±5 mm hills)
+    /// A strongly breaking outdoor green (`GreenConfig::outdoor()`: 0.6 % tilt, ±12 mm hills)
     /// and a rigidly clamped putter (0.25° face error).
     Rough,
     /// A flat green, with the standard strike and base errors.
@@ -116,15 +116,17 @@ impl SimConfig {
     /// The default green is where the seed's results (54 % first try, 76 % within two, 92 %
     /// within three at 120–220 in) are reproduced. What sets those rates is the balance between
     /// errors the feedback can learn — the green's break, the same on every try from the same
-    /// spot — and errors it cannot, which differ on every strike. An outdoor green (0.25 %
-    /// tilt, ±5 mm hills) with a rigidly clamped putter (0.25° face error) is mostly break:
-    /// first putts miss by a median 5 in and feedback then fixes most of it (22 % / 53 % / 77 %
-    /// measured over 300 holes). A laboratory green like the seed's is flatter — a 0.15 % fall
-    /// (1.5 mm per metre, a carpet or indoor green laid on a floor) with undulations of ±4 mm
-    /// over half a metre — and the seed's robot holds a cut-down putter between two gripper
-    /// fingers, whose face turns by about half a degree at impact (a good amateur's face-angle
-    /// spread). That is the simulator's default world; on it the session measures 53 % / 79 % /
-    /// 90 % over 300 holes.
+    /// spot — and errors it cannot, which differ on every strike. An outdoor green (0.6 % tilt,
+    /// ±12 mm hills) with a rigidly clamped putter (0.25° face error) is mostly break: missed
+    /// first putts pass a mean 205 mm from the cup, feedback brings that to 136 and 113 mm on
+    /// the second and third, and 300 holes make 24 % / 59 % / 80 %. A laboratory green like the
+    /// seed's is flatter — a 0.15 % fall (1.5 mm per metre, a carpet or indoor green laid on a
+    /// floor) with undulations of ±4 mm over half a metre — and the seed's robot holds a
+    /// cut-down putter between two gripper fingers, whose face turns by about half a degree at
+    /// impact (a good amateur's face-angle spread). There missed putts pass a mean 116 mm from
+    /// the cup on every try: what is left after the first is strike scatter, which feedback
+    /// cannot learn. That is the simulator's default world; on it the
+    /// session measures 53 % / 79 % / 90 % over 300 holes (fast rig; 54 / 81 / 92 % rendered).
     pub fn new(green: GreenPreset) -> Self {
         let mut world = WorldConfig::default();
         let (centroid, calib) = match green {
