@@ -55,3 +55,57 @@ fn rendered_centroids_match_projected_truth() {
     }
     eprintln!("worst cup error {worst_cup:.3} px, worst ball error {worst_ball:.3} px");
 }
+
+/// A cup finder whose expected sizes come from the calibrated cameras knows how far each row
+/// looks and how big the cup is there, as the cameras are actually mounted: the distance of
+/// the found cup's row is within 2 % of the true one from 1.5 to 7 m, and its measured width
+/// within 15 % of the expected one.
+#[test]
+fn expected_cup_sizes_from_the_calibration_match_the_rendered_cup() {
+    use host::session::sim::calibrate_cameras;
+    use host::vision::ExpectedSizes;
+    let rig = SimRig::new(WorldConfig {
+        seed: 21,
+        ..WorldConfig::default()
+    })
+    .unwrap();
+    let stereo = calibrate_cameras(
+        &[rig.true_camera(Side::Left), rig.true_camera(Side::Right)],
+        0.1,
+        21,
+    )
+    .unwrap();
+    let mut worst_range: f64 = 0.0;
+    for side in [Side::Left, Side::Right] {
+        let cal = stereo.camera(match side {
+            Side::Left => calibration::Side::Left,
+            Side::Right => calibration::Side::Right,
+        });
+        let config = CupFinderConfig::default();
+        let sizes = ExpectedSizes::from_camera(cal, &config.geometry, 640, 480);
+        let finder = CupFinder::with_sizes(config, sizes);
+        for d in [1_500.0, 2_500.0, 4_000.0, 5_500.0, 7_000.0] {
+            rig.set_cup_from_robot(d, 0.0).unwrap();
+            let frame = rig.camera(side).next_frame().unwrap().frame;
+            let det = finder
+                .find(&frame)
+                .unwrap_or_else(|| panic!("{side} camera: no cup at {d} mm"));
+            let cup = rig.cup_robot_mm().unwrap();
+            let truth = cup[0].hypot(cup[1]);
+            let range = (det.expected.distance_mm - truth).abs() / truth;
+            worst_range = worst_range.max(range);
+            assert!(range < 0.02, "{side} {d}: expected {:?}", det.expected);
+            let width = f64::from(det.bbox.i1 - det.bbox.i0 + 1);
+            let ratio = width / det.expected.width_px;
+            assert!(
+                (0.85..1.15).contains(&ratio),
+                "{side} {d}: width {width} px vs expected {:?}",
+                det.expected
+            );
+        }
+    }
+    eprintln!(
+        "worst range error of the calibrated size table {:.2} %",
+        worst_range * 100.0
+    );
+}

@@ -10,12 +10,14 @@ use crate::capture::{CaptureError, CapturePath, GreyFrame, Side, TimedFrame};
 use crate::clock::Clock;
 use crate::session::{CupSighting, Eyes, HardwareError};
 use crate::tracking::{Pixel, Sighting, SnapSeries};
-use crate::vision::{find_ball, CupFinder, CupSearch};
+use crate::vision::{find_ball, CupFinder, CupFinderConfig, CupSearch, ExpectedSizes};
+use calibration::StereoRig;
 
 /// The capture path with the cup and ball finders.
 pub struct CameraEyes {
     path: CapturePath,
-    finder: CupFinder,
+    /// Left and right.
+    finders: [CupFinder; 2],
     clock: Box<dyn Clock>,
     /// The last tracking sequence's decoded snaps, as handed to the session.
     last_series: Option<SnapSeries>,
@@ -56,11 +58,31 @@ fn no_cup(side: Side, search: &CupSearch) -> HardwareError {
 }
 
 impl CameraEyes {
-    /// Eyes over `path`, finding cups with `finder`, waiting on `clock`.
+    /// Eyes over `path`, finding cups with `finder` in both cameras, waiting on `clock`.
     pub fn new(path: CapturePath, finder: CupFinder, clock: Box<dyn Clock>) -> Self {
         CameraEyes {
             path,
-            finder,
+            finders: [finder.clone(), finder],
+            clock,
+            last_series: None,
+        }
+    }
+
+    /// Eyes whose cup finders expect the cup as each calibrated camera of `stereo` sees it
+    /// ([`ExpectedSizes::from_camera`]) in the capture path's frames.
+    pub fn calibrated(path: CapturePath, stereo: &StereoRig, clock: Box<dyn Clock>) -> Self {
+        let (w, h) = path.frame_size();
+        let config = CupFinderConfig::default();
+        let finder = |side| {
+            let sizes = ExpectedSizes::from_camera(stereo.camera(side), &config.geometry, w, h);
+            CupFinder::with_sizes(config.clone(), sizes)
+        };
+        CameraEyes {
+            finders: [
+                finder(calibration::Side::Left),
+                finder(calibration::Side::Right),
+            ],
+            path,
             clock,
             last_series: None,
         }
@@ -92,10 +114,10 @@ impl CameraEyes {
 impl Eyes for CameraEyes {
     fn find_cup(&mut self) -> Result<CupSighting, HardwareError> {
         let left = self.grab(Side::Left)?;
-        let l = self.finder.search(&left.frame);
+        let l = self.finders[0].search(&left.frame);
         let l = l.cup.clone().ok_or_else(|| no_cup(Side::Left, &l))?;
         let right = self.grab(Side::Right)?;
-        let r = self.finder.search(&right.frame);
+        let r = self.finders[1].search(&right.frame);
         let r = r.cup.clone().ok_or_else(|| no_cup(Side::Right, &r))?;
         Ok(CupSighting {
             left: pixel_of(l.centroid_i, l.centroid_j),

@@ -25,7 +25,6 @@ use crate::robot::{RobotError, SerialTransport};
 use crate::session::rig_file::{CameraBackend, RigFile};
 use crate::session::{BallFeeder, HardwareError, Rig};
 use crate::sim_rig::socket::SocketCamera;
-use crate::vision::CupFinder;
 
 /// Why the hardware rig could not be opened.
 #[derive(Debug, thiserror::Error)]
@@ -277,7 +276,7 @@ impl HardwareRig {
             opts.timing.clone(),
         );
         let clock = KeepAliveClock::new(clock, links.clone());
-        let eyes = CameraEyes::new(path, CupFinder::default(), Box::new(clock.clone()));
+        let eyes = CameraEyes::calibrated(path, &stereo, Box::new(clock.clone()));
         Ok(HardwareRig {
             arm: links.arm(),
             base: links.base(),

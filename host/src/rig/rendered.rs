@@ -25,7 +25,6 @@ use crate::session::{
 };
 use crate::sim_rig::{SimClock, SimRig, WorldConfig};
 use crate::strategy::MM_PER_IN;
-use crate::vision::CupFinder;
 
 /// Puts the ball at address through the simulator's set-up API (what the operator does on a
 /// real green).
@@ -103,7 +102,7 @@ impl RenderedSimRig {
             height,
             timing,
         );
-        let eyes = CameraEyes::new(path, CupFinder::default(), Box::new(clock.clone()));
+        let eyes = CameraEyes::calibrated(path, &stereo, Box::new(clock.clone()));
         Ok(RenderedSimRig {
             arm: links.arm(),
             base: links.base(),

@@ -122,6 +122,49 @@ impl ExpectedSizes {
         })
     }
 
+    /// The cup as a calibrated camera sees it, row by row, for `width × height` frames: the
+    /// ray through the middle column of row `j` meets the green (the plane z = 0 of the robot
+    /// frame) at G; a cup of `g.cup_diameter_mm` centred there is projected through the camera,
+    /// lens included, for its width (across the line of sight) and height (along it). Rows that
+    /// see the sky, or green nearer or farther from the robot than `g`'s distance range, expect
+    /// no cup. This follows the camera as it is mounted (height, tilt, roll, lens), where
+    /// [`Self::from_geometry`] assumes the nominal mount.
+    pub fn from_camera(
+        cam: &calibration::CalibratedCamera,
+        g: &CameraGeometry,
+        width: u32,
+        height: u32,
+    ) -> Self {
+        use nalgebra::{Point3, Vector3};
+        let c = cam.model.c;
+        let r = 0.5 * g.cup_diameter_mm;
+        let i_mid = 0.5 * (width as f64 - 1.0);
+        Self::from_fn(width, height, |j| {
+            let ideal = cam.undistort_pixel((i_mid, j as f64)).ok()?;
+            let ray = cam.model.ray_direction(ideal)?;
+            // A ray that does not fall towards the green (or is not a number) sees no cup.
+            if ray.z.is_nan() || ray.z >= -1e-9 {
+                return None;
+            }
+            let t = -c.z / ray.z;
+            let ground = c + ray * t;
+            let d = ground.x.hypot(ground.y);
+            if !(t > 0.0 && d >= g.min_distance_mm && d <= g.max_distance_mm) {
+                return None;
+            }
+            let along = Vector3::new(ray.x, ray.y, 0.0).try_normalize(1e-12)?;
+            let across = Vector3::new(-along.y, along.x, 0.0);
+            let px = |v: Vector3<f64>| cam.project(&Point3::from(ground + v));
+            let (a, b) = (px(across * r)?, px(-across * r)?);
+            let (n, f) = (px(-along * r)?, px(along * r)?);
+            Some(ExpectedCup {
+                distance_mm: d,
+                width_px: (a.0 - b.0).hypot(a.1 - b.1),
+                height_px: (n.1 - f.1).abs(),
+            })
+        })
+    }
+
     /// Any model of cup size the session has (e.g. from a calibrated rig): `f(row)`.
     pub fn from_fn(width: u32, height: u32, f: impl Fn(u32) -> Option<ExpectedCup>) -> Self {
         let rows = (0..height)
