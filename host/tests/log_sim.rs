@@ -13,6 +13,17 @@ use host::putt_log::{read_log, PuttRecord};
 use log_fixture::arnie;
 
 fn sim(dir: &std::path::Path, name: &str, holes: usize, jobs: usize, seed: u64) -> Vec<PuttRecord> {
+    sim_on(dir, name, holes, jobs, seed, "fast")
+}
+
+fn sim_on(
+    dir: &std::path::Path,
+    name: &str,
+    holes: usize,
+    jobs: usize,
+    seed: u64,
+    rig: &str,
+) -> Vec<PuttRecord> {
     let log = dir.join(name);
     let out = arnie()
         .args([
@@ -21,6 +32,8 @@ fn sim(dir: &std::path::Path, name: &str, holes: usize, jobs: usize, seed: u64) 
             &holes.to_string(),
             "--jobs",
             &jobs.to_string(),
+            "--sim-rig",
+            rig,
         ])
         .args(["--seed", &seed.to_string(), "--log"])
         .arg(&log)
@@ -68,6 +81,22 @@ fn same_log_whatever_the_jobs(holes: usize) {
 #[test]
 fn same_seed_same_log_whatever_the_jobs() {
     same_log_whatever_the_jobs(24);
+}
+
+/// The rendered rig (firmware, wire, frames, vision) is as deterministic as the fast one: the
+/// same holes whatever the number of threads, and its session is named apart.
+#[test]
+fn the_rendered_rig_gives_the_same_log_whatever_the_jobs() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = sim_on(dir.path(), "r1.jsonl", 4, 1, 5, "rendered");
+    let two = sim_on(dir.path(), "r2.jsonl", 4, 2, 5, "rendered");
+    assert!(one.len() >= 4);
+    assert_eq!(one, two);
+    assert!(
+        one[0].session_id.ends_with("-rendered"),
+        "{}",
+        one[0].session_id
+    );
 }
 
 #[test]

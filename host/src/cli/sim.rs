@@ -15,6 +15,7 @@ use super::{Failure, JobResult};
 use crate::putt_log::stats::{self, PAPER_BANDS};
 use clap::ValueEnum;
 
+use super::play::SimRigKind;
 use crate::putt_log::{group_holes, read_log, LoadedLog, PuttLog, PuttRecord};
 use crate::session::sim::{play_sim_hole, GreenPreset, SimConfig};
 use crate::session::{Policy, Quiet, SessionConfig};
@@ -39,7 +40,11 @@ pub struct Args {
     /// Tries per hole.
     #[arg(long, default_value_t = 3)]
     pub tries: u32,
-    /// Putt log to append to (default: sim-seed<S>-<strategy>-<green>.jsonl here).
+    /// Simulated rig: `fast` projects the true cup and ball with pixel noise; `rendered` runs
+    /// the firmware, wire protocol, rendered frames and vision (about 8× slower).
+    #[arg(long, value_enum, default_value_t = SimRigKind::Fast)]
+    pub sim_rig: SimRigKind,
+    /// Putt log to append to (default: sim-seed<S>-<strategy>-<green>[-rendered].jsonl here).
     #[arg(long)]
     pub log: Option<PathBuf>,
     /// Distance bands for the summary table, whole inches.
@@ -145,16 +150,31 @@ pub fn default_log_path(a: &Args) -> PathBuf {
             .collect()
     };
     PathBuf::from(format!(
-        "sim-seed{}-{}-{}.jsonl",
+        "sim-seed{}-{}-{}{}.jsonl",
         a.seed,
         clean(&a.strategy),
-        clean(&a.green)
+        clean(&a.green),
+        rig_suffix(a)
     ))
 }
 
 /// Session id of a run: a function of its parameters only, so J=1 and J=2 logs compare equal.
 pub fn session_id(a: &Args) -> String {
-    format!("sim-seed{}-{}-{}", a.seed, a.strategy, a.green)
+    format!(
+        "sim-seed{}-{}-{}{}",
+        a.seed,
+        a.strategy,
+        a.green,
+        rig_suffix(a)
+    )
+}
+
+/// Runs on the rendered rig are named apart from the fast rig's.
+fn rig_suffix(a: &Args) -> &'static str {
+    match a.sim_rig {
+        SimRigKind::Fast => "",
+        SimRigKind::Rendered => "-rendered",
+    }
 }
 
 pub fn run(a: Args) -> JobResult {
@@ -275,10 +295,26 @@ fn hole_player(a: &Args) -> anyhow::Result<HolePlayer> {
     // Nothing stops a simulated hole half-way; Ctrl-C ends the process, and the holes
     // already written are whole.
     let stop = AtomicBool::new(false);
+    let rig = a.sim_rig;
     Ok(Box::new(move |i, seed| {
         let mut records: Vec<PuttRecord> = Vec::new();
         let hole = u32::try_from(i + 1).context("hole number")?;
-        play_sim_hole(&cfg, &sim, hole, seed, &mut records, &mut Quiet, &stop)?;
+        match rig {
+            SimRigKind::Fast => {
+                play_sim_hole(&cfg, &sim, hole, seed, &mut records, &mut Quiet, &stop)?;
+            }
+            SimRigKind::Rendered => {
+                crate::rig::play_rendered_hole(
+                    &cfg,
+                    &sim,
+                    hole,
+                    seed,
+                    &mut records,
+                    &mut Quiet,
+                    &stop,
+                )?;
+            }
+        }
         Ok(records)
     }))
 }
