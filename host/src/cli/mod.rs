@@ -99,12 +99,47 @@ pub fn run() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Job(e)) => {
-            eprintln!("arnie: {e:#}");
+            eprintln!("arnie: {}", describe(&e));
             ExitCode::from(1)
         }
         Err(Failure::Config(e)) => {
-            eprintln!("arnie: {e:#}");
+            eprintln!("arnie: {}", describe(&e));
             ExitCode::from(2)
         }
+    }
+}
+
+/// An error and its causes on one line, outermost first. Many errors already name their
+/// cause in their own message; a cause whose text is already there is not repeated.
+pub fn describe(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if text.is_empty() || out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+#[cfg(test)]
+mod describe_tests {
+    use super::describe;
+
+    #[test]
+    fn a_cause_already_in_the_message_is_said_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = anyhow::Error::new(io).context("cannot open log x.jsonl: no such file");
+        let e = e.context("--log x.jsonl");
+        assert_eq!(
+            describe(&e),
+            "--log x.jsonl: cannot open log x.jsonl: no such file"
+        );
+        let e = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(describe(&e), "outer: inner");
     }
 }

@@ -157,6 +157,9 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
     if a.tries == 0 {
         return Err(Failure::Config(anyhow!("--tries must be at least 1")));
     }
+    if a.holes == 0 {
+        return Err(Failure::Config(anyhow!("--holes must be at least 1")));
+    }
     let table = match &a.table {
         Some(p) => PutterTable::load(p)
             .with_context(|| format!("--table {}", p.display()))
