@@ -68,8 +68,29 @@ struct Args {
     survey_noise_px: f64,
 }
 
-fn main() -> anyhow::Result<()> {
-    let a = Args::parse();
+fn main() -> std::process::ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // One line, outermost first; a cause already named in a message is not repeated.
+            let mut line = String::new();
+            for cause in e.chain() {
+                let text = cause.to_string();
+                if text.is_empty() || line.contains(&text) {
+                    continue;
+                }
+                if !line.is_empty() {
+                    line.push_str(": ");
+                }
+                line.push_str(&text);
+            }
+            eprintln!("firmware-sim: {line}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}
+
+fn run(a: Args) -> anyhow::Result<()> {
     let cfg = ServeConfig {
         faults: FaultConfig {
             drop: a.drop,
