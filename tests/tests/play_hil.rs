@@ -6,7 +6,8 @@
 //! file, the wire and the socket.
 //!
 //! The firmware's watchdog and link timers run on world time, which runs in real time or a
-//! little faster (then `--rig-dir` writes a faster `heartbeat_ms`); the simulator's ball return
+//! little faster (then `--rig-dir` writes a faster `heartbeat_ms` and the `time_scale` the
+//! session's waits follow); the simulator's ball return
 //! (the rig file's `[feeder]`) puts the ball at address once the base has aimed.
 #![allow(clippy::unwrap_used)]
 
@@ -131,8 +132,8 @@ fn a_flat_noise_free_hole_is_holed_first_try_through_the_rig() {
 fn a_hole_on_the_default_green_logs_every_try_and_turns_on_feedback() {
     let dir = tempfile::tempdir().unwrap();
     // A 210 in putt 5° left on the default green, its strike and base errors included (this
-    // seed misses twice before its third try), with the world at twice real time: the rig
-    // file asks for a heartbeat twice as often.
+    // seed misses before it drops), with the world at twice real time: the rig file asks for a
+    // heartbeat twice as often and scales the session's holds and waits to the world's clock.
     let (sim, rig) = start_sim(
         dir.path(),
         "2",
@@ -145,9 +146,9 @@ fn a_hole_on_the_default_green_logs_every_try_and_turns_on_feedback() {
             "5",
         ],
     );
-    assert!(std::fs::read_to_string(&rig)
-        .unwrap()
-        .contains("heartbeat_ms = 50"));
+    let rig_text = std::fs::read_to_string(&rig).unwrap();
+    assert!(rig_text.contains("heartbeat_ms = 50"), "{rig_text}");
+    assert!(rig_text.contains("time_scale = 2.0"), "{rig_text}");
     let (stdout, records) = calibrate_and_play(dir.path(), &rig, "3");
     stop(sim);
     let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("hole ")).collect();

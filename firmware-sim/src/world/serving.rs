@@ -108,7 +108,10 @@ pub fn write_rig_dir(
         } else {
             ""
         };
-        format!("# World time runs {scale}x faster than wall time{warn}.\nheartbeat_ms = {ms}\n")
+        format!(
+            "# World time runs {scale}x faster than wall time{warn}.\n\
+             time_scale = {scale:?}\nheartbeat_ms = {ms}\n"
+        )
     } else {
         String::new()
     };

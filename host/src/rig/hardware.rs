@@ -20,7 +20,7 @@ use crate::capture::{
     Camera, CaptureError, CapturePath, CaptureTiming, GreyFrame, Recorder, RecordingCamera,
     ReplayCamera, Side,
 };
-use crate::clock::SystemClock;
+use crate::clock::{ScaledClock, SystemClock};
 use crate::robot::{RobotError, SerialTransport};
 use crate::session::rig_file::{CameraBackend, RigFile};
 use crate::session::{BallFeeder, HardwareError, Rig};
@@ -88,6 +88,9 @@ pub struct OpenOptions {
     pub feeder: FeederMode,
     /// Heartbeat on an idle controller link (`Links::connect_with`).
     pub heartbeat: Duration,
+    /// The rig's time runs this many times as fast as the wall clock (a sped-up simulator):
+    /// the session's holds, lags and waits are scaled to it ([`ScaledClock`]).
+    pub time_scale: f64,
 }
 
 impl Default for OpenOptions {
@@ -100,6 +103,7 @@ impl Default for OpenOptions {
             turn_rate_rad_s: super::links::DEFAULT_TURN_RATE_RAD_S,
             feeder: FeederMode::Prompt,
             heartbeat: Duration::from_micros(protocol::link::HEARTBEAT_US),
+            time_scale: 1.0,
         }
     }
 }
@@ -193,7 +197,7 @@ pub struct HardwareRig {
     eyes: CameraEyes,
     stereo: StereoRig,
     feeder: OperatorFeeder,
-    clock: KeepAliveClock<SystemClock>,
+    clock: KeepAliveClock<ScaledClock<SystemClock>>,
 }
 
 fn open_camera(
@@ -275,7 +279,7 @@ impl HardwareRig {
             opts.frame_size.1,
             opts.timing.clone(),
         );
-        let clock = KeepAliveClock::new(clock, links.clone());
+        let clock = KeepAliveClock::new(ScaledClock::new(clock, opts.time_scale), links.clone());
         let eyes = CameraEyes::calibrated(path, &stereo, Box::new(clock.clone()));
         Ok(HardwareRig {
             arm: links.arm(),

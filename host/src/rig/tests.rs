@@ -67,6 +67,7 @@ fn rig_file(dir: &Path, left: CameraBackend) -> RigFile {
         calibration: dir.join("rig-calibration.toml"),
         putter_table: None,
         heartbeat_ms: None,
+        time_scale: None,
         arm: SerialLink {
             port: dir.join("no-such-tty").display().to_string(),
             baud: 115_200,
@@ -205,7 +206,7 @@ fn the_simulators_ball_return_puts_the_ball_at_address() {
 }
 
 #[test]
-fn a_heartbeat_outside_the_watchdogs_reach_is_refused() {
+fn a_heartbeat_or_time_scale_outside_their_range_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("rig.toml");
     let body = "calibration = \"c.toml\"\n\n[arm]\nport = \"/dev/ttyUSB0\"\n\n\
@@ -231,6 +232,22 @@ fn a_heartbeat_outside_the_watchdogs_reach_is_refused() {
             Err(e) => {
                 assert!(!ok, "{h:?}: {e:#}");
                 assert!(format!("{e:#}").contains("heartbeat_ms"), "{e:#}");
+            }
+        }
+    }
+    for (k, ok) in [
+        ("2.5", true),
+        ("0", false),
+        ("-1", false),
+        ("nan", false),
+        ("1e9", false),
+    ] {
+        std::fs::write(&path, format!("time_scale = {k}\n{body}")).unwrap();
+        match RigFile::load(&path) {
+            Ok(rig) => assert!(ok && rig.time_scale == Some(2.5), "{k} accepted"),
+            Err(e) => {
+                assert!(!ok, "{k}: {e:#}");
+                assert!(format!("{e:#}").contains("time_scale"), "{e:#}");
             }
         }
     }

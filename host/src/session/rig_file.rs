@@ -6,6 +6,7 @@
 //! calibration = "rig-calibration.toml"   # written by `arnie calibrate cameras`
 //! putter_table = "putter_table.toml"     # optional; default: the shipped seed table
 //! heartbeat_ms = 100                      # optional; idle-link ping, 5–100 ms (default 100)
+//! time_scale = 1                          # optional; a simulator's world runs this much faster
 //!
 //! [arm]
 //! port = "/dev/ttyUSB0"
@@ -81,7 +82,7 @@ pub enum Feeder {
 }
 
 /// The whole rig file.
-#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigFile {
     pub calibration: PathBuf,
@@ -89,6 +90,9 @@ pub struct RigFile {
     /// Ping an idle controller link this often, ms (the protocol's 100 ms by default; a
     /// simulator running k times faster than real time needs 100/k).
     pub heartbeat_ms: Option<u64>,
+    /// A simulator's world time per wall second (`firmware-sim --time-scale`): the session's
+    /// holds and waits are scaled to it. 1 (the default) on real hardware.
+    pub time_scale: Option<f64>,
     pub arm: SerialLink,
     pub base: SerialLink,
     pub cameras: Cameras,
@@ -132,6 +136,14 @@ impl RigFile {
                 ));
             }
         }
+        if let Some(k) = rig.time_scale {
+            if !(k.is_finite() && k > 0.0 && k <= 100.0) {
+                return Err(anyhow!(
+                    "rig file {}: time_scale = {k}: must be a number in (0, 100]",
+                    path.display()
+                ));
+            }
+        }
         for (name, link) in [("arm", &rig.arm), ("base", &rig.base)] {
             if link.port.trim().is_empty() {
                 return Err(anyhow!(
@@ -169,6 +181,7 @@ pub fn play_on_rig(
     }
     let opts = crate::rig::OpenOptions {
         record_dir: args.record.clone(),
+        time_scale: rig.time_scale.unwrap_or(1.0),
         heartbeat: rig
             .heartbeat_ms
             .map_or(crate::rig::OpenOptions::default().heartbeat, |ms| {
