@@ -57,6 +57,33 @@ fn no_cup(side: Side, search: &CupSearch) -> HardwareError {
     HardwareError::CupNotFound(why)
 }
 
+/// Cup finders (left, right) that expect the cup as each calibrated camera of `stereo` sees it
+/// in `width × height` frames ([`ExpectedSizes::from_camera`]). Fails, naming the camera, when
+/// a calibration puts no green within the cup finder's distance range in view (a camera
+/// calibrated upside down, or for another frame size).
+pub fn calibrated_finders(
+    stereo: &StereoRig,
+    (w, h): (u32, u32),
+) -> Result<[CupFinder; 2], String> {
+    let config = CupFinderConfig::default();
+    let finder = |side: calibration::Side| {
+        let sizes = ExpectedSizes::from_camera(stereo.camera(side), &config.geometry, w, h);
+        if sizes.rows_expecting_a_cup() == 0 {
+            return Err(format!(
+                "the {side} camera, as calibrated, sees no green {:.1}-{:.1} m from the robot \
+                 in a {w}x{h} frame: check the calibration",
+                config.geometry.min_distance_mm / 1000.0,
+                config.geometry.max_distance_mm / 1000.0
+            ));
+        }
+        Ok(CupFinder::with_sizes(config.clone(), sizes))
+    };
+    Ok([
+        finder(calibration::Side::Left)?,
+        finder(calibration::Side::Right)?,
+    ])
+}
+
 impl CameraEyes {
     /// Eyes over `path`, finding cups with `finder` in both cameras, waiting on `clock`.
     pub fn new(path: CapturePath, finder: CupFinder, clock: Box<dyn Clock>) -> Self {
@@ -68,24 +95,25 @@ impl CameraEyes {
         }
     }
 
-    /// Eyes whose cup finders expect the cup as each calibrated camera of `stereo` sees it
-    /// ([`ExpectedSizes::from_camera`]) in the capture path's frames.
-    pub fn calibrated(path: CapturePath, stereo: &StereoRig, clock: Box<dyn Clock>) -> Self {
-        let (w, h) = path.frame_size();
-        let config = CupFinderConfig::default();
-        let finder = |side| {
-            let sizes = ExpectedSizes::from_camera(stereo.camera(side), &config.geometry, w, h);
-            CupFinder::with_sizes(config.clone(), sizes)
-        };
+    /// Eyes over `path` with one cup finder per camera (left, right).
+    pub fn with_finders(path: CapturePath, finders: [CupFinder; 2], clock: Box<dyn Clock>) -> Self {
         CameraEyes {
-            finders: [
-                finder(calibration::Side::Left),
-                finder(calibration::Side::Right),
-            ],
+            finders,
             path,
             clock,
             last_series: None,
         }
+    }
+
+    /// Eyes whose cup finders expect the cup as each calibrated camera of `stereo` sees it
+    /// ([`calibrated_finders`]).
+    pub fn calibrated(
+        path: CapturePath,
+        stereo: &StereoRig,
+        clock: Box<dyn Clock>,
+    ) -> Result<Self, String> {
+        let finders = calibrated_finders(stereo, path.frame_size())?;
+        Ok(Self::with_finders(path, finders, clock))
     }
 
     /// The capture path (for streaming or diagnostics).

@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use calibration::{RigFileError, StereoRig};
 
-use super::eyes::CameraEyes;
+use super::eyes::{calibrated_finders, CameraEyes};
 use super::links::{KeepAliveCamera, KeepAliveClock, Links, RigArm, RigBase};
 use super::RigError;
 use crate::capture::{
@@ -52,6 +52,8 @@ pub enum OpenError {
     V4l2Unavailable { side: Side, device: String },
     #[error("camera calibration: {0}")]
     Calibration(#[from] RigFileError),
+    #[error("camera calibration: {0}")]
+    CalibrationView(String),
     #[error("cannot record frames into {dir}: {source}")]
     Record {
         dir: PathBuf,
@@ -248,6 +250,8 @@ impl HardwareRig {
         feeder: OperatorFeeder,
     ) -> Result<Self, OpenError> {
         let stereo = StereoRig::load(&rig.calibration)?;
+        let finders =
+            calibrated_finders(&stereo, opts.frame_size).map_err(OpenError::CalibrationView)?;
         let clock = SystemClock::new();
         let mut left = open_camera(Side::Left, &rig.cameras.left, opts, &clock)?;
         let mut right = open_camera(Side::Right, &rig.cameras.right, opts, &clock)?;
@@ -280,7 +284,7 @@ impl HardwareRig {
             opts.timing.clone(),
         );
         let clock = KeepAliveClock::new(ScaledClock::new(clock, opts.time_scale), links.clone());
-        let eyes = CameraEyes::calibrated(path, &stereo, Box::new(clock.clone()));
+        let eyes = CameraEyes::with_finders(path, finders, Box::new(clock.clone()));
         Ok(HardwareRig {
             arm: links.arm(),
             base: links.base(),

@@ -102,7 +102,8 @@ impl RenderedSimRig {
             height,
             timing,
         );
-        let eyes = CameraEyes::calibrated(path, &stereo, Box::new(clock.clone()));
+        let eyes = CameraEyes::calibrated(path, &stereo, Box::new(clock.clone()))
+            .map_err(RigError::Sim)?;
         Ok(RenderedSimRig {
             arm: links.arm(),
             base: links.base(),

@@ -118,8 +118,22 @@ fn a_rig_that_cannot_be_opened_says_which_part() {
     let e = open(&rig);
     assert!(matches!(e, OpenError::Calibration(_)), "{e}");
     assert!(e.to_string().contains("rig-calibration.toml"), "{e}");
-    // Calibration, but no recording.
+    // A calibration for other frames: none of its rows looks at the green, and nothing else
+    // is opened.
     write_calibration(&rig.calibration);
+    let feeder = OperatorFeeder::with_io(
+        FeederMode::Announce,
+        Box::new(Cursor::new(Vec::new())),
+        Box::new(Vec::new()),
+    );
+    let strip = OpenOptions {
+        frame_size: (640, 8),
+        ..OpenOptions::default()
+    };
+    let e = HardwareRig::open_parts(&rig, &strip, feeder).expect_err("cannot open");
+    assert!(matches!(e, OpenError::CalibrationView(_)), "{e}");
+    assert!(e.to_string().contains("left camera"), "{e}");
+    // Calibration, but no recording.
     let e = open(&rig);
     assert!(
         matches!(

@@ -181,6 +181,12 @@ impl ExpectedSizes {
         (self.width, self.height)
     }
 
+    /// Rows on which a cup is expected at all (none: the camera, as calibrated, does not see
+    /// the green within the distance range).
+    pub fn rows_expecting_a_cup(&self) -> usize {
+        self.rows.iter().filter(|r| r.is_some()).count()
+    }
+
     pub fn at_row(&self, j: u32) -> Option<ExpectedCup> {
         self.rows.get(j as usize).copied().flatten()
     }
