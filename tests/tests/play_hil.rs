@@ -16,11 +16,17 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use hil_tests::{arnie, binaries};
+use hil_tests::{arnie, binaries, json};
 
 /// Start `firmware-sim --world` with a rig directory in `dir`; returns the process (its stdin
 /// held: closing it stops the simulator) and the rig file's path.
 fn start_sim(dir: &Path, time_scale: &str, world: &[&str]) -> (Child, String) {
+    let (sim, info) = start_sim_info(dir, time_scale, world);
+    (sim, info["rig"].as_str().unwrap().to_string())
+}
+
+/// As `start_sim`, returning the simulator's JSON line (ports, socket, rig file).
+fn start_sim_info(dir: &Path, time_scale: &str, world: &[&str]) -> (Child, serde_json::Value) {
     let bins = binaries().unwrap();
     let mut sim = Command::new(&bins.firmware_sim)
         .arg("--world")
@@ -44,12 +50,12 @@ fn start_sim(dir: &Path, time_scale: &str, world: &[&str]) -> (Child, String) {
         info["survey"].as_str().unwrap(),
         dir.join("survey.csv").to_str().unwrap()
     );
-    (sim, info["rig"].as_str().unwrap().to_string())
+    (sim, info)
 }
 
 /// `arnie calibrate cameras` from the survey, then `arnie play --rig`; returns play's stdout
 /// and the putt log's records.
-fn calibrate_and_play(dir: &Path, rig: &str, tries: &str) -> (String, Vec<serde_json::Value>) {
+fn calibrate(dir: &Path) {
     let cal = arnie(
         &[
             "calibrate",
@@ -67,6 +73,10 @@ fn calibrate_and_play(dir: &Path, rig: &str, tries: &str) -> (String, Vec<serde_
         "calibrate cameras: {}",
         String::from_utf8_lossy(&cal.stderr)
     );
+}
+
+fn calibrate_and_play(dir: &Path, rig: &str, tries: &str) -> (String, Vec<serde_json::Value>) {
+    calibrate(dir);
     let log = dir.join("putts.jsonl");
     let out = arnie(
         &[
@@ -200,4 +210,90 @@ fn a_rig_dir_without_a_world_or_where_none_can_be_written_is_refused() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("not-a-dir"), "{err}");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}
+
+/// Ctrl-C in the middle of a hole: the motion in progress is stopped (Stop goes to both
+/// controllers at once, not after the motion), the hole is logged as stopped by the operator,
+/// the session ends cleanly, and both controllers are left idle without a fault.
+#[test]
+fn ctrl_c_mid_hole_stops_both_controllers_and_ends_the_session() {
+    use std::io::Read;
+    let dir = tempfile::tempdir().unwrap();
+    let (sim, info) = start_sim_info(dir.path(), "1", &["--world-seed", "4"]);
+    calibrate(dir.path());
+    let log = dir.path().join("putts.jsonl");
+    let mut play = hil_tests::arnie_spawn(&[
+        "play",
+        "--rig",
+        info["rig"].as_str().unwrap(),
+        "--holes",
+        "3",
+        "--log",
+        log.to_str().unwrap(),
+    ])
+    .unwrap();
+    // The session opens the rig, homes the arm and measures the cup; interrupt it while it
+    // is still busy with the first hole.
+    std::thread::sleep(Duration::from_millis(1500));
+    let pid = play.id().to_string();
+    let killed = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    assert!(killed.success());
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = play.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "play did not stop"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut stdout = String::new();
+    play.stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut stdout)
+        .unwrap();
+    let mut stderr = String::new();
+    play.stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    eprintln!("{stdout}\n{stderr}");
+    assert!(status.success(), "{status}: {stdout}\n{stderr}");
+    assert!(stdout.contains("stopped by the operator"), "{stdout}");
+    // Only the first hole was begun, and its end is on record.
+    let records: Vec<serde_json::Value> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(records.iter().all(|r| r["hole"] == 1), "{records:?}");
+    let last = records.last().unwrap();
+    assert_eq!(last["kind"], "hole_aborted", "{last}");
+    assert_eq!(last["reason"], "operator_stop", "{last}");
+    // Both controllers idle and not faulted.
+    let t = Duration::from_secs(10);
+    let arm = json(
+        &arnie(
+            &["arm", "status", "--port", info["arm"].as_str().unwrap()],
+            t,
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(arm["moving"], false, "{arm}");
+    assert_eq!(arm["fault"], serde_json::Value::Null, "{arm}");
+    let base = json(
+        &arnie(
+            &["base", "status", "--port", info["base"].as_str().unwrap()],
+            t,
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(base["fault"], serde_json::Value::Null, "{base}");
+    stop(sim);
 }

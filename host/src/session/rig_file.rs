@@ -215,12 +215,47 @@ pub fn play_on_rig(
         rig.base.port,
         hw.stereo().id
     );
+    // Ctrl-C must stop a motion in progress, not only the next one: the drivers send Stop at
+    // their next wait when their stop handle is triggered.
+    let handles = (
+        hw.links().with_arm(|a| a.stop_handle()),
+        hw.links().with_base(|b| b.stop_handle()),
+    );
+    let session_over = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        if let (Ok(arm), Ok(base)) = handles {
+            let over = &session_over;
+            scope.spawn(move || {
+                while !over.load(std::sync::atomic::Ordering::SeqCst) {
+                    if stop.load(std::sync::atomic::Ordering::SeqCst) {
+                        arm.trigger();
+                        base.trigger();
+                        break;
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(10));
+                }
+            });
+        }
+        let result = play_holes(&mut hw, args, &cfg, log, observer, stop);
+        session_over.store(true, std::sync::atomic::Ordering::SeqCst);
+        result
+    })
+}
+
+fn play_holes(
+    hw: &mut crate::rig::HardwareRig,
+    args: &Args,
+    cfg: &SessionConfig,
+    log: &mut PuttLog,
+    observer: &mut dyn SessionObserver,
+    stop: &AtomicBool,
+) -> Result<Vec<HoleReport>, Failure> {
     let mut reports = Vec::new();
     for hole in 1..=args.holes {
         if stop.load(std::sync::atomic::Ordering::SeqCst) {
             break;
         }
-        let r = super::play_hole(&mut hw.rig(), &cfg, hole, log, observer, stop)
+        let r = super::play_hole(&mut hw.rig(), cfg, hole, log, observer, stop)
             .with_context(|| format!("hole {hole}"))
             .map_err(Failure::Job)?;
         let ended = r.aborted.is_some();
