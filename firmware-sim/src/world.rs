@@ -138,7 +138,7 @@ impl PuttTruth {
 #[derive(Debug, Clone)]
 pub struct World {
     cfg: WorldConfig,
-    green: Green,
+    green: std::sync::Arc<Green>,
     hole: Option<Hole>,
     ball: Option<BallState>,
     robot: Robot,
@@ -210,7 +210,7 @@ impl World {
         let cameras = cfg.cameras.build(cfg.seed);
         let dt_us = ((b.dt_s * 1e6).round() as u64).max(1);
         Ok(World {
-            green,
+            green: std::sync::Arc::new(green),
             hole: None,
             ball: None,
             robot: Robot::new(cfg.robot),
@@ -232,6 +232,11 @@ impl World {
 
     pub fn config(&self) -> &WorldConfig {
         &self.cfg
+    }
+
+    /// The green, shared (it never changes once the world is built).
+    pub fn green_shared(&self) -> std::sync::Arc<Green> {
+        self.green.clone()
     }
 
     pub fn green(&self) -> &Green {

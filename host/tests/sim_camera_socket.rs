@@ -38,10 +38,14 @@ fn socket_frames_are_the_worlds_frames() {
     let b = left.next_frame().unwrap();
     let c = right.next_frame().unwrap();
     assert!(b.t > a.t);
-    let gap = (b.t - a.t).as_micros() as i64;
+    // Frames keep the camera's 30 fps clock; a reader slower than the world (this one runs at
+    // ten times real time, and the frames are drawn while it runs on) skips frames, as it
+    // would on a real camera.
+    let gap = (b.t - a.t).as_micros() as f64;
+    let frames = (gap / 33_333.333).round();
     assert!(
-        (gap - 33_333).abs() <= 1,
-        "consecutive frames {gap} µs apart"
+        frames >= 1.0 && (gap - frames * 33_333.333).abs() <= 1.0,
+        "frames {gap} µs apart"
     );
     // Nothing moves in this world, so a frame is a function of its time alone.
     let mut check = reference.clone();

@@ -21,9 +21,95 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::camera::{dot, CameraSide, PinholeCamera};
+use super::cup::CupConfig;
 use super::green::Green;
 use super::putter::sample;
+use super::robot::Robot;
 use super::World;
+
+/// What a frame shows, copied out of the world (the green shared, not copied): the robot's
+/// pose and cameras, the cup and the ball. Taking one is cheap, so a thread that shares the
+/// world can take it under the lock and render without holding the world.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    green: std::sync::Arc<Green>,
+    robot: Robot,
+    cameras: [PinholeCamera; 2],
+    cup_world_mm: Option<[f64; 3]>,
+    cup: CupConfig,
+    ball_world_mm: Option<[f64; 3]>,
+    ball_in_cup: bool,
+    ball_radius_mm: f64,
+    now_us: u64,
+}
+
+impl Scene {
+    /// The world as it is now.
+    pub fn of(world: &World) -> Scene {
+        Scene {
+            green: world.green_shared(),
+            robot: world.robot().clone(),
+            cameras: *world.cameras(),
+            cup_world_mm: world.cup_world_mm(),
+            cup: *world.cup_config(),
+            ball_world_mm: world.ball_world_mm(),
+            ball_in_cup: world.ball_in_cup(),
+            ball_radius_mm: world.config().ball.radius_mm,
+            now_us: world.now_us(),
+        }
+    }
+
+    pub fn green(&self) -> &Green {
+        &self.green
+    }
+
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    pub fn cameras(&self) -> &[PinholeCamera; 2] {
+        &self.cameras
+    }
+
+    pub fn cup_world_mm(&self) -> Option<[f64; 3]> {
+        self.cup_world_mm
+    }
+
+    pub fn cup_config(&self) -> &CupConfig {
+        &self.cup
+    }
+
+    pub fn ball_world_mm(&self) -> Option<[f64; 3]> {
+        self.ball_world_mm
+    }
+
+    pub fn ball_in_cup(&self) -> bool {
+        self.ball_in_cup
+    }
+
+    pub fn ball_radius_mm(&self) -> f64 {
+        self.ball_radius_mm
+    }
+
+    pub fn heading_rad(&self) -> f64 {
+        self.robot.heading_rad()
+    }
+
+    /// A robot-frame point in the world frame.
+    pub fn robot_to_world(&self, p: [f64; 3]) -> [f64; 3] {
+        self.robot.to_world(p)
+    }
+
+    /// A world-frame point in the robot's frame.
+    pub fn world_to_robot(&self, p: [f64; 3]) -> [f64; 3] {
+        self.robot.to_robot(p)
+    }
+
+    /// World time when the scene was taken, µs.
+    pub fn now_us(&self) -> u64 {
+        self.now_us
+    }
+}
 
 /// Where the light comes from and how bright things come out (grey levels at full light).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -390,6 +476,13 @@ impl Renderer {
     /// Render the world as it is now, as the frame of capture time `t_us` (its timestamp and
     /// its sensor noise), for a caller whose world runs a little past the frame time.
     pub fn render_stamped(&mut self, world: &World, side: CameraSide, t_us: u64) -> Frame {
+        self.render_scene(&Scene::of(world), side, t_us)
+    }
+
+    /// Render a [`Scene`] taken from the world, as the frame of capture time `t_us`: what a
+    /// caller sharing the world with other threads uses, so the world is not held while the
+    /// frame is drawn.
+    pub fn render_scene(&mut self, world: &Scene, side: CameraSide, t_us: u64) -> Frame {
         let k = side.index();
         let key = BackgroundKey {
             heading: world.heading_rad().to_bits(),
@@ -450,7 +543,7 @@ impl Renderer {
     #[inline(always)]
     fn ground_terms(
         &self,
-        world: &World,
+        world: &Scene,
         tex: &mut Texture,
         x: f64,
         y: f64,
@@ -493,7 +586,7 @@ impl Renderer {
     /// Grey level of the green (or floor beyond it) at world point (x, y) whose surface
     /// gradient is `grad`, without the cup.
     #[inline]
-    fn ground_grey(&self, world: &World, tex: &mut Texture, x: f64, y: f64, grad: [f64; 2]) -> f32 {
+    fn ground_grey(&self, world: &Scene, tex: &mut Texture, x: f64, y: f64, grad: [f64; 2]) -> f32 {
         let (ground, base, gain) = self.ground_terms(world, tex, x, y, grad);
         base + gain * Self::detail(tex, ground, x, y)
     }
@@ -551,7 +644,7 @@ impl Renderer {
     #[inline(always)]
     fn ground_pixel(
         &self,
-        world: &World,
+        world: &Scene,
         tex: &mut Texture,
         c: [f64; 3],
         d: [f64; 3],
@@ -580,15 +673,41 @@ impl Renderer {
     /// [`SPAN`]th pixel of a row and interpolated between, while each pixel still meets the
     /// tilt plane itself and reads the fine texture at its own hit point. Spans whose ends see
     /// different ground (green edge, horizon) are worked out pixel by pixel.
-    fn render_background(&self, world: &World, side: CameraSide) -> Vec<u8> {
+    fn render_background(&self, world: &Scene, side: CameraSide) -> Vec<u8> {
         let k = side.index();
         let cam = &self.cams[k];
-        let c = world.robot_to_world(cam.pose.centre_mm);
-        let (sh, ch) = world.heading_rad().sin_cos();
-        let tg = world.green().tilt_gradient();
         let wall = (self.cfg.lighting.fringe_grey * 1.1).min(235.0) as u8;
         let w = cam.intrinsics.width as usize;
         let mut out = vec![wall; self.rays[k].len()];
+        // Rows are independent (the texture cache only remembers lattice corners), so bands
+        // of rows are drawn on separate threads with identical results.
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, 4);
+        let rows = self.rays[k].len() / w.max(1);
+        let band = rows.div_ceil(threads).max(1) * w;
+        if threads == 1 || w == 0 {
+            self.render_rows(world, side, &self.rays[k], &mut out);
+        } else {
+            std::thread::scope(|scope| {
+                for (rays, part) in self.rays[k].chunks(band).zip(out.chunks_mut(band)) {
+                    scope.spawn(move || self.render_rows(world, side, rays, part));
+                }
+            });
+        }
+        if let Some(cup) = world.cup_world_mm() {
+            self.draw_cup(world, side, cup, &mut out);
+        }
+        out
+    }
+
+    /// The green (without the cup) on whole rows: `rays` and `out` hold the same rows.
+    fn render_rows(&self, world: &Scene, side: CameraSide, rays: &[[f32; 3]], out: &mut [u8]) {
+        let cam = &self.cams[side.index()];
+        let c = world.robot_to_world(cam.pose.centre_mm);
+        let (sh, ch) = world.heading_rad().sin_cos();
+        let tg = world.green().tilt_gradient();
+        let w = cam.intrinsics.width as usize;
         let mut tex = Texture::new(self.seed);
         let dir = |r: [f32; 3]| -> [f64; 3] {
             [
@@ -598,7 +717,7 @@ impl Renderer {
             ]
         };
         let grey = |v: f32| v.clamp(0.0, 255.0) as u8;
-        for (rays, row) in self.rays[k].chunks_exact(w).zip(out.chunks_exact_mut(w)) {
+        for (rays, row) in rays.chunks_exact(w).zip(out.chunks_exact_mut(w)) {
             let mut prev: Option<(usize, Option<GroundSample>)> = None;
             let mut a = 0;
             loop {
@@ -643,16 +762,12 @@ impl Renderer {
                 a = (a + SPAN).min(w - 1);
             }
         }
-        if let Some(cup) = world.cup_world_mm() {
-            self.draw_cup(world, side, cup, &mut out);
-        }
-        out
     }
 
     /// Pixel box (inclusive) around a set of world points, clipped to the frame.
     fn window(
         &self,
-        world: &World,
+        world: &Scene,
         side: CameraSide,
         pts: &[[f64; 3]],
         margin: f64,
@@ -672,13 +787,13 @@ impl Renderer {
         (i0 <= i1 && j0 <= j1).then_some([i0, j0, i1, j1])
     }
 
-    fn sub_ray(&self, world: &World, side: CameraSide, i: f64, j: f64) -> [f64; 3] {
+    fn sub_ray(&self, world: &Scene, side: CameraSide, i: f64, j: f64) -> [f64; 3] {
         world
             .robot()
             .dir_to_world(self.cams[side.index()].ray(i, j))
     }
 
-    fn draw_cup(&self, world: &World, side: CameraSide, cup: [f64; 3], out: &mut [u8]) {
+    fn draw_cup(&self, world: &Scene, side: CameraSide, cup: [f64; 3], out: &mut [u8]) {
         let rad = world.cup_config().radius_mm;
         let rim: Vec<[f64; 3]> = (0..24)
             .map(|n| {
@@ -731,11 +846,11 @@ impl Renderer {
         }
     }
 
-    fn draw_ball(&self, world: &World, side: CameraSide, out: &mut [u8]) {
+    fn draw_ball(&self, world: &Scene, side: CameraSide, out: &mut [u8]) {
         let Some(b) = world.ball_world_mm() else {
             return;
         };
-        let r = world.config().ball.radius_mm;
+        let r = world.ball_radius_mm();
         let cam = &self.cams[side.index()];
         let c = world.robot_to_world(cam.pose.centre_mm);
         // Box from the sphere's extreme points along the image axes, seen from the camera.
@@ -986,7 +1101,8 @@ mod tests {
             let mut w = crate::world::World::new(cfg).unwrap();
             w.set_robot_pose([100.0, 50.0], 0.4);
             let r = Renderer::new(&w);
-            let bg = r.render_background(&w, CameraSide::Left);
+            let scene = Scene::of(&w);
+            let bg = r.render_background(&scene, CameraSide::Left);
             let cam = &r.cams[0];
             let c = w.robot_to_world(cam.pose.centre_mm);
             let (sh, ch) = w.heading_rad().sin_cos();
@@ -1000,7 +1116,7 @@ mod tests {
                     ray[2] as f64,
                 ];
                 let full = r
-                    .ground_pixel(&w, &mut tex, c, d)
+                    .ground_pixel(&scene, &mut tex, c, d)
                     .map_or(wall, |p| p.1.clamp(0.0, 255.0) as u8);
                 match full.abs_diff(bg[n]) {
                     0 => {}

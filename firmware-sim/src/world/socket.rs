@@ -31,7 +31,7 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use super::camera::CameraSide;
-use super::render::{Frame, Renderer};
+use super::render::{Frame, Renderer, Scene};
 use super::World;
 
 /// Protocol version byte of the camera socket.
@@ -86,19 +86,21 @@ impl FrameSource for SharedWorldCameras {
     fn frame_after(&self, side: CameraSide, after_us: u64) -> Result<Frame, String> {
         let mut target = None;
         loop {
-            {
+            let scene = {
                 let w = self.world.lock().unwrap_or_else(PoisonError::into_inner);
                 let t = *target.get_or_insert_with(|| {
                     w.config()
                         .cameras
                         .frame_time_after(side, after_us.max(w.now_us()))
                 });
-                if w.now_us() >= t {
-                    let mut r = self.renderer.lock().unwrap_or_else(PoisonError::into_inner);
-                    // The loop advances the world in small increments; the frame shows the world
-                    // at most one increment after its nominal time.
-                    return Ok(r.render_stamped(&w, side, t));
-                }
+                // The loop advances the world in small increments; the frame shows the world
+                // at most one increment after its nominal time.
+                (w.now_us() >= t).then(|| (Scene::of(&w), t))
+            };
+            if let Some((scene, t)) = scene {
+                // Drawn without holding the world: the firmware keeps running meanwhile.
+                let mut r = self.renderer.lock().unwrap_or_else(PoisonError::into_inner);
+                return Ok(r.render_scene(&scene, side, t));
             }
             std::thread::sleep(self.poll);
         }
