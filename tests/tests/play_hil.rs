@@ -232,9 +232,30 @@ fn ctrl_c_mid_hole_stops_both_controllers_and_ends_the_session() {
         log.to_str().unwrap(),
     ])
     .unwrap();
-    // The session opens the rig, homes the arm and measures the cup; interrupt it while it
-    // is still busy with the first hole.
-    std::thread::sleep(Duration::from_millis(1500));
+    // Wait for the session to have opened the rig (its first line), then interrupt it while
+    // it is busy with the first hole (homing the arm, measuring the cup, turning).
+    let (tx, rx) = std::sync::mpsc::channel();
+    let out = play.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        for line in BufReader::new(out).lines() {
+            let Ok(line) = line else { break };
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let mut stdout = String::new();
+    loop {
+        let line = rx
+            .recv_timeout(Duration::from_secs(60))
+            .expect("arnie play printed nothing");
+        stdout.push_str(&line);
+        stdout.push('\n');
+        if line.starts_with("rig ") {
+            break;
+        }
+    }
+    std::thread::sleep(Duration::from_millis(1000));
     let pid = play.id().to_string();
     let killed = Command::new("kill").args(["-INT", &pid]).status().unwrap();
     assert!(killed.success());
@@ -249,12 +270,11 @@ fn ctrl_c_mid_hole_stops_both_controllers_and_ends_the_session() {
         );
         std::thread::sleep(Duration::from_millis(20));
     };
-    let mut stdout = String::new();
-    play.stdout
-        .take()
-        .unwrap()
-        .read_to_string(&mut stdout)
-        .unwrap();
+    reader.join().unwrap();
+    for line in rx.try_iter() {
+        stdout.push_str(&line);
+        stdout.push('\n');
+    }
     let mut stderr = String::new();
     play.stderr
         .take()
