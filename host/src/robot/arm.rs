@@ -267,14 +267,7 @@ impl<T: Transport> Arm<T> {
             self.planned = None;
             return Err(self.refusal(name, code));
         }
-        let stop = self.ch.stop.clone();
-        let done = self.ch.wait_done(seq, name, timeout, &mut |_| {
-            if stop.load(std::sync::atomic::Ordering::SeqCst) {
-                Err(RobotError::Interrupted)
-            } else {
-                Ok(())
-            }
-        });
+        let done = self.ch.wait_done_or_stop(seq, name, timeout);
         match done {
             Ok(ArmReply::Done { positions, .. }) => {
                 self.motions.pop_front();
@@ -313,14 +306,7 @@ impl<T: Transport> Arm<T> {
     /// Stop every motor now and drop queued motion; returns where the arm stopped. Usable
     /// after any error as long as the link is up.
     pub fn stop(&mut self) -> Result<[i32; 6], RobotError> {
-        let seq = self.ch.send_cmd(&ArmCommand::Stop)?;
-        let r = self.ch.wait_immediate(seq, "Stop", REPLY_TIMEOUT)?;
-        if let Some(code) = r.error_code() {
-            return Err(RobotError::Refused {
-                command: "Stop",
-                code,
-            });
-        }
+        let seq = self.ch.command(&ArmCommand::Stop, "Stop")?;
         let done = self
             .ch
             .wait_done(seq, "Stop", REPLY_TIMEOUT, &mut |_| Ok(()))?;
@@ -335,14 +321,7 @@ impl<T: Transport> Arm<T> {
 
     /// Clear a latched fault and any queued motion.
     pub fn reset(&mut self) -> Result<(), RobotError> {
-        let seq = self.ch.send_cmd(&ArmCommand::Reset)?;
-        let r = self.ch.wait_immediate(seq, "Reset", REPLY_TIMEOUT)?;
-        if let Some(code) = r.error_code() {
-            return Err(RobotError::Refused {
-                command: "Reset",
-                code,
-            });
-        }
+        self.ch.command(&ArmCommand::Reset, "Reset")?;
         self.motions.clear();
         self.planned = None;
         self.status()?;

@@ -217,14 +217,7 @@ impl<T: Transport> Base<T> {
         if let Some(code) = r.error_code() {
             return Err(self.refusal(name, code));
         }
-        let stop = self.ch.stop.clone();
-        let done = self.ch.wait_done(seq, name, timeout, &mut |_| {
-            if stop.load(std::sync::atomic::Ordering::SeqCst) {
-                Err(RobotError::Interrupted)
-            } else {
-                Ok(())
-            }
-        });
+        let done = self.ch.wait_done_or_stop(seq, name, timeout);
         match done {
             Ok(BaseReply::Done {
                 heading_urad,
@@ -258,14 +251,7 @@ impl<T: Transport> Base<T> {
 
     /// Stop now; returns the pose where the base stopped.
     pub fn stop(&mut self) -> Result<BasePose, RobotError> {
-        let seq = self.ch.send_cmd(&BaseCommand::Stop)?;
-        let r = self.ch.wait_immediate(seq, "Stop", REPLY_TIMEOUT)?;
-        if let Some(code) = r.error_code() {
-            return Err(RobotError::Refused {
-                command: "Stop",
-                code,
-            });
-        }
+        let seq = self.ch.command(&BaseCommand::Stop, "Stop")?;
         match self
             .ch
             .wait_done(seq, "Stop", REPLY_TIMEOUT, &mut |_| Ok(()))?
@@ -283,15 +269,7 @@ impl<T: Transport> Base<T> {
 
     /// Clear a latched fault.
     pub fn reset(&mut self) -> Result<(), RobotError> {
-        let seq = self.ch.send_cmd(&BaseCommand::Reset)?;
-        let r = self.ch.wait_immediate(seq, "Reset", REPLY_TIMEOUT)?;
-        match r.error_code() {
-            Some(code) => Err(RobotError::Refused {
-                command: "Reset",
-                code,
-            }),
-            None => Ok(()),
-        }
+        self.ch.command(&BaseCommand::Reset, "Reset").map(|_| ())
     }
 }
 

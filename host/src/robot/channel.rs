@@ -323,6 +323,38 @@ impl<T: Transport, R: Reply> Channel<T, R> {
     }
 
     /// Pump until the Done for `seq` arrives. `on_wait` runs between pumps and may abort.
+    /// Send `cmd` and wait for its immediate reply; a refusal is `RobotError::Refused`.
+    /// Returns the command's sequence number (for its Done, if it has one).
+    pub fn command(&mut self, cmd: &impl Serialize, name: &'static str) -> Result<u8, RobotError> {
+        let seq = self.send_cmd(cmd)?;
+        let r = self.wait_immediate(seq, name, REPLY_TIMEOUT)?;
+        match r.error_code() {
+            Some(code) => Err(RobotError::Refused {
+                command: name,
+                code,
+            }),
+            None => Ok(seq),
+        }
+    }
+
+    /// As [`Self::wait_done`], giving up with `RobotError::Interrupted` (the stop flag left
+    /// set for the driver to act on) when a [`StopHandle`] is triggered meanwhile.
+    pub fn wait_done_or_stop(
+        &mut self,
+        seq: u8,
+        what: &'static str,
+        timeout: Duration,
+    ) -> Result<R, RobotError> {
+        let stop = self.stop.clone();
+        self.wait_done(seq, what, timeout, &mut |_| {
+            if stop.load(Ordering::SeqCst) {
+                Err(RobotError::Interrupted)
+            } else {
+                Ok(())
+            }
+        })
+    }
+
     pub fn wait_done(
         &mut self,
         seq: u8,
