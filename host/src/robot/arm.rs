@@ -12,7 +12,7 @@ use protocol::link::{LinkConfig, LinkStats};
 use protocol::motion::{Profile, HOMING_MAX_TRAVEL_STEPS, HOMING_RATE_STEPS_S};
 use protocol::{ArmCommand, ArmReply, ArmStatus, DeviceKind, ErrorCode, Fault, HelloAck, Step};
 
-use super::channel::{Channel, Reply, Route, StopHandle, REPLY_TIMEOUT};
+use super::channel::{self, Channel, Reply, Route, StopHandle, REPLY_TIMEOUT};
 use super::{RobotError, Transport};
 
 impl Reply for ArmReply {
@@ -133,23 +133,13 @@ impl<T: Transport> Arm<T> {
     /// least every 100 ms while doing something else; the firmware stops after 500 ms of
     /// silence. Sends Stop if a [`StopHandle`] was triggered.
     pub fn service(&mut self) -> Result<(), RobotError> {
-        if self.ch.stop_requested() {
-            self.stop()?;
-            return Err(RobotError::Interrupted);
-        }
-        self.ch.pump(Duration::ZERO)
+        channel::service(self)
     }
 
     /// Let `d` pass on the transport's clock (virtual on a simulated rig) keeping the link
     /// alive, e.g. the 1 s hold at the top of the backswing.
     pub fn idle(&mut self, d: Duration) -> Result<(), RobotError> {
-        let end = self.ch.t.now() + d;
-        while self.ch.t.now() < end {
-            self.service()?;
-            let left = end.saturating_sub(self.ch.t.now());
-            self.ch.idle(left.min(Duration::from_millis(20)))?;
-        }
-        Ok(())
+        channel::idle(self, d)
     }
 
     /// Ask for and return the controller's status.
@@ -338,5 +328,18 @@ impl<T: Transport> Arm<T> {
     pub fn send_raw(&mut self, payload: &[u8]) -> Result<ArmReply, RobotError> {
         let seq = self.ch.send_payload(payload)?;
         self.ch.wait_immediate(seq, "reply", REPLY_TIMEOUT)
+    }
+}
+
+impl<T: Transport> channel::Driver for Arm<T> {
+    type T = T;
+    type R = ArmReply;
+
+    fn channel(&mut self) -> &mut Channel<T, ArmReply> {
+        &mut self.ch
+    }
+
+    fn send_stop(&mut self) -> Result<(), RobotError> {
+        self.stop().map(|_| ())
     }
 }

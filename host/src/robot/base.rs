@@ -9,7 +9,7 @@ use protocol::{
     BaseCommand, BaseReply, BaseStatus, DeviceKind, ErrorCode, HelloAck, Rotate, Translate,
 };
 
-use super::channel::{Channel, Reply, Route, StopHandle, REPLY_TIMEOUT};
+use super::channel::{self, Channel, Reply, Route, StopHandle, REPLY_TIMEOUT};
 use super::{RobotError, Transport};
 
 impl Reply for BaseReply {
@@ -126,22 +126,12 @@ impl<T: Transport> Base<T> {
     /// Keep the link alive without blocking (heartbeat, drain replies); sends Stop if a
     /// [`StopHandle`] was triggered.
     pub fn service(&mut self) -> Result<(), RobotError> {
-        if self.ch.stop_requested() {
-            self.stop()?;
-            return Err(RobotError::Interrupted);
-        }
-        self.ch.pump(Duration::ZERO)
+        channel::service(self)
     }
 
     /// Let `d` pass on the transport's clock keeping the link alive.
     pub fn idle(&mut self, d: Duration) -> Result<(), RobotError> {
-        let end = self.ch.t.now() + d;
-        while self.ch.t.now() < end {
-            self.service()?;
-            let left = end.saturating_sub(self.ch.t.now());
-            self.ch.idle(left.min(Duration::from_millis(20)))?;
-        }
-        Ok(())
+        channel::idle(self, d)
     }
 
     pub fn status(&mut self) -> Result<BaseStatus, RobotError> {
@@ -281,4 +271,17 @@ fn to_i32(name: &str, v: f64, scale: f64) -> Result<i32, RobotError> {
         )));
     }
     Ok(x.round() as i32)
+}
+
+impl<T: Transport> channel::Driver for Base<T> {
+    type T = T;
+    type R = BaseReply;
+
+    fn channel(&mut self) -> &mut Channel<T, BaseReply> {
+        &mut self.ch
+    }
+
+    fn send_stop(&mut self) -> Result<(), RobotError> {
+        self.stop().map(|_| ())
+    }
 }

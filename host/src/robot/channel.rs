@@ -53,6 +53,38 @@ impl StopHandle {
     }
 }
 
+/// A driver on a [`Channel`]: what the arm and base drivers share for keeping their link
+/// alive ([`service`], [`idle`]).
+pub(crate) trait Driver {
+    type T: Transport;
+    type R: Reply;
+    fn channel(&mut self) -> &mut Channel<Self::T, Self::R>;
+    /// Send Stop to the controller and wait for it.
+    fn send_stop(&mut self) -> Result<(), RobotError>;
+}
+
+/// Keep the link alive without blocking: send a due heartbeat, drain replies; Stop (and
+/// `Interrupted`) instead if a [`StopHandle`] was triggered.
+pub(crate) fn service<D: Driver>(d: &mut D) -> Result<(), RobotError> {
+    if d.channel().stop_requested() {
+        d.send_stop()?;
+        return Err(RobotError::Interrupted);
+    }
+    d.channel().pump(Duration::ZERO)
+}
+
+/// Let `dur` pass on the transport's clock, servicing the link every 20 ms at most.
+pub(crate) fn idle<D: Driver>(d: &mut D, dur: Duration) -> Result<(), RobotError> {
+    let end = d.channel().t.now() + dur;
+    while d.channel().t.now() < end {
+        service(d)?;
+        let ch = d.channel();
+        let left = end.saturating_sub(ch.t.now());
+        ch.idle(left.min(Duration::from_millis(20)))?;
+    }
+    Ok(())
+}
+
 #[derive(Debug)]
 pub(crate) struct Channel<T, R> {
     pub t: T,
