@@ -27,6 +27,7 @@
 pub mod eyes;
 pub mod hardware;
 pub mod links;
+pub mod parts;
 pub mod rendered;
 
 pub use eyes::CameraEyes;
@@ -35,6 +36,7 @@ pub use links::{
     hardware_error, KeepAliveCamera, KeepAliveClock, LinkTransport, Links, RigArm, RigBase,
     DEFAULT_TURN_RATE_RAD_S, SERVICE_PERIOD,
 };
+pub use parts::{Capture, DriverRig};
 pub use rendered::{play_rendered_hole, timing_for, RenderedSimRig, SimBallFeeder};
 
 use crate::session::{HardwareError, SessionError};

@@ -234,11 +234,6 @@ impl CapturePath {
         }
     }
 
-    /// Width and height of the frame buffer (the cameras' frame size).
-    pub fn frame_size(&self) -> (u32, u32) {
-        (self.buffer.width(), self.buffer.height())
-    }
-
     pub fn timing(&self) -> &CaptureTiming {
         &self.timing
     }

@@ -85,35 +85,15 @@ pub fn calibrated_finders(
 }
 
 impl CameraEyes {
-    /// Eyes over `path`, finding cups with `finder` in both cameras, waiting on `clock`.
-    pub fn new(path: CapturePath, finder: CupFinder, clock: Box<dyn Clock>) -> Self {
-        CameraEyes {
-            path,
-            finders: [finder.clone(), finder],
-            clock,
-            last_series: None,
-        }
-    }
-
-    /// Eyes over `path` with one cup finder per camera (left, right).
-    pub fn with_finders(path: CapturePath, finders: [CupFinder; 2], clock: Box<dyn Clock>) -> Self {
+    /// Eyes over `path` with one cup finder per camera (left, right, e.g. from
+    /// [`calibrated_finders`]), waiting on `clock`.
+    pub fn new(path: CapturePath, finders: [CupFinder; 2], clock: Box<dyn Clock>) -> Self {
         CameraEyes {
             finders,
             path,
             clock,
             last_series: None,
         }
-    }
-
-    /// Eyes whose cup finders expect the cup as each calibrated camera of `stereo` sees it
-    /// ([`calibrated_finders`]).
-    pub fn calibrated(
-        path: CapturePath,
-        stereo: &StereoRig,
-        clock: Box<dyn Clock>,
-    ) -> Result<Self, String> {
-        let finders = calibrated_finders(stereo, path.frame_size())?;
-        Ok(Self::with_finders(path, finders, clock))
     }
 
     /// The capture path (for streaming or diagnostics).

@@ -13,12 +13,12 @@ use std::time::Duration;
 
 use calibration::{RigFileError, StereoRig};
 
-use super::eyes::{calibrated_finders, CameraEyes};
-use super::links::{KeepAliveCamera, KeepAliveClock, Links, RigArm, RigBase};
+use super::eyes::calibrated_finders;
+use super::links::Links;
+use super::parts::{Capture, DriverRig};
 use super::RigError;
 use crate::capture::{
-    Camera, CaptureError, CapturePath, CaptureTiming, GreyFrame, Recorder, RecordingCamera,
-    ReplayCamera, Side,
+    Camera, CaptureError, CaptureTiming, GreyFrame, Recorder, RecordingCamera, ReplayCamera, Side,
 };
 use crate::clock::{ScaledClock, SystemClock};
 use crate::robot::{RobotError, SerialTransport};
@@ -193,13 +193,7 @@ impl BallFeeder for OperatorFeeder {
 /// The real robot behind the session's traits.
 #[derive(Debug)]
 pub struct HardwareRig {
-    links: Links,
-    arm: RigArm,
-    base: RigBase,
-    eyes: CameraEyes,
-    stereo: StereoRig,
-    feeder: OperatorFeeder,
-    clock: KeepAliveClock<ScaledClock<SystemClock>>,
+    parts: DriverRig<ScaledClock<SystemClock>, OperatorFeeder>,
 }
 
 fn open_camera(
@@ -276,45 +270,30 @@ impl HardwareRig {
         let links = Links::connect_with(Box::new(arm_t), Box::new(base_t), opts.heartbeat)
             .map_err(OpenError::Handshake)?;
         links.set_turn_rate(opts.turn_rate_rad_s);
-        let path = CapturePath::new(
-            Box::new(KeepAliveCamera::new(left, links.clone())),
-            Box::new(KeepAliveCamera::new(right, links.clone())),
-            opts.frame_size.0,
-            opts.frame_size.1,
-            opts.timing.clone(),
-        );
-        let clock = KeepAliveClock::new(ScaledClock::new(clock, opts.time_scale), links.clone());
-        let eyes = CameraEyes::with_finders(path, finders, Box::new(clock.clone()));
+        let capture = Capture {
+            cameras: [left, right],
+            frame_size: opts.frame_size,
+            timing: opts.timing.clone(),
+            finders,
+        };
+        let clock = ScaledClock::new(clock, opts.time_scale);
         Ok(HardwareRig {
-            arm: links.arm(),
-            base: links.base(),
-            links,
-            eyes,
-            stereo,
-            feeder,
-            clock,
+            parts: DriverRig::assemble(links, capture, clock, stereo, feeder),
         })
     }
 
     /// Both controller drivers (status, reset, stop handles for Ctrl-C).
     pub fn links(&self) -> &Links {
-        &self.links
+        self.parts.links()
     }
 
     /// The calibration the session triangulates with.
     pub fn stereo(&self) -> &StereoRig {
-        &self.stereo
+        self.parts.stereo()
     }
 
     /// The rig's parts as the session drives them.
     pub fn rig(&mut self) -> Rig<'_> {
-        Rig {
-            arm: &mut self.arm,
-            base: &mut self.base,
-            eyes: &mut self.eyes,
-            stereo: &self.stereo,
-            feeder: &mut self.feeder,
-            clock: &mut self.clock,
-        }
+        self.parts.rig()
     }
 }

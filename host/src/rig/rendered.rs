@@ -14,10 +14,11 @@ use std::sync::{Arc, Mutex};
 
 use calibration::StereoRig;
 
-use super::eyes::CameraEyes;
-use super::links::{KeepAliveCamera, KeepAliveClock, Links, RigArm, RigBase};
+use super::eyes::{calibrated_finders, CameraEyes};
+use super::links::Links;
+use super::parts::{Capture, DriverRig};
 use super::RigError;
-use crate::capture::{Camera, CapturePath, CaptureTiming, Recorder, RecordingCamera, Side};
+use crate::capture::{Camera, CaptureTiming, Recorder, RecordingCamera, Side};
 use crate::putt_log::PuttSink;
 use crate::session::sim::{calibrate_cameras, SimConfig};
 use crate::session::{
@@ -44,13 +45,7 @@ impl BallFeeder for SimBallFeeder {
 #[derive(Debug)]
 pub struct RenderedSimRig {
     sim: SimRig,
-    links: Links,
-    arm: RigArm,
-    base: RigBase,
-    eyes: CameraEyes,
-    stereo: StereoRig,
-    feeder: SimBallFeeder,
-    clock: KeepAliveClock<SimClock>,
+    parts: DriverRig<SimClock, SimBallFeeder>,
 }
 
 impl RenderedSimRig {
@@ -86,34 +81,22 @@ impl RenderedSimRig {
             Box::new(sim.arm_transport()),
             Box::new(sim.base_transport()),
         )?;
-        let clock = KeepAliveClock::new(sim.clock(), links.clone());
         let camera = |side| -> Box<dyn Camera> {
             let cam: Box<dyn Camera> = Box::new(sim.camera(side));
-            let cam = match &recorder {
+            match &recorder {
                 Some(rec) => Box::new(RecordingCamera::new(cam, side, rec.clone())),
                 None => cam,
-            };
-            Box::new(KeepAliveCamera::new(cam, links.clone()))
+            }
         };
-        let path = CapturePath::new(
-            camera(Side::Left),
-            camera(Side::Right),
-            width,
-            height,
+        let capture = Capture {
+            cameras: [camera(Side::Left), camera(Side::Right)],
+            frame_size: (width, height),
             timing,
-        );
-        let eyes = CameraEyes::calibrated(path, &stereo, Box::new(clock.clone()))
-            .map_err(RigError::Sim)?;
-        Ok(RenderedSimRig {
-            arm: links.arm(),
-            base: links.base(),
-            feeder: SimBallFeeder { sim: sim.clone() },
-            sim,
-            links,
-            eyes,
-            stereo,
-            clock,
-        })
+            finders: calibrated_finders(&stereo, (width, height)).map_err(RigError::Sim)?,
+        };
+        let feeder = SimBallFeeder { sim: sim.clone() };
+        let parts = DriverRig::assemble(links, capture, sim.clock(), stereo, feeder);
+        Ok(RenderedSimRig { sim, parts })
     }
 
     /// The rig for one hole of a simulated session: the world of `sim` seeded `seed`, the cup
@@ -162,29 +145,22 @@ impl RenderedSimRig {
 
     /// Both controller drivers (status, faults, link counters).
     pub fn links(&self) -> &Links {
-        &self.links
+        self.parts.links()
     }
 
     /// The capture path and vision (the last tracking snaps).
     pub fn eyes(&self) -> &CameraEyes {
-        &self.eyes
+        self.parts.eyes()
     }
 
     /// The calibration the session triangulates with.
     pub fn stereo(&self) -> &StereoRig {
-        &self.stereo
+        self.parts.stereo()
     }
 
     /// The rig's parts as the session drives them.
     pub fn rig(&mut self) -> Rig<'_> {
-        Rig {
-            arm: &mut self.arm,
-            base: &mut self.base,
-            eyes: &mut self.eyes,
-            stereo: &self.stereo,
-            feeder: &mut self.feeder,
-            clock: &mut self.clock,
-        }
+        self.parts.rig()
     }
 
     /// Play one hole on this rig.
