@@ -6,11 +6,14 @@
 //! - [`frame`]: header, CRC-32, COBS, 0x00 delimiter, bounded size, the resynchronising decoder.
 //! - [`link`]: sequence/ack, bounded window, adaptive retransmission, heartbeat.
 //! - [`limits`] and [`motion`]: soft limits and speed-code timing, shared by host and firmware.
+//! - [`golf`]: the cup's size, millimetres per inch and the camera [`Side`], shared by the host and
+//!   the simulated world.
 #![no_std]
 
 pub mod cobs;
 pub mod crc;
 pub mod frame;
+pub mod golf;
 pub mod limits;
 pub mod link;
 pub mod messages;
@@ -18,6 +21,7 @@ pub mod motion;
 
 pub use crc::{crc32, Crc32};
 pub use frame::{Frame, FrameDecoder, FrameError, Kind, MAX_PAYLOAD, MAX_WIRE};
+pub use golf::Side;
 pub use link::{Link, LinkConfig, LinkError, Role, Rx};
 pub use messages::*;
 /// The serde version the messages derive with, for code that is generic over messages.
