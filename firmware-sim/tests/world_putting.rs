@@ -44,31 +44,3 @@ fn speed_252_equation_lands_within_5pct() {
     worst = worst.max(((got - 339.0) / 339.0).abs());
     assert!(worst < 0.05, "worst error {:.2} %", worst * 100.0);
 }
-
-/// Prints the putter's response for tuning: pitch → wrist rate at impact, and launch speed →
-/// rest distance. `cargo test -p firmware-sim --test world_putting -- --ignored --nocapture`
-#[test]
-#[ignore]
-fn putter_tuning_table() {
-    let mut world = World::new(WorldConfig::flat_ideal(3)).unwrap();
-    world.set_drivers_enabled(true);
-    for pitch in (22..=280).step_by(6) {
-        world.remove_cup();
-        world.place_ball_at_address();
-        putt_stroke(&mut world, 252, pitch).unwrap();
-        let s = world.putt().map(|p| p.strike);
-        world.run_until_ball_settles(60.0);
-        firmware_sim::world::scripted::play_step(&mut world, 96, [0, 0, 0, pitch, pitch, 0])
-            .unwrap();
-        if let Some(s) = s {
-            println!("PITCH {pitch} {:.3}", s.wrist_rate_steps_s);
-        }
-    }
-    for v in (200..=6000).step_by(100) {
-        world.place_ball(63.5, 300.0).unwrap();
-        world.launch_ball(v as f64, std::f64::consts::FRAC_PI_2);
-        let t = world.run_until_ball_settles(60.0).unwrap();
-        let r = t.rest_mm.unwrap();
-        println!("LAUNCH {v} {:.3}", r[0].hypot(r[1]));
-    }
-}

@@ -100,7 +100,8 @@ fn the_rendered_rig_gives_the_same_log_whatever_the_jobs() {
 }
 
 #[test]
-#[ignore = "1000 holes four times; run with --release"]
+#[ignore = "1000 holes four times; run in release: \
+            cargo test --release -p host --test log_sim -- --ignored"]
 fn thousand_holes_jobs_1_and_2_give_identical_logs() {
     same_log_whatever_the_jobs(1000);
 }

@@ -124,7 +124,8 @@ fn a_missing_cup_ends_the_hole_as_cup_not_found_without_a_swing() {
 /// every hole ends with its putts logged and no hardware error. Release only:
 /// `cargo test --release -p host --test rig_rendered -- --ignored --nocapture`.
 #[test]
-#[ignore = "several rendered holes; run in release"]
+#[ignore = "several rendered holes; run in release: \
+            cargo test --release -p host --test rig_rendered -- --ignored"]
 fn rendered_holes_on_the_standard_green_complete() {
     let sim = SimConfig::new(GreenPreset::Default);
     let cfg = SessionConfig::default();

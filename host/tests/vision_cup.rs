@@ -1,6 +1,7 @@
 //! Cup finder accuracy on synthetic greens with analytic ground truth: an anti-aliased ellipse
 //! of the size the default camera geometry predicts, on textured, shaded green with sensor
-//! noise, under three lighting levels.
+//! noise, under three lighting levels. The accuracy over the whole 1–9 m range, for the
+//! record: `cargo run --release -p host --example cup_accuracy`.
 
 #![allow(clippy::unwrap_used)]
 
@@ -137,40 +138,6 @@ fn small_dark_distractors_are_rejected() {
                 "{name}: distractor taken for the cup: {:?}",
                 s.cup
             );
-        }
-    }
-}
-
-/// The accuracy and detection rate over the whole 1–9 m range, for the record:
-/// `cargo test -p host --release --test vision_cup -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn report_accuracy_by_distance() {
-    let finder = CupFinder::default();
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
-    println!("distance_m lighting found/n median_px worst_px");
-    for d_m in 1..=9 {
-        for (name, light) in LIGHTS {
-            let mut errs = Vec::new();
-            let n = 20;
-            for k in 0..n {
-                let (scene, truth) = cup_scene(&mut rng, 1000 + k, light, d_m as f64 * 1000.0);
-                if let Some(cup) = finder.find(&scene.render()) {
-                    let (di, dj) = (cup.centroid_i - truth.ci, cup.centroid_j - truth.cj);
-                    if di.hypot(dj) > 0.6 {
-                        println!("  {name} {d_m} m: di {di:.3} dj {dj:.3} {cup:?}");
-                    }
-                    errs.push(di.hypot(dj));
-                }
-            }
-            let found = errs.len();
-            let (m, w) = if found > 0 {
-                let w = errs.iter().cloned().fold(0.0, f64::max);
-                (median(&mut errs), w)
-            } else {
-                (f64::NAN, f64::NAN)
-            };
-            println!("{d_m} {name} {found}/{n} {m:.3} {w:.3}");
         }
     }
 }

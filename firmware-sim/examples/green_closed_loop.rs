@@ -3,9 +3,13 @@
 //! many holes at 120–220 in. Prints first-try / within-two / within-three rates to compare with
 //! the seed's 54 % / 76 % / 92 %.
 //!
-//! `cargo test --release -p firmware-sim --test world_green_stats -- --ignored --nocapture`
-//! (set `ARNIE_GREEN_AMPLITUDE_MM`, `ARNIE_GREEN_TILT` or `ARNIE_GREEN_SIZE_MM` to try another
-//! green).
+//! ```sh
+//! cargo run --release -p firmware-sim --example green_closed_loop
+//! ```
+//!
+//! Set `ARNIE_GREEN_AMPLITUDE_MM`, `ARNIE_GREEN_TILT` or `ARNIE_GREEN_SIZE_MM` to try another
+//! green. What the real session makes of the same green is checked by the host's
+//! `session::tests::seed_rates_on_the_default_green`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use firmware_sim::hal::ArmHardware;
@@ -31,9 +35,7 @@ fn aim(cup: [f64; 3], offset_mm: f64) -> f64 {
     -(theta1 - theta2)
 }
 
-#[test]
-#[ignore]
-fn default_green_success_rates() {
+fn main() {
     let holes = 300;
     let mut made = [0u32; 3];
     let mut rng = ChaCha8Rng::seed_from_u64(77);
