@@ -3,7 +3,7 @@
 //!
 //! - [`links`]: [`ArmDrive`](crate::session::ArmDrive) / [`BaseDrive`](crate::session::BaseDrive)
 //!   for the `robot` drivers, driver errors mapped onto
-//!   [`HardwareError`](crate::session::HardwareError), and the keep-alive that services both
+//!   [`HardwareError`], and the keep-alive that services both
 //!   controller links while the session waits (hold, trigger watch, rest wait).
 //! - [`eyes`]: [`CameraEyes`], the session's eyes over the capture path and the vision.
 //! - [`hardware`]: [`HardwareRig`], the robot a rig file describes (serial controllers,

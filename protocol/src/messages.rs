@@ -2,10 +2,10 @@
 //! their definitions.
 //!
 //! Payloads are postcard-encoded (see `SPEC.md` §4). The definitions are written once, inside
-//! [`wire_schema!`]; the macro emits the types and also the exact text of the definitions,
-//! from which [`SCHEMA_FINGERPRINT`] is hashed. Change any message (a field, its type, a variant,
-//! their order) and the fingerprint changes, so a host and a firmware built from different
-//! definitions refuse each other at the handshake instead of misreading bytes.
+//! the crate-private `wire_schema!`; the macro emits the types and also the exact text of the
+//! definitions, from which [`SCHEMA_FINGERPRINT`] is hashed. Change any message (a field, its
+//! type, a variant, their order) and the fingerprint changes, so a host and a firmware built
+//! from different definitions refuse each other at the handshake instead of misreading bytes.
 //!
 //! Field documentation lives in `//` comments inside the macro (they are not tokens, so they do
 //! not feed the fingerprint) and in `SPEC.md`.

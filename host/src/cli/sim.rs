@@ -45,6 +45,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = SimRigKind::Fast)]
     pub sim_rig: SimRigKind,
     /// Putt log to append to (default: sim-seed<S>-<strategy>-<green>[-rendered].jsonl here).
+    // The doc comment is also the `--help` text, where the placeholders read as written.
+    #[allow(rustdoc::invalid_html_tags)]
     #[arg(long)]
     pub log: Option<PathBuf>,
     /// Distance bands for the summary table, whole inches.
