@@ -2,6 +2,10 @@
 //! binocular stereo triangulation. Knows nothing of robots: points are millimetres in whatever
 //! frame the calibration points were measured in (ARNIE uses the robot-base frame).
 //!
+//! "The seed" is the paper ARNIE rebuilds, *A Robot Golfing System Using Binocular Stereo
+//! Vision* (the ARNIE P project); `seed §4–6` are its camera model, calibration and stereo
+//! depth sections, themselves after Yakimovsky and Cunningham and Kak.
+//!
 //! - [`KakCamera`]: the pinhole, seed §4, with projection-matrix and K/R/t conversions.
 //! - [`calibrate`]: one camera from [`Correspondence`]s by [`Method::Yc`] (seed §5),
 //!   [`Method::Dlt`] or [`Method::Lm`] (default, with lens [`Distortion`]).

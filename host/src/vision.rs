@@ -1,9 +1,11 @@
-//! Finding the cup and the ball in grey frames (seed §7–8, DESIGN §5).
+//! Finding the cup and the ball in grey frames (seed §7–8).
 //!
 //! The cup is matt black on a green: scan bottom-up (from the robot outward) for dark pixels,
-//! threshold the neighbourhood of each candidate with its own histogram (a shaded green defeats
-//! any global threshold), follow the blob's border (Pavlidis), and accept it when its size and
-//! shape fit a cup at that image row. The ball is white: grey > 250.
+//! threshold the neighbourhood of each candidate with its own histogram (the cup covers well
+//! under 1 % of a frame and a real green is shaded, so a global threshold splits the green
+//! itself; the seed's optimal threshold assumes a bimodal histogram, which only a window around
+//! the cup has), follow the blob's border (Pavlidis), and accept it when its size and shape fit
+//! a cup at that image row. The ball is white: grey > 250.
 
 pub mod ball;
 pub mod border;

@@ -1,12 +1,13 @@
-//! One 8-bit frame buffer shared by two cameras, and the capture path that drives it (seed §8,
-//! DESIGN §6).
+//! One 8-bit frame buffer shared by two cameras, and the capture path that drives it (seed §8).
 //!
 //! `set_camera` selects a camera, `vmask(mask)` protects the bits set in the mask from writing,
 //! `snap` grabs the selected camera's next frame, binarises it (ball = 255, all else 0) and writes
 //! `buf = (buf & mask) | (bin & !mask)`. After the trigger, eight snaps L, R, L, R, L, R,
 //! (wait 4 s) L, R with masks 2^k − 1 leave snap k alone in bit k, whatever overlaps: snap k
-//! writes bits k…7, and every later snap protects bit k. Switching camera and mask costs a lag,
-//! spent on the caller's clock, so a left and a right snap are never simultaneous.
+//! writes bits k…7, and every later snap protects bit k: the left camera's snaps end up in bits
+//! 0, 2, 4, 6 (grey shades 1, 4, 16, 64), the right camera's in bits 1, 3, 5, 7. Switching
+//! camera and mask costs a lag, spent on the caller's clock, so a left and a right snap are
+//! never simultaneous.
 
 use std::time::Duration;
 

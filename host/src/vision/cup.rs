@@ -1,4 +1,4 @@
-//! The cup finder (seed §7, DESIGN §5): bottom-up scan, local optimal threshold, Pavlidis
+//! The cup finder (seed §7): bottom-up scan, local optimal threshold, Pavlidis
 //! border following, acceptance by size and shape for the image row, sub-pixel centroid.
 //!
 //! 1. A coarse reference of the green's brightness: the mean of a sparse sample of each 32×32
