@@ -31,7 +31,8 @@ pub const RTO_MIN_US: u64 = 10_000;
 pub const RTO_MAX_US: u64 = 1_000_000;
 /// The host pings when it has sent nothing for this long, µs.
 pub const HEARTBEAT_US: u64 = 100_000;
-/// A device that has heard no valid frame for this long stops every motor and latches
+/// A device with an open session that has heard no valid frame for longer than this ends the
+/// session and, if a motion was running or queued, stops every motor and latches
 /// `Fault::Watchdog`, µs.
 pub const WATCHDOG_US: u64 = 500_000;
 /// The host declares the link lost when it has heard nothing for this long, or when frames in
