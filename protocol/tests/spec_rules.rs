@@ -190,3 +190,30 @@ fn a_nak_retransmits_at_once_and_restarts_the_timer() {
     assert_eq!(host.stats.timeouts, 1);
     assert_eq!(host.rto_us(), 2 * RTO_INITIAL_US);
 }
+
+/// §5.3: a device answers a PING with a pure frame, or with the data frame it sends at that
+/// moment, which carries the acknowledgement in its place.
+#[test]
+fn a_ping_is_answered_by_one_frame() {
+    let ping = Frame {
+        kind: Kind::Pure {
+            flags: protocol::frame::FLAG_PING,
+        },
+        ack: 0xff,
+        payload: &[],
+    };
+    let mut dev: Link = Link::new(Role::Device, LinkConfig::default(), 0);
+    let mut sent = Vec::new();
+    dev.on_frame(&ping, 1_000);
+    dev.poll(1_000, &mut |b: &[u8]| sent.push(b.to_vec()));
+    assert_eq!(sent.len(), 1);
+    assert_eq!(sent[0].len(), 8, "a pure frame");
+
+    sent.clear();
+    dev.on_frame(&ping, 2_000);
+    dev.send(&[5], 2_000, &mut |b: &[u8]| sent.push(b.to_vec()))
+        .unwrap();
+    dev.poll(2_000, &mut |b: &[u8]| sent.push(b.to_vec()));
+    assert_eq!(sent.len(), 1, "the data frame answers the ping: {sent:?}");
+    assert!(sent[0].len() > 8, "a data frame");
+}
