@@ -14,10 +14,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serialport::{SerialPort, TTYPort};
 
-use crate::arm::ArmController;
-use crate::base::BaseController;
-use crate::hal::{ArmHardware, BaseHardware};
-use crate::ideal::{Advance, IdealArm, IdealBase};
+use firmware::arm::ArmController;
+use firmware::base::BaseController;
+use firmware::hal::{ArmHardware, BaseHardware};
+use firmware::ideal::{Advance, IdealArm, IdealBase};
 
 /// Errors setting up or running the serving loop.
 #[derive(Debug, thiserror::Error)]

@@ -27,7 +27,7 @@ pub mod survey;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
+use firmware::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
 use ball::{BallConfig, BallEvent, BallPhase, BallState, Hole};
 use camera::{CameraRigConfig, PinholeCamera};
 use cup::CupConfig;

@@ -8,7 +8,7 @@
 //! green).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use firmware_sim::hal::ArmHardware;
+use firmware::hal::ArmHardware;
 use firmware_sim::world::putter::PutterConfig;
 use firmware_sim::world::scripted::{play_step, putt_stroke};
 use firmware_sim::world::{World, WorldConfig};

@@ -1,7 +1,7 @@
 //! The putter on the flat green: the seed's speed-252 calibration holds in the simulated world.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use firmware_sim::hal::ArmHardware;
+use firmware::hal::ArmHardware;
 use firmware_sim::world::scripted::putt_stroke;
 use firmware_sim::world::{World, WorldConfig};
 

@@ -5,7 +5,7 @@
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use super::World;
-use crate::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
+use firmware::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
 use crate::serve::Plant;
 
 /// A handle on the shared world that implements the hardware traits by locking it per call.

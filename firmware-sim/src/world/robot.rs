@@ -10,7 +10,7 @@
 use rand_chacha::ChaCha8Rng;
 
 use super::putter::{sample, PutterConfig};
-use crate::hal::Axis;
+use firmware::hal::Axis;
 
 /// Base error model and arm kinematic constants.
 #[derive(Debug, Clone, Copy, PartialEq)]

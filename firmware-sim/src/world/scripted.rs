@@ -8,7 +8,7 @@
 use protocol::motion::Profile;
 
 use super::World;
-use crate::hal::{ArmHardware, Axis, Direction};
+use firmware::hal::{ArmHardware, Axis, Direction};
 
 /// A Step that cannot be played.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]

@@ -4,9 +4,9 @@
 
 use std::time::Duration;
 
-use firmware_sim::controller::Firmware;
-use firmware_sim::hal::Timer;
-use firmware_sim::ideal::Advance;
+use firmware::controller::Firmware;
+use firmware::hal::Timer;
+use firmware::ideal::Advance;
 
 use super::{RobotError, Transport};
 

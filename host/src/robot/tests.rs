@@ -3,11 +3,11 @@
 
 use std::time::Duration;
 
-use firmware_sim::arm::ArmController;
-use firmware_sim::base::BaseController;
-use firmware_sim::controller::Firmware;
-use firmware_sim::ideal::{IdealArm, IdealBase};
-use firmware_sim::link::DeviceLink;
+use firmware::arm::ArmController;
+use firmware::base::BaseController;
+use firmware::controller::Firmware;
+use firmware::ideal::{IdealArm, IdealBase};
+use firmware::link::DeviceLink;
 use protocol::{
     decode_payload, ArmCommand, ArmReply, DeviceKind, ErrorCode, Fault, HelloAck, PROTOCOL_VERSION,
     SCHEMA_FINGERPRINT,
@@ -99,7 +99,7 @@ fn silence_trips_the_watchdog_and_service_prevents_it() {
     a.idle(Duration::from_millis(100)).unwrap();
     let mut t = a.into_transport();
     for _ in 0..20_000 {
-        firmware_sim::ideal::Advance::advance_us(&mut t.hardware, 50);
+        firmware::ideal::Advance::advance_us(&mut t.hardware, 50);
         t.firmware.tick(&mut t.hardware);
     }
     assert_eq!(t.firmware.status().fault, Some(Fault::Watchdog));
@@ -119,7 +119,7 @@ fn an_idle_host_going_quiet_leaves_no_fault() {
     a.home().unwrap();
     let mut t = a.into_transport();
     for _ in 0..20_000 {
-        firmware_sim::ideal::Advance::advance_us(&mut t.hardware, 50);
+        firmware::ideal::Advance::advance_us(&mut t.hardware, 50);
         t.firmware.tick(&mut t.hardware);
     }
     let b = Arm::connect(t).unwrap();
@@ -185,7 +185,7 @@ impl Firmware<IdealArm> for ForeignFirmware {
         self.link.feed(bytes)
     }
     fn tick(&mut self, hw: &mut IdealArm) {
-        let now = firmware_sim::hal::Timer::now_us(hw);
+        let now = firmware::hal::Timer::now_us(hw);
         self.link.service(now, &mut |d, out| {
             if let Ok(ArmCommand::Hello(h)) = decode_payload::<ArmCommand>(d.payload) {
                 out.push(&ArmReply::HelloAck(HelloAck {

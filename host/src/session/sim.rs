@@ -18,7 +18,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
 use calibration::{calibrate, Correspondence, Method, StereoRig};
-use firmware_sim::hal::{ArmHardware, BaseHardware};
+use firmware::hal::{ArmHardware, BaseHardware};
 use firmware_sim::world::camera::{CameraSide, PinholeCamera};
 use firmware_sim::world::green::GreenConfig;
 use firmware_sim::world::putter::PutterConfig;

@@ -6,8 +6,8 @@
 //! putter measures is exact to a few µs), 50 µs while anything moves or a reply is awaited, and
 //! 200 µs when all is still.
 
-use firmware_sim::arm::ArmController;
-use firmware_sim::base::BaseController;
+use firmware::arm::ArmController;
+use firmware::base::BaseController;
 use firmware_sim::world::camera::CameraSide;
 use firmware_sim::world::render::{Frame, Renderer};
 use firmware_sim::world::World;

@@ -4,9 +4,9 @@
 mod common;
 
 use common::Rig;
-use firmware_sim::base::{BaseController, ROTATE_TOLERANCE_URAD, TRANSLATE_TOLERANCE_UM};
-use firmware_sim::hal::BaseHardware;
-use firmware_sim::ideal::IdealBase;
+use firmware::base::{BaseController, ROTATE_TOLERANCE_URAD, TRANSLATE_TOLERANCE_UM};
+use firmware::hal::BaseHardware;
+use firmware::ideal::IdealBase;
 use protocol::*;
 
 type BaseRig = Rig<BaseController, IdealBase>;
@@ -100,7 +100,7 @@ fn watchdog_stops_the_base() {
     while r.now() < t + 600_000 {
         r.fw.tick(&mut r.hw);
         r.fw.drain_tx(&mut buf);
-        firmware_sim::ideal::Advance::advance_us(&mut r.hw, 100);
+        firmware::ideal::Advance::advance_us(&mut r.hw, 100);
     }
     assert_eq!(r.hw.velocity(), (0, 0));
     assert_eq!(r.fw.status().fault, Some(Fault::Watchdog));

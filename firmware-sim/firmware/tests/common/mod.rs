@@ -2,9 +2,9 @@
 //! side, a controller on ideal hardware on the other, bytes passed directly.
 #![allow(dead_code, clippy::unwrap_used)]
 
-use firmware_sim::controller::Firmware;
-use firmware_sim::hal::Timer;
-use firmware_sim::ideal::Advance;
+use firmware::controller::Firmware;
+use firmware::hal::Timer;
+use firmware::ideal::Advance;
 use protocol::frame::FrameDecoder;
 use protocol::link::{Link, LinkConfig, Role, Rx};
 use protocol::serde::{de::DeserializeOwned, Serialize};

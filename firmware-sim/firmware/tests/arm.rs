@@ -4,8 +4,8 @@
 mod common;
 
 use common::Rig;
-use firmware_sim::arm::ArmController;
-use firmware_sim::ideal::IdealArm;
+use firmware::arm::ArmController;
+use firmware::ideal::IdealArm;
 use protocol::motion::Profile;
 use protocol::*;
 
@@ -284,7 +284,7 @@ fn watchdog_stops_motion_latches_fault_and_reports_it_to_the_next_session() {
     while r.now() < silent_from + 700_000 {
         r.fw.tick(&mut r.hw);
         r.fw.drain_tx(&mut buf);
-        firmware_sim::ideal::Advance::advance_us(&mut r.hw, 100);
+        firmware::ideal::Advance::advance_us(&mut r.hw, 100);
     }
     let stopped_at = r.hw.positions[0];
     let last_step = r.hw.last_step_us[0];
