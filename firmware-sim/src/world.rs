@@ -27,10 +27,10 @@ pub mod survey;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use firmware::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
 use ball::{BallConfig, BallEvent, BallPhase, BallState, Hole};
 use camera::{CameraRigConfig, PinholeCamera};
 use cup::CupConfig;
+use firmware::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
 use green::{Green, GreenConfig, GreenConfigError};
 use putter::{PutterConfig, Strike, WristTracker};
 use render::RenderConfig;

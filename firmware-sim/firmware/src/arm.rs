@@ -23,6 +23,7 @@ use protocol::{
     Step, PROTOCOL_VERSION, SCHEMA_FINGERPRINT,
 };
 
+use crate::controller::{Controller, Program, ProgramOn};
 use crate::hal::{ArmHardware, Axis, Direction};
 use crate::link::{DeviceLink, Outbox};
 
@@ -60,16 +61,12 @@ enum Active {
     },
 }
 
-/// The arm controller firmware.
-#[derive(Debug)]
-pub struct ArmController {
-    link: DeviceLink,
-    st: ArmState,
-}
+/// The arm controller firmware: the device link and the arm program.
+pub type ArmController = Controller<ArmState>;
 
-/// Everything but the link, so command handling can borrow it beside the link.
+/// The arm controller's state (everything but the link), and what a tick does with it.
 #[derive(Debug)]
-struct ArmState {
+pub struct ArmState {
     session_open: bool,
     executed: u32,
     crc: Crc32,
@@ -89,45 +86,32 @@ struct ArmState {
     booted: bool,
 }
 
-impl Default for ArmController {
+impl ArmController {
+    pub fn new() -> Self {
+        Controller::with_program(ArmState::new())
+    }
+}
+
+impl Default for ArmState {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl ArmController {
-    pub fn new() -> Self {
-        ArmController {
-            link: DeviceLink::new(),
-            st: ArmState::new(),
-        }
-    }
+impl Program for ArmState {
+    type Status = ArmStatus;
 
-    /// Bytes received on the serial line. Returns how many fitted the receive buffer.
-    pub fn feed(&mut self, bytes: &[u8]) -> usize {
-        self.link.feed(bytes)
+    fn status(&self) -> ArmStatus {
+        ArmState::status(self)
     }
+}
 
-    /// Bytes to transmit on the serial line; returns how many were written into `out`.
-    pub fn drain_tx(&mut self, out: &mut [u8]) -> usize {
-        self.link.drain_tx(out)
-    }
-
-    /// The controller's state as a Status reply would report it.
-    pub fn status(&self) -> ArmStatus {
-        self.st.status()
-    }
-
-    /// The device link (diagnostics).
-    pub fn device_link(&self) -> &DeviceLink {
-        &self.link
-    }
-
+impl<H: ArmHardware> ProgramOn<H> for ArmState {
     /// Run the firmware once: handle received commands, advance motion, check the watchdog,
     /// and queue replies for transmission.
-    pub fn tick<H: ArmHardware>(&mut self, hw: &mut H) {
+    fn tick(&mut self, link: &mut DeviceLink, hw: &mut H) {
         let now = hw.now_us();
-        let ArmController { link, st } = self;
+        let st = self;
         if !st.booted {
             st.booted = true;
             hw.set_drivers_enabled(true);

@@ -13,6 +13,7 @@ use protocol::{
     HelloAck, PROTOCOL_VERSION, SCHEMA_FINGERPRINT,
 };
 
+use crate::controller::{Controller, Program, ProgramOn};
 use crate::hal::BaseHardware;
 use crate::link::{DeviceLink, Outbox};
 
@@ -50,15 +51,12 @@ struct Active {
     dir: i64,
 }
 
-/// The base controller firmware.
-#[derive(Debug)]
-pub struct BaseController {
-    link: DeviceLink,
-    st: BaseState,
-}
+/// The base controller firmware: the device link and the base program.
+pub type BaseController = Controller<BaseState>;
 
+/// The base controller's state (everything but the link), and what a tick does with it.
 #[derive(Debug)]
-struct BaseState {
+pub struct BaseState {
     session_open: bool,
     executed: u32,
     crc: Crc32,
@@ -70,55 +68,42 @@ struct BaseState {
     abort: bool,
 }
 
-impl Default for BaseController {
-    fn default() -> Self {
-        Self::new()
+impl BaseController {
+    pub fn new() -> Self {
+        Controller::with_program(BaseState::default())
     }
 }
 
-impl BaseController {
-    pub fn new() -> Self {
-        BaseController {
-            link: DeviceLink::new(),
-            st: BaseState {
-                session_open: false,
-                executed: 0,
-                crc: Crc32::new(),
-                fault: None,
-                heading_urad: 0,
-                odometer_um: 0,
-                queue: heapless::Deque::new(),
-                active: None,
-                abort: false,
-            },
+impl Default for BaseState {
+    fn default() -> Self {
+        BaseState {
+            session_open: false,
+            executed: 0,
+            crc: Crc32::new(),
+            fault: None,
+            heading_urad: 0,
+            odometer_um: 0,
+            queue: heapless::Deque::new(),
+            active: None,
+            abort: false,
         }
     }
+}
 
-    /// Bytes received on the serial line. Returns how many fitted the receive buffer.
-    pub fn feed(&mut self, bytes: &[u8]) -> usize {
-        self.link.feed(bytes)
+impl Program for BaseState {
+    type Status = BaseStatus;
+
+    fn status(&self) -> BaseStatus {
+        BaseState::status(self)
     }
+}
 
-    /// Bytes to transmit on the serial line; returns how many were written into `out`.
-    pub fn drain_tx(&mut self, out: &mut [u8]) -> usize {
-        self.link.drain_tx(out)
-    }
-
-    /// The controller's state as a Status reply would report it.
-    pub fn status(&self) -> BaseStatus {
-        self.st.status()
-    }
-
-    /// The device link (diagnostics).
-    pub fn device_link(&self) -> &DeviceLink {
-        &self.link
-    }
-
+impl<H: BaseHardware> ProgramOn<H> for BaseState {
     /// Run the firmware once: handle received commands, steer the current motion, check the
     /// watchdog, and queue replies.
-    pub fn tick<H: BaseHardware>(&mut self, hw: &mut H) {
+    fn tick(&mut self, link: &mut DeviceLink, hw: &mut H) {
         let now = hw.now_us();
-        let BaseController { link, st } = self;
+        let st = self;
         st.heading_urad = hw.heading_urad();
         st.odometer_um = hw.odometer_um();
         link.service(now, &mut |d, out| {

@@ -5,8 +5,8 @@
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use super::World;
-use firmware::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
 use crate::serve::Plant;
+use firmware::hal::{ArmHardware, Axis, BaseHardware, Direction, Timer};
 
 /// A handle on the shared world that implements the hardware traits by locking it per call.
 #[derive(Debug, Clone)]
