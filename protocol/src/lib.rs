@@ -6,10 +6,12 @@
 //! - [`frame`]: header, CRC-32, COBS, 0x00 delimiter, bounded size, the resynchronising decoder.
 //! - [`link`]: sequence/ack, bounded window, adaptive retransmission, heartbeat.
 //! - [`limits`] and [`motion`]: soft limits and speed-code timing, shared by host and firmware.
+//! - [`camera_socket`]: requests and replies on the simulated world's camera socket.
 //! - [`golf`]: the cup's size, millimetres per inch and the camera [`Side`], shared by the host and
 //!   the simulated world.
 #![no_std]
 
+pub mod camera_socket;
 pub mod cobs;
 pub mod crc;
 pub mod frame;

@@ -1,20 +1,6 @@
 //! The cameras on a local Unix socket, for a host in another process.
 //!
-//! Wire format (all integers little-endian). A client asks for one frame at a time:
-//!
-//! ```text
-//!   request   2 bytes   'F', side            side = 'L' (left) or 'R' (right)
-//!             2 bytes   'B', 'A'             place a ball at address (the rig's ball boy)
-//!   ok        3 bytes   'A' 'K' version(1)   reply to 'B' 'A'
-//!   frame     3 bytes   'A' 'F' version(1)
-//!             1 byte    side ('L' | 'R')
-//!             4 bytes   width  (u32)
-//!             4 bytes   height (u32)
-//!             8 bytes   capture time on the world's clock, µs (u64)
-//!             width × height bytes, row-major grey pixels
-//!   error     3 bytes   'A' 'E' version(1)
-//!             2 bytes   message length n (u16), then n bytes of UTF-8
-//! ```
+//! The bytes are `protocol::camera_socket`'s (SPEC.md, "Camera socket").
 //!
 //! Each request returns that camera's first frame strictly after both the world's current time
 //! and the previous frame this connection received from it, so a client that asks repeatedly
@@ -30,14 +16,12 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+use protocol::camera_socket::{self as wire, FrameFields, ReplyKind, Request, FRAME_HEADER_LEN};
+use protocol::Side;
+
 use super::camera::CameraSide;
 use super::render::{Frame, Renderer, Scene};
 use super::World;
-
-/// Protocol version byte of the camera socket.
-pub const CAMERA_SOCKET_VERSION: u8 = 1;
-/// Length of a frame reply's header.
-pub const FRAME_HEADER_LEN: usize = 20;
 
 /// Something that can produce a camera's next frame after a given world time, waiting for the
 /// world to get there.
@@ -179,29 +163,38 @@ impl Drop for CameraServer {
     }
 }
 
-fn side_byte(side: CameraSide) -> u8 {
+fn wire_side(side: CameraSide) -> Side {
     match side {
-        CameraSide::Left => b'L',
-        CameraSide::Right => b'R',
+        CameraSide::Left => Side::Left,
+        CameraSide::Right => Side::Right,
+    }
+}
+
+fn camera_side(side: Side) -> CameraSide {
+    match side {
+        Side::Left => CameraSide::Left,
+        Side::Right => CameraSide::Right,
     }
 }
 
 /// Encode a frame reply.
 pub fn encode_frame(f: &Frame) -> Vec<u8> {
+    let fields = FrameFields {
+        side: wire_side(f.side),
+        width: f.width,
+        height: f.height,
+        t_us: f.t_us,
+    };
     let mut out = Vec::with_capacity(FRAME_HEADER_LEN + f.pixels.len());
-    out.extend_from_slice(&[b'A', b'F', CAMERA_SOCKET_VERSION, side_byte(f.side)]);
-    out.extend_from_slice(&f.width.to_le_bytes());
-    out.extend_from_slice(&f.height.to_le_bytes());
-    out.extend_from_slice(&f.t_us.to_le_bytes());
+    out.extend_from_slice(&fields.encode_header());
     out.extend_from_slice(&f.pixels);
     out
 }
 
 /// Encode an error reply.
 pub fn encode_error(msg: &str) -> Vec<u8> {
-    let bytes = &msg.as_bytes()[..msg.len().min(u16::MAX as usize)];
-    let mut out = vec![b'A', b'E', CAMERA_SOCKET_VERSION];
-    out.extend_from_slice(&(bytes.len() as u16).to_le_bytes());
+    let (head, bytes) = wire::error_header(msg);
+    let mut out = head.to_vec();
     out.extend_from_slice(bytes);
     out
 }
@@ -209,17 +202,16 @@ pub fn encode_error(msg: &str) -> Vec<u8> {
 fn serve_client(mut stream: UnixStream, source: &dyn FrameSource) {
     let _ = stream.set_nonblocking(false);
     let mut last = [0u64; 2];
-    let mut req = [0u8; 2];
+    let mut req = [0u8; wire::REQUEST_LEN];
     loop {
         if stream.read_exact(&mut req).is_err() {
             return;
         }
-        let side = match req {
-            [b'F', b'L'] => CameraSide::Left,
-            [b'F', b'R'] => CameraSide::Right,
-            [b'B', b'A'] => {
+        let side = match Request::decode(req) {
+            Ok(Request::Frame(side)) => camera_side(side),
+            Ok(Request::PlaceBall) => {
                 let reply = match source.place_ball_at_address() {
-                    Ok(()) => vec![b'A', b'K', CAMERA_SOCKET_VERSION],
+                    Ok(()) => ReplyKind::Ok.head().to_vec(),
                     Err(e) => encode_error(&e),
                 };
                 if stream.write_all(&reply).is_err() {
@@ -227,10 +219,8 @@ fn serve_client(mut stream: UnixStream, source: &dyn FrameSource) {
                 }
                 continue;
             }
-            _ => {
-                let _ = stream.write_all(&encode_error(&format!(
-                    "bad request {req:02x?}: expected 'F' then 'L' or 'R', or 'B' 'A'"
-                )));
+            Err(e) => {
+                let _ = stream.write_all(&encode_error(&e.to_string()));
                 return;
             }
         };

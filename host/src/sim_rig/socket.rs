@@ -1,10 +1,13 @@
 //! The camera backend that reads the `firmware-sim` binary's camera socket (wire format in
-//! `firmware_sim::world::socket`): one request, one frame with its world timestamp.
+//! `protocol::camera_socket`, SPEC.md "Camera socket"): one request, one frame with its world
+//! timestamp.
 
 use std::io::{Read, Write};
 use std::os::unix::net::UnixStream;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
+
+use protocol::camera_socket::{self as wire, FrameFields, ReplyKind, Request};
 
 use crate::capture::{Camera, CaptureError, GreyFrame, Side, TimedFrame};
 
@@ -16,23 +19,12 @@ const MAX_SIDE: u32 = 8192;
 pub fn place_ball_at_address(path: &Path, timeout: Duration) -> Result<(), CaptureError> {
     let mut c = SocketCamera::connect(path, Side::Left, timeout)?;
     c.stream
-        .write_all(b"BA")
+        .write_all(&Request::PlaceBall.encode())
         .map_err(|e| CaptureError::io(path, e))?;
-    let mut head = [0u8; 3];
-    c.read(&mut head)?;
-    match head {
-        [b'A', b'K', 1] => Ok(()),
-        [b'A', b'E', 1] => {
-            let mut n = [0u8; 2];
-            c.read(&mut n)?;
-            let mut msg = vec![0u8; u16::from_le_bytes(n) as usize];
-            c.read(&mut msg)?;
-            Err(c.bad(format!(
-                "camera server error: {}",
-                String::from_utf8_lossy(&msg)
-            )))
-        }
-        other => Err(c.bad(format!("not a camera socket reply (header {other:02x?})"))),
+    match c.read_head()? {
+        ReplyKind::Ok => Ok(()),
+        ReplyKind::Error => Err(c.read_error()?),
+        ReplyKind::Frame => Err(c.bad("a frame reply to a ball placement request".into())),
     }
 }
 
@@ -70,6 +62,25 @@ impl SocketCamera {
         }
     }
 
+    /// Read a reply's head; a reply of another version or not a reply at all is an error.
+    fn read_head(&mut self) -> Result<ReplyKind, CaptureError> {
+        let mut head = [0u8; wire::REPLY_HEAD_LEN];
+        self.read(&mut head)?;
+        ReplyKind::decode_head(head).map_err(|e| self.bad(e.to_string()))
+    }
+
+    /// Read the rest of an error reply, as the error it reports.
+    fn read_error(&mut self) -> Result<CaptureError, CaptureError> {
+        let mut n = [0u8; wire::ERROR_LEN_LEN];
+        self.read(&mut n)?;
+        let mut msg = vec![0u8; wire::decode_error_len(n)];
+        self.read(&mut msg)?;
+        Ok(self.bad(format!(
+            "camera server error: {}",
+            String::from_utf8_lossy(&msg)
+        )))
+    }
+
     fn read(&mut self, buf: &mut [u8]) -> Result<(), CaptureError> {
         self.stream.read_exact(buf).map_err(|e| match e.kind() {
             std::io::ErrorKind::UnexpectedEof => CaptureError::StreamEnded,
@@ -81,47 +92,32 @@ impl SocketCamera {
 impl Camera for SocketCamera {
     fn next_frame(&mut self) -> Result<TimedFrame, CaptureError> {
         let want = match self.side {
-            Side::Left => b'L',
-            Side::Right => b'R',
+            Side::Left => protocol::Side::Left,
+            Side::Right => protocol::Side::Right,
         };
         self.stream
-            .write_all(&[b'F', want])
+            .write_all(&Request::Frame(want).encode())
             .map_err(|e| CaptureError::io(&self.path, e))?;
-        let mut head = [0u8; 3];
-        self.read(&mut head)?;
-        match head {
-            [b'A', b'F', 1] => {}
-            [b'A', b'E', 1] => {
-                let mut n = [0u8; 2];
-                self.read(&mut n)?;
-                let mut msg = vec![0u8; u16::from_le_bytes(n) as usize];
-                self.read(&mut msg)?;
-                return Err(self.bad(format!(
-                    "camera server error: {}",
-                    String::from_utf8_lossy(&msg)
-                )));
-            }
-            other => {
-                return Err(self.bad(format!(
-                    "not a camera socket reply (header {other:02x?}; expected version 1)"
-                )))
-            }
+        match self.read_head()? {
+            ReplyKind::Frame => {}
+            ReplyKind::Error => return Err(self.read_error()?),
+            ReplyKind::Ok => return Err(self.bad("an ok reply to a frame request".into())),
         }
-        let mut rest = [0u8; 17];
+        let mut rest = [0u8; wire::FRAME_FIELDS_LEN];
         self.read(&mut rest)?;
-        if rest[0] != want {
+        let fields = FrameFields::decode(&rest).ok().filter(|f| f.side == want);
+        let Some(FrameFields {
+            width,
+            height,
+            t_us,
+            ..
+        }) = fields
+        else {
             return Err(self.bad(format!(
                 "asked for the {} camera, got side byte {:#04x}",
                 self.side, rest[0]
             )));
-        }
-        let u32_at =
-            |k: usize| u32::from_le_bytes([rest[k], rest[k + 1], rest[k + 2], rest[k + 3]]);
-        let width = u32_at(1);
-        let height = u32_at(5);
-        let mut t = [0u8; 8];
-        t.copy_from_slice(&rest[9..17]);
-        let t_us = u64::from_le_bytes(t);
+        };
         if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
             return Err(CaptureError::BadFrameSize {
                 width,
