@@ -18,6 +18,7 @@ use firmware::arm::ArmController;
 use firmware::base::BaseController;
 use firmware::hal::{ArmHardware, BaseHardware};
 use firmware::ideal::{Advance, IdealArm, IdealBase};
+use firmware::virtual_time::{self, schedule};
 
 /// Errors setting up or running the serving loop.
 #[derive(Debug, thiserror::Error)]
@@ -43,10 +44,6 @@ pub trait Plant {
         1.0
     }
 }
-
-/// The most firmware ticks one pass of the serving loop catches up; a loop that fell further
-/// behind finishes catching up on the next passes.
-const MAX_CATCH_UP_TICKS: u32 = 5_000;
 
 /// Ideal hardware for both controllers.
 #[derive(Debug, Default)]
@@ -279,7 +276,7 @@ impl Default for ServeConfig {
         ServeConfig {
             faults: FaultConfig::default(),
             baud: None,
-            tick: Duration::from_micros(100),
+            tick: Duration::from_micros(schedule::SERVE_TICK_US),
         }
     }
 }
@@ -346,17 +343,17 @@ pub fn serve<P: Plant>(
         bytes.clear();
         bw.to_device.take(now, &mut bytes);
         base.feed(&bytes);
-        let mut ticks = 0;
-        loop {
-            plant_us = (plant_us + tick_us).min(now.max(plant_us));
-            plant.advance_to(plant_us);
-            arm.tick(plant.arm());
-            base.tick(plant.base());
-            ticks += 1;
-            if plant_us >= now || ticks >= MAX_CATCH_UP_TICKS {
-                break;
-            }
-        }
+        virtual_time::catch_up(
+            &mut plant_us,
+            now,
+            tick_us,
+            schedule::SERVE_MAX_CATCH_UP_TICKS,
+            |t| {
+                plant.advance_to(t);
+                arm.tick(plant.arm());
+                base.tick(plant.base());
+            },
+        );
         // Device → host.
         let n = arm.drain_tx(&mut buf);
         aw.to_host.put(&buf[..n], now);

@@ -12,3 +12,4 @@ pub mod controller;
 pub mod hal;
 pub mod ideal;
 pub mod link;
+pub mod virtual_time;

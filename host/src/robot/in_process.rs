@@ -7,12 +7,12 @@ use std::time::Duration;
 use firmware::controller::Firmware;
 use firmware::hal::Timer;
 use firmware::ideal::Advance;
+use firmware::virtual_time::{self, schedule, VirtualRig};
 
 use super::{RobotError, Transport};
 
-/// Virtual time per firmware tick inside `recv`, µs. Fine enough for the fastest step rate
-/// (5000 steps/s is one step per 200 µs).
-pub const TICK_US: u64 = 50;
+/// Virtual time per firmware tick inside `recv`, µs ([`schedule::IN_PROCESS_TICK_US`]).
+pub const TICK_US: u64 = schedule::IN_PROCESS_TICK_US;
 
 /// A controller `F` on hardware `H`, reached through bytes like a serial port.
 #[derive(Debug)]
@@ -30,17 +30,27 @@ impl<F: Firmware<H>, H: Timer + Advance> InProcess<F, H> {
             pending: Vec::new(),
         }
     }
+}
+
+impl<F: Firmware<H>, H: Timer + Advance> VirtualRig for InProcess<F, H> {
+    fn now_us(&self) -> u64 {
+        self.hardware.now_us()
+    }
+
+    fn period_us(&self) -> u64 {
+        TICK_US
+    }
+
+    fn advance_to(&mut self, t_us: u64) {
+        let dt = t_us.saturating_sub(self.hardware.now_us());
+        self.hardware.advance_us(dt);
+    }
 
     fn tick(&mut self) {
-        self.firmware.tick(&mut self.hardware);
-        let mut buf = [0u8; 1024];
-        loop {
-            let n = self.firmware.drain_tx(&mut buf);
-            if n == 0 {
-                break;
-            }
-            self.pending.extend_from_slice(&buf[..n]);
-        }
+        let pending = &mut self.pending;
+        virtual_time::tick_and_drain(&mut self.firmware, &mut self.hardware, &mut |b| {
+            pending.extend_from_slice(b)
+        });
     }
 }
 
@@ -61,11 +71,7 @@ impl<F: Firmware<H> + Send, H: Timer + Advance + Send> Transport for InProcess<F
     fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, RobotError> {
         let end = self.hardware.now_us() + timeout.as_micros() as u64;
         self.tick();
-        while self.pending.is_empty() && self.hardware.now_us() < end {
-            let dt = TICK_US.min(end - self.hardware.now_us());
-            self.hardware.advance_us(dt);
-            self.tick();
-        }
+        virtual_time::run_until(self, end, |r| !r.pending.is_empty());
         let n = buf.len().min(self.pending.len());
         buf[..n].copy_from_slice(&self.pending[..n]);
         self.pending.drain(..n);

@@ -8,16 +8,17 @@
 
 use firmware::arm::ArmController;
 use firmware::base::BaseController;
+use firmware::virtual_time::{self, schedule, VirtualRig};
 use firmware_sim::world::camera::CameraSide;
 use firmware_sim::world::render::{Frame, Renderer};
 use firmware_sim::world::World;
 
 /// Tick period while the arm steps faster than once per 1.5 ms, µs.
-pub const FINE_TICK_US: u64 = 5;
+pub const FINE_TICK_US: u64 = schedule::RIG_FINE_TICK_US;
 /// Tick period while anything moves, µs.
-pub const TICK_US: u64 = 50;
+pub const TICK_US: u64 = schedule::RIG_TICK_US;
 /// Tick period when everything is at rest, µs.
-pub const IDLE_TICK_US: u64 = 200;
+pub const IDLE_TICK_US: u64 = schedule::RIG_IDLE_TICK_US;
 
 /// Which controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -53,60 +54,19 @@ impl SimCore {
         self.world.now_us()
     }
 
-    fn tick_period(&self) -> u64 {
-        let now = self.world.now_us();
-        if let Some((last, interval)) = self.world.last_arm_step() {
-            if now.saturating_sub(last) < 3_000 && interval < 1_500 {
-                return FINE_TICK_US;
-            }
-            if now.saturating_sub(last) < 20_000 {
-                return TICK_US;
-            }
-        }
-        if self.world.base_moving() || self.world.ball_moving() || self.arm.status().moving {
-            TICK_US
-        } else {
-            IDLE_TICK_US
-        }
-    }
-
     /// Run both firmwares once at the current time and collect what they transmit.
     pub fn tick(&mut self) {
-        self.arm.tick(&mut self.world);
-        self.base.tick(&mut self.world);
-        let mut buf = [0u8; 512];
-        loop {
-            let n = self.arm.drain_tx(&mut buf);
-            if n == 0 {
-                break;
-            }
-            self.arm_out.extend_from_slice(&buf[..n]);
-        }
-        loop {
-            let n = self.base.drain_tx(&mut buf);
-            if n == 0 {
-                break;
-            }
-            self.base_out.extend_from_slice(&buf[..n]);
-        }
+        VirtualRig::tick(self);
     }
 
     /// One tick period forward (not past `limit_us`), then tick.
     pub fn step_once(&mut self, limit_us: u64) {
-        let now = self.world.now_us();
-        if now >= limit_us {
-            return;
-        }
-        let next = (now + self.tick_period()).min(limit_us);
-        self.world.advance_to(next);
-        self.tick();
+        virtual_time::step(self, limit_us);
     }
 
     /// Advance virtual time to `t_us`, ticking the firmware all the way.
     pub fn advance_to(&mut self, t_us: u64) {
-        while self.world.now_us() < t_us {
-            self.step_once(t_us);
-        }
+        virtual_time::run_until(self, t_us, |_| false);
     }
 
     /// Bytes from the host to a controller's serial receive line.
@@ -147,5 +107,50 @@ impl SimCore {
     /// Render `side`'s frame of the world as it is now.
     pub fn render(&mut self, side: CameraSide) -> Frame {
         self.renderer.render(&self.world, side)
+    }
+}
+
+impl VirtualRig for SimCore {
+    fn now_us(&self) -> u64 {
+        self.world.now_us()
+    }
+
+    /// The rig's schedule: fine while the wrist swings fast, coarse when all is still.
+    fn period_us(&self) -> u64 {
+        let now = self.world.now_us();
+        if let Some((last, interval)) = self.world.last_arm_step() {
+            let since = now.saturating_sub(last);
+            if since < schedule::RIG_FINE_WINDOW_US
+                && interval < schedule::RIG_FINE_STEP_INTERVAL_US
+            {
+                return FINE_TICK_US;
+            }
+            if since < schedule::RIG_MOVING_WINDOW_US {
+                return TICK_US;
+            }
+        }
+        if self.world.base_moving() || self.world.ball_moving() || self.arm.status().moving {
+            TICK_US
+        } else {
+            IDLE_TICK_US
+        }
+    }
+
+    fn advance_to(&mut self, t_us: u64) {
+        self.world.advance_to(t_us);
+    }
+
+    /// Run both firmwares once at the current time and collect what they transmit.
+    fn tick(&mut self) {
+        let SimCore {
+            world,
+            arm,
+            base,
+            arm_out,
+            base_out,
+            ..
+        } = self;
+        virtual_time::tick_and_drain(arm, world, &mut |b| arm_out.extend_from_slice(b));
+        virtual_time::tick_and_drain(base, world, &mut |b| base_out.extend_from_slice(b));
     }
 }

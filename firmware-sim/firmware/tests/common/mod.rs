@@ -5,12 +5,13 @@
 use firmware::controller::Firmware;
 use firmware::hal::Timer;
 use firmware::ideal::Advance;
+use firmware::virtual_time::{schedule, tick_and_drain};
 use protocol::frame::FrameDecoder;
 use protocol::link::{Link, LinkConfig, Role, Rx};
 use protocol::serde::{de::DeserializeOwned, Serialize};
 use protocol::{decode_payload, encode_payload, MAX_PAYLOAD};
 
-pub const TICK_US: u64 = 100;
+pub const TICK_US: u64 = schedule::FIRMWARE_TEST_TICK_US;
 
 pub struct Rig<F, H> {
     pub fw: F,
@@ -52,18 +53,19 @@ impl<F: Firmware<H>, H: Timer + Advance> Rig<F, H> {
             .unwrap()
     }
 
-    /// Run one tick; returns replies delivered to the host.
+    /// Run one tick, then let one tick period pass; returns replies delivered to the host.
+    /// The test host's link runs between the tick and the clock's advance, so this ticks first
+    /// (unlike `virtual_time::step`, which moves the clock first).
     pub fn step<R: DeserializeOwned>(&mut self) -> Vec<R> {
         let inj = std::mem::take(&mut self.inject);
         self.fw.feed(&inj);
         let bytes = std::mem::take(&mut self.to_dev);
         self.fw.feed(&bytes);
-        self.fw.tick(&mut self.hw);
-        let mut buf = [0u8; 4096];
-        let n = self.fw.drain_tx(&mut buf);
+        let mut rx = Vec::new();
+        tick_and_drain(&mut self.fw, &mut self.hw, &mut |b| rx.extend_from_slice(b));
         let now = self.now();
         let mut got = Vec::new();
-        for &b in &buf[..n] {
+        for &b in &rx {
             if let Some(Ok(f)) = self.dec.push(b) {
                 if let Rx::Deliver { .. } = self.link.on_frame(&f, now) {
                     got.push(decode_payload::<R>(f.payload).unwrap());
