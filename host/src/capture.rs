@@ -1,7 +1,6 @@
 //! The one capture path: two cameras, one 8-bit frame buffer, set_camera / vmask / snap.
 //!
-//! Everything that produces pixels for the rest of the host lives here: the grey frame type,
-//! the `Camera` trait and its backends (replayed directories, V4L2 behind the `v4l2` feature,
+//! Everything that produces pixels for the rest of the host lives here: the `Camera` trait and its backends (replayed directories, V4L2 behind the `v4l2` feature,
 //! closures for simulation and tests), the recorder that writes replayable directories, and the
 //! single-frame-buffer `CapturePath` of seed §8 with its bit-plane decoding.
 
@@ -9,18 +8,17 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 pub mod buffer;
-pub mod frame;
 pub mod record;
 pub mod replay;
 pub mod synthetic;
 #[cfg(feature = "v4l2")]
 pub mod v4l2;
 
+pub use crate::frame::{FrameError, GreyFrame};
 pub use buffer::{
     decode_planes, BallSighting, CapturePath, CaptureTiming, FrameBuffer, SnapRecord,
     TrackingSnaps, Trigger,
 };
-pub use frame::GreyFrame;
 pub use record::{Recorder, RecordingCamera};
 pub use replay::ReplayCamera;
 pub use synthetic::{FnCamera, VirtualClock};
@@ -102,25 +100,9 @@ impl Camera for Box<dyn Camera> {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CaptureError {
-    #[error("frame size {width}x{height} with {len} pixel bytes: {why}")]
-    BadFrameSize {
-        width: u32,
-        height: u32,
-        len: usize,
-        why: &'static str,
-    },
-    #[error("cannot read image {path}: {source}")]
-    ImageRead {
-        path: PathBuf,
-        #[source]
-        source: image::ImageError,
-    },
-    #[error("cannot write image {path}: {source}")]
-    ImageWrite {
-        path: PathBuf,
-        #[source]
-        source: image::ImageError,
-    },
+    /// Making, loading or saving a frame (its own message, unchanged).
+    #[error(transparent)]
+    Frame(#[from] FrameError),
     #[error("I/O error on {path}: {source}")]
     Io {
         path: PathBuf,

@@ -134,7 +134,7 @@ mod tests {
             clock.clone(),
             Duration::from_millis(10),
             Duration::from_millis(3),
-            |_t| GreyFrame::filled(2, 2, 0),
+            |_t| Ok(GreyFrame::filled(2, 2, 0)?),
         );
         let a = cam.next_frame().unwrap().t;
         assert_eq!(a, Duration::from_millis(3));

@@ -6,7 +6,7 @@ use std::os::unix::net::UnixStream;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use crate::capture::{Camera, CaptureError, GreyFrame, Side, TimedFrame};
+use crate::capture::{Camera, CaptureError, FrameError, GreyFrame, Side, TimedFrame};
 
 /// Largest frame side the client accepts, pixels.
 const MAX_SIDE: u32 = 8192;
@@ -123,12 +123,13 @@ impl Camera for SocketCamera {
         t.copy_from_slice(&rest[9..17]);
         let t_us = u64::from_le_bytes(t);
         if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
-            return Err(CaptureError::BadFrameSize {
+            return Err(FrameError::BadFrameSize {
                 width,
                 height,
                 len: 0,
                 why: "camera socket announced an impossible frame size",
-            });
+            }
+            .into());
         }
         let mut pixels = vec![0u8; width as usize * height as usize];
         self.read(&mut pixels)?;

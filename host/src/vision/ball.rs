@@ -2,7 +2,7 @@
 //! centroid; and the trigger, the ball crossing the left camera's bottom row.
 
 use super::border::{trace, Heading};
-use crate::capture::GreyFrame;
+use crate::frame::GreyFrame;
 
 /// Grey level above which a pixel is ball (seed §8: "grey shade > 250").
 pub const BALL_LEVEL: u8 = 250;

@@ -21,7 +21,7 @@
 use super::border::{row_spans, trace, Heading};
 use super::geometry::{CameraGeometry, ExpectedCup, ExpectedSizes};
 use super::histogram::{Histogram, Rect, ThresholdMethod};
-use crate::capture::GreyFrame;
+use crate::frame::GreyFrame;
 
 /// Tuning of the cup finder. The defaults suit the hardware (`CameraGeometry::default`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -3,7 +3,7 @@
 //!
 //! Convention everywhere in vision: a pixel is *dark* when `p <= threshold`.
 
-use crate::capture::GreyFrame;
+use crate::frame::GreyFrame;
 
 /// A rectangle of pixels: columns `i0..i1`, rows `j0..j1` (half-open).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -8,7 +8,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::capture::GreyFrame;
+use crate::frame::GreyFrame;
 
 /// An axis-aligned ellipse: centre (ci, cj) and semi-axes (a along i, b along j), in pixels.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,8 +1,49 @@
 //! The grey frame: row-major 8-bit pixels, loaded from and saved to image files.
+//!
+//! It sits at the bottom of the host's modules: cameras (`capture`) produce frames and the
+//! finders (`vision`) read them, so neither has to import the other for the pixel type.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use super::CaptureError;
+/// What can go wrong making, loading or saving a frame.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FrameError {
+    #[error("frame size {width}x{height} with {len} pixel bytes: {why}")]
+    BadFrameSize {
+        width: u32,
+        height: u32,
+        len: usize,
+        why: &'static str,
+    },
+    #[error("cannot read image {path}: {source}")]
+    ImageRead {
+        path: PathBuf,
+        #[source]
+        source: image::ImageError,
+    },
+    #[error("cannot write image {path}: {source}")]
+    ImageWrite {
+        path: PathBuf,
+        #[source]
+        source: image::ImageError,
+    },
+    #[error("I/O error on {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl FrameError {
+    fn io(path: &Path, source: std::io::Error) -> Self {
+        FrameError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
 
 /// An 8-bit grey image, row-major: pixel (i, j) — column i, row j — is `pixels[j * width + i]`.
 /// Row 0 is the top of the image; the bottom row sees the green nearest the robot.
@@ -28,8 +69,8 @@ impl GreyFrame {
     pub const DEFAULT_HEIGHT: u32 = 480;
 
     /// A frame from its pixels; the length must be exactly width × height and both non-zero.
-    pub fn from_pixels(width: u32, height: u32, pixels: Vec<u8>) -> Result<Self, CaptureError> {
-        let bad = |why| CaptureError::BadFrameSize {
+    pub fn from_pixels(width: u32, height: u32, pixels: Vec<u8>) -> Result<Self, FrameError> {
+        let bad = |why| FrameError::BadFrameSize {
             width,
             height,
             len: pixels.len(),
@@ -53,10 +94,10 @@ impl GreyFrame {
     }
 
     /// A frame of one grey level.
-    pub fn filled(width: u32, height: u32, value: u8) -> Result<Self, CaptureError> {
+    pub fn filled(width: u32, height: u32, value: u8) -> Result<Self, FrameError> {
         let n = (width as usize).saturating_mul(height as usize);
         if n > (1 << 31) {
-            return Err(CaptureError::BadFrameSize {
+            return Err(FrameError::BadFrameSize {
                 width,
                 height,
                 len: 0,
@@ -105,14 +146,14 @@ impl GreyFrame {
 
     /// Load a PNG or PGM (any format the `image` crate reads with the enabled features); colour
     /// and 16-bit images are converted to 8-bit grey.
-    pub fn load(path: impl AsRef<Path>) -> Result<Self, CaptureError> {
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, FrameError> {
         let path = path.as_ref();
         let img = image::ImageReader::open(path)
-            .map_err(|e| CaptureError::io(path, e))?
+            .map_err(|e| FrameError::io(path, e))?
             .with_guessed_format()
-            .map_err(|e| CaptureError::io(path, e))?
+            .map_err(|e| FrameError::io(path, e))?
             .decode()
-            .map_err(|source| CaptureError::ImageRead {
+            .map_err(|source| FrameError::ImageRead {
                 path: path.to_path_buf(),
                 source,
             })?;
@@ -122,8 +163,8 @@ impl GreyFrame {
     }
 
     /// Decode an image held in memory (PNG or PGM).
-    pub fn decode(bytes: &[u8], name: &Path) -> Result<Self, CaptureError> {
-        let img = image::load_from_memory(bytes).map_err(|source| CaptureError::ImageRead {
+    pub fn decode(bytes: &[u8], name: &Path) -> Result<Self, FrameError> {
+        let img = image::load_from_memory(bytes).map_err(|source| FrameError::ImageRead {
             path: name.to_path_buf(),
             source,
         })?;
@@ -133,13 +174,13 @@ impl GreyFrame {
     }
 
     /// Save as an 8-bit grey PNG (whatever the file name's extension says).
-    pub fn save_png(&self, path: impl AsRef<Path>) -> Result<(), CaptureError> {
+    pub fn save_png(&self, path: impl AsRef<Path>) -> Result<(), FrameError> {
         let path = path.as_ref();
-        let werr = |source| CaptureError::ImageWrite {
+        let werr = |source| FrameError::ImageWrite {
             path: path.to_path_buf(),
             source,
         };
-        let file = std::fs::File::create(path).map_err(|e| CaptureError::io(path, e))?;
+        let file = std::fs::File::create(path).map_err(|e| FrameError::io(path, e))?;
         let mut out = std::io::BufWriter::new(file);
         image::write_buffer_with_format(
             &mut out,
@@ -151,7 +192,7 @@ impl GreyFrame {
         )
         .map_err(werr)?;
         use std::io::Write;
-        out.flush().map_err(|e| CaptureError::io(path, e))
+        out.flush().map_err(|e| FrameError::io(path, e))
     }
 }
 
@@ -165,11 +206,11 @@ mod tests {
         assert!(GreyFrame::from_pixels(4, 3, vec![0; 12]).is_ok());
         assert!(matches!(
             GreyFrame::from_pixels(4, 3, vec![0; 11]),
-            Err(CaptureError::BadFrameSize { .. })
+            Err(FrameError::BadFrameSize { .. })
         ));
         assert!(matches!(
             GreyFrame::from_pixels(0, 3, vec![]),
-            Err(CaptureError::BadFrameSize { .. })
+            Err(FrameError::BadFrameSize { .. })
         ));
     }
 
@@ -195,12 +236,12 @@ mod tests {
         let missing = dir.path().join("nope.png");
         assert!(matches!(
             GreyFrame::load(&missing),
-            Err(CaptureError::Io { .. })
+            Err(FrameError::Io { .. })
         ));
         let junk = dir.path().join("junk.png");
         std::fs::write(&junk, b"this is not an image").unwrap();
         let e = GreyFrame::load(&junk).unwrap_err();
-        assert!(matches!(e, CaptureError::ImageRead { .. }), "{e}");
+        assert!(matches!(e, FrameError::ImageRead { .. }), "{e}");
         assert!(e.to_string().contains("junk.png"));
     }
 }
