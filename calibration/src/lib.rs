@@ -6,7 +6,7 @@
 //! - [`calibrate`]: one camera from [`Correspondence`]s by [`Method::Yc`] (seed §5),
 //!   [`Method::Dlt`] or [`Method::Lm`] (default, with lens [`Distortion`]).
 //! - [`StereoRig`]: two [`CalibratedCamera`]s, [`StereoRig::triangulate`] (seed §6), and the
-//!   TOML rig file ([`StereoRig::load`], [`StereoRig::save`]).
+//!   TOML calibration file ([`StereoRig::load`], [`StereoRig::save`]).
 //! - [`csv_input`]: the CSV files the command-line tools read.
 //! - [`synthetic`]: the seed's hardware as a known scene, for tests and simulated rigs.
 
@@ -14,23 +14,25 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod calibrate;
+mod calibration_file;
 mod camera;
 pub mod csv_input;
 mod dlt;
 mod lens;
 mod lm;
 mod points;
-mod rig_file;
 mod stereo;
 pub mod synthetic;
 mod yc;
 
 pub use calibrate::{calibrate, CalibrationError, Method, UnknownMethod};
+pub use calibration_file::{
+    CalibrationContentsError, CalibrationFileError, CALIBRATION_FORMAT, CALIBRATION_FORMAT_VERSION,
+};
 pub use camera::{CameraModelError, Extrinsics, Intrinsics, KakCamera};
 pub use lens::{CalibratedCamera, Distortion, UndistortError};
 pub use lm::MIN_POINTS_FOR_DISTORTION;
 pub use points::{check_correspondences, Correspondence, DUPLICATE_TOLERANCE_MM, FLATNESS_RATIO};
-pub use rig_file::{RigError, RigFileError, RIG_FORMAT, RIG_FORMAT_VERSION};
 pub use stereo::{Side, StereoRig, Triangulation, TriangulationError, TriangulationMethod};
 
 pub use nalgebra;

@@ -8,9 +8,9 @@ use std::fmt;
 use nalgebra::{Matrix3, Matrix4x3, Point3, Vector3, Vector4};
 use time::OffsetDateTime;
 
+use crate::calibration_file::CalibrationContentsError;
 use crate::camera::KakCamera;
 use crate::lens::{CalibratedCamera, UndistortError};
-use crate::rig_file::RigError;
 use crate::Method;
 
 /// One camera of the pair.
@@ -115,9 +115,9 @@ impl StereoRig {
         left: CalibratedCamera,
         right: CalibratedCamera,
         created: OffsetDateTime,
-    ) -> Result<Self, RigError> {
+    ) -> Result<Self, CalibrationContentsError> {
         if left.method != right.method {
-            return Err(RigError::MixedMethods {
+            return Err(CalibrationContentsError::MixedMethods {
                 left: left.method,
                 right: right.method,
             });

@@ -79,7 +79,7 @@ fn calibrate_then_triangulate_recovers_the_points() {
     for method in ["lsq", "kak"] {
         let out = arnie(&[
             "triangulate",
-            "--rig",
+            "--calibration",
             rig,
             "--pairs",
             &pairs,
@@ -99,8 +99,14 @@ fn calibrate_then_triangulate_recovers_the_points() {
             assert!(v[3] < 1e-3);
         }
     }
+    // `--rig`, the flag's old name, still works as a hidden alias.
     let out = arnie(&["triangulate", "--rig", rig, "--pairs", &pairs, "--epipolar"]);
     assert!(text(&out.stdout).starts_with("x_mm,y_mm,z_mm,residual_px,epipolar_px\n"));
+    let help = text(&arnie(&["triangulate", "--help"]).stdout);
+    assert!(
+        help.contains("--calibration") && !help.contains("--rig"),
+        "{help}"
+    );
 }
 
 #[test]
@@ -255,7 +261,7 @@ fn triangulate_refuses_bad_rigs_and_pairs_with_exit_2() {
         "pairs.csv",
         "il,jl,ir,jr\n300,300,280,300\n1,2,x,4\n",
     );
-    let out = arnie(&["triangulate", "--rig", rig_s, "--pairs", &pairs]);
+    let out = arnie(&["triangulate", "--calibration", rig_s, "--pairs", &pairs]);
     assert_eq!(out.status.code(), Some(2));
     assert!(
         text(&out.stderr).contains("line 3"),
@@ -275,7 +281,13 @@ fn triangulate_refuses_bad_rigs_and_pairs_with_exit_2() {
         "good_pairs.csv",
         "il,jl,ir,jr\n300,300,280,300\n",
     );
-    let out = arnie(&["triangulate", "--rig", &broken, "--pairs", &good_pairs]);
+    let out = arnie(&[
+        "triangulate",
+        "--calibration",
+        &broken,
+        "--pairs",
+        &good_pairs,
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let stderr = text(&out.stderr);
     assert!(
@@ -285,7 +297,7 @@ fn triangulate_refuses_bad_rigs_and_pairs_with_exit_2() {
 
     let out = arnie(&[
         "triangulate",
-        "--rig",
+        "--calibration",
         "/no/such/rig.toml",
         "--pairs",
         &good_pairs,
@@ -297,7 +309,7 @@ fn triangulate_refuses_bad_rigs_and_pairs_with_exit_2() {
     let crossed = write(dir.path(), "crossed.csv", "il,jl,ir,jr\n300,300,340,300\n");
     let out = arnie(&[
         "triangulate",
-        "--rig",
+        "--calibration",
         rig_s,
         "--pairs",
         &crossed,

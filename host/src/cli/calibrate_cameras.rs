@@ -1,5 +1,5 @@
 //! `arnie calibrate cameras`: calibrate both cameras from known 3D points and their pixels
-//! (CSV `camera,x_mm,y_mm,z_mm,i_px,j_px`) and write the rig file.
+//! (CSV `camera,x_mm,y_mm,z_mm,i_px,j_px`) and write the calibration file.
 
 use std::path::PathBuf;
 
@@ -36,8 +36,8 @@ pub struct Args {
     /// x, y, z in the robot-base frame).
     #[arg(long, value_name = "FILE.csv")]
     pub points: PathBuf,
-    /// Where to write the rig file (TOML). An existing file is replaced only on success.
-    #[arg(long, value_name = "rig.toml")]
+    /// Where to write the calibration file (TOML). An existing file is replaced only on success.
+    #[arg(long, value_name = "calibration.toml")]
     pub out: PathBuf,
     /// Calibration method.
     #[arg(long, value_enum, default_value_t = MethodArg::Lm)]

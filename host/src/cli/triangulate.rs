@@ -30,9 +30,10 @@ impl From<TriangulationArg> for TriangulationMethod {
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The rig file written by `arnie calibrate cameras`.
-    #[arg(long, value_name = "rig.toml")]
-    pub rig: PathBuf,
+    /// The calibration file written by `arnie calibrate cameras`.
+    // `--rig` was this flag's first name; it stays as a hidden alias so old scripts still run.
+    #[arg(long, value_name = "calibration.toml", alias = "rig")]
+    pub calibration: PathBuf,
     /// Pixel pairs, CSV with header il,jl,ir,jr (observed pixels, distortion and all).
     #[arg(long, value_name = "PAIRS.csv")]
     pub pairs: PathBuf,
@@ -46,7 +47,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> JobResult {
-    let rig = StereoRig::load(&args.rig).map_err(|e| Failure::Config(anyhow!(e)))?;
+    let rig = StereoRig::load(&args.calibration).map_err(|e| Failure::Config(anyhow!(e)))?;
     let file = std::fs::File::open(&args.pairs)
         .map_err(|e| Failure::Config(anyhow!("{}: {e}", args.pairs.display())))?;
     let pairs = read_pairs_csv(std::io::BufReader::new(file))

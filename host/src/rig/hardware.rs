@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use calibration::{RigFileError, StereoRig};
+use calibration::{CalibrationFileError, StereoRig};
 
 use super::eyes::calibrated_finders;
 use super::links::Links;
@@ -51,7 +51,7 @@ pub enum OpenError {
     )]
     V4l2Unavailable { side: Side, device: String },
     #[error("camera calibration: {0}")]
-    Calibration(#[from] RigFileError),
+    Calibration(#[from] CalibrationFileError),
     #[error("camera calibration: {0}")]
     CalibrationView(String),
     #[error("cannot record frames into {dir}: {source}")]

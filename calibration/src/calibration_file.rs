@@ -1,4 +1,4 @@
-//! The rig file: both calibrated cameras as TOML, with units in the field names, the method,
+//! The calibration file: both calibrated cameras as TOML, with units in the field names, the method,
 //! RMS errors, creation time and id. Loading checks everything; saving never leaves a
 //! half-written file in place of a good one.
 //!
@@ -41,15 +41,16 @@ use crate::lens::{CalibratedCamera, Distortion};
 use crate::stereo::StereoRig;
 use crate::Method;
 
-/// The `format` value every rig file carries.
-pub const RIG_FORMAT: &str = "arnie-stereo-rig";
+/// The `format` value every calibration file carries. The value still says "rig": it is on
+/// disk in every file written so far, and changing it would stop them loading.
+pub const CALIBRATION_FORMAT: &str = "arnie-stereo-rig";
 /// The `format_version` this build reads and writes.
-pub const RIG_FORMAT_VERSION: u32 = 1;
+pub const CALIBRATION_FORMAT_VERSION: u32 = 1;
 
-/// What is wrong with a rig's contents.
+/// What is wrong with a calibration file's contents.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
-pub enum RigError {
+pub enum CalibrationContentsError {
     /// Not TOML, or missing/unknown/mistyped fields.
     #[error("not a valid rig file: {0}")]
     Toml(String),
@@ -67,10 +68,10 @@ pub enum RigError {
     MixedMethods { left: Method, right: Method },
 }
 
-/// Reading or writing a rig file failed.
+/// Reading or writing a calibration file failed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
-pub enum RigFileError {
+pub enum CalibrationFileError {
     /// The file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
@@ -79,7 +80,10 @@ pub enum RigFileError {
     },
     /// The file was read but its contents are wrong.
     #[error("{}: {source}", path.display())]
-    Contents { path: PathBuf, source: RigError },
+    Contents {
+        path: PathBuf,
+        source: CalibrationContentsError,
+    },
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -120,8 +124,8 @@ fn arr(v: &Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-fn invalid(field: impl Into<String>, reason: impl Into<String>) -> RigError {
-    RigError::Invalid {
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> CalibrationContentsError {
+    CalibrationContentsError::Invalid {
         field: field.into(),
         reason: reason.into(),
     }
@@ -147,7 +151,11 @@ impl CameraToml {
         }
     }
 
-    fn to_camera(&self, side: &str, method: Method) -> Result<CalibratedCamera, RigError> {
+    fn to_camera(
+        &self,
+        side: &str,
+        method: Method,
+    ) -> Result<CalibratedCamera, CalibrationContentsError> {
         let model = KakCamera::new(
             Vector3::from(self.c_mm),
             Vector3::from(self.a_unit),
@@ -203,34 +211,38 @@ impl CameraToml {
 
 impl StereoRig {
     /// The rig as TOML text.
-    pub fn to_toml_string(&self) -> Result<String, RigError> {
+    pub fn to_toml_string(&self) -> Result<String, CalibrationContentsError> {
         let created_utc = self
             .created
             .format(&Rfc3339)
             .map_err(|e| invalid("created_utc", e.to_string()))?;
         let doc = RigToml {
-            format: RIG_FORMAT.to_owned(),
-            format_version: RIG_FORMAT_VERSION,
+            format: CALIBRATION_FORMAT.to_owned(),
+            format_version: CALIBRATION_FORMAT_VERSION,
             id: self.id.clone(),
             created_utc,
             method: self.method.as_str().to_owned(),
             left: CameraToml::from_camera(&self.left),
             right: CameraToml::from_camera(&self.right),
         };
-        let body = toml::to_string(&doc).map_err(|e| RigError::Toml(e.to_string()))?;
+        let body =
+            toml::to_string(&doc).map_err(|e| CalibrationContentsError::Toml(e.to_string()))?;
         Ok(format!(
             "# ARNIE stereo rig: two calibrated cameras in the robot-base frame (mm, pixels).\n{body}"
         ))
     }
 
     /// Parse and check TOML text.
-    pub fn from_toml_str(text: &str) -> Result<Self, RigError> {
-        let doc: RigToml = toml::from_str(text).map_err(|e| RigError::Toml(e.to_string()))?;
-        if doc.format != RIG_FORMAT {
-            return Err(RigError::WrongFormat(doc.format));
+    pub fn from_toml_str(text: &str) -> Result<Self, CalibrationContentsError> {
+        let doc: RigToml =
+            toml::from_str(text).map_err(|e| CalibrationContentsError::Toml(e.to_string()))?;
+        if doc.format != CALIBRATION_FORMAT {
+            return Err(CalibrationContentsError::WrongFormat(doc.format));
         }
-        if doc.format_version != RIG_FORMAT_VERSION {
-            return Err(RigError::UnsupportedVersion(doc.format_version));
+        if doc.format_version != CALIBRATION_FORMAT_VERSION {
+            return Err(CalibrationContentsError::UnsupportedVersion(
+                doc.format_version,
+            ));
         }
         let method: Method = doc
             .method
@@ -266,30 +278,30 @@ impl StereoRig {
         })
     }
 
-    /// Read and check a rig file.
-    pub fn load(path: impl AsRef<Path>) -> Result<Self, RigFileError> {
+    /// Read and check a calibration file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, CalibrationFileError> {
         let path = path.as_ref();
-        let text = fs::read_to_string(path).map_err(|source| RigFileError::Io {
+        let text = fs::read_to_string(path).map_err(|source| CalibrationFileError::Io {
             path: path.to_owned(),
             source,
         })?;
-        Self::from_toml_str(&text).map_err(|source| RigFileError::Contents {
+        Self::from_toml_str(&text).map_err(|source| CalibrationFileError::Contents {
             path: path.to_owned(),
             source,
         })
     }
 
-    /// Write the rig file: to a temporary file beside `path`, flushed to disk, then renamed
+    /// Write the calibration file: to a temporary file beside `path`, flushed to disk, then renamed
     /// over `path`, so an existing file is either replaced whole or left untouched.
-    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), RigFileError> {
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), CalibrationFileError> {
         let path = path.as_ref();
         let text = self
             .to_toml_string()
-            .map_err(|source| RigFileError::Contents {
+            .map_err(|source| CalibrationFileError::Contents {
                 path: path.to_owned(),
                 source,
             })?;
-        let io_err = |source| RigFileError::Io {
+        let io_err = |source| CalibrationFileError::Io {
             path: path.to_owned(),
             source,
         };

@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used)]
 
 use calibration::synthetic::{observe, PaperRig};
-use calibration::{calibrate, Method, RigError, RigFileError, StereoRig};
+use calibration::{calibrate, CalibrationContentsError, CalibrationFileError, Method, StereoRig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use time::macros::datetime;
@@ -57,7 +57,7 @@ fn mixed_methods_are_refused() {
     let b = rig(Method::Dlt);
     assert_eq!(
         StereoRig::new(a.left, b.right, datetime!(2026-12-13 0:00 UTC)).unwrap_err(),
-        RigError::MixedMethods {
+        CalibrationContentsError::MixedMethods {
             left: Method::Lm,
             right: Method::Dlt
         }
@@ -68,15 +68,18 @@ fn good_text() -> String {
     rig(Method::Lm).to_toml_string().unwrap()
 }
 
-fn parse_err(text: &str) -> RigError {
+fn parse_err(text: &str) -> CalibrationContentsError {
     StereoRig::from_toml_str(text).unwrap_err()
 }
 
 #[test]
 fn malformed_files_get_errors_naming_the_problem() {
     let good = good_text();
-    assert!(matches!(parse_err("this is not toml ["), RigError::Toml(_)));
-    assert!(matches!(parse_err(""), RigError::Toml(_)));
+    assert!(matches!(
+        parse_err("this is not toml ["),
+        CalibrationContentsError::Toml(_)
+    ));
+    assert!(matches!(parse_err(""), CalibrationContentsError::Toml(_)));
     // A missing field, an unknown (mistyped) field, a wrong type.
     let missing = good.replacen("rms_px", "#rms_px", 1);
     assert!(
@@ -87,22 +90,34 @@ fn malformed_files_get_errors_naming_the_problem() {
     let typo = good.replacen("rms_px", "rms_pix", 1);
     assert!(parse_err(&typo).to_string().contains("rms_pix"));
     let wrong_type = good.replacen("method = \"lm\"", "method = 3", 1);
-    assert!(matches!(parse_err(&wrong_type), RigError::Toml(_)));
+    assert!(matches!(
+        parse_err(&wrong_type),
+        CalibrationContentsError::Toml(_)
+    ));
     // Wrong format or version.
     let other = good.replacen("arnie-stereo-rig", "something-else", 1);
     assert_eq!(
         parse_err(&other),
-        RigError::WrongFormat("something-else".into())
+        CalibrationContentsError::WrongFormat("something-else".into())
     );
     let v2 = good.replacen("format_version = 1", "format_version = 2", 1);
-    assert_eq!(parse_err(&v2), RigError::UnsupportedVersion(2));
+    assert_eq!(
+        parse_err(&v2),
+        CalibrationContentsError::UnsupportedVersion(2)
+    );
     // Bad values.
     let method = good.replacen("method = \"lm\"", "method = \"magic\"", 1);
-    assert!(matches!(parse_err(&method), RigError::Invalid { field, .. } if field == "method"));
+    assert!(
+        matches!(parse_err(&method), CalibrationContentsError::Invalid { field, .. } if field == "method")
+    );
     let when = good.replacen("2026-12-13T08:15:00.123Z", "yesterday", 1);
-    assert!(matches!(parse_err(&when), RigError::Invalid { field, .. } if field == "created_utc"));
+    assert!(
+        matches!(parse_err(&when), CalibrationContentsError::Invalid { field, .. } if field == "created_utc")
+    );
     let id = good.replacen("id = \"2026", "id = \" 2026 x", 1);
-    assert!(matches!(parse_err(&id), RigError::Invalid { field, .. } if field == "id"));
+    assert!(
+        matches!(parse_err(&id), CalibrationContentsError::Invalid { field, .. } if field == "id")
+    );
 }
 
 /// Replace the value of `key` in the `[section]` table.
@@ -138,7 +153,7 @@ fn impossible_cameras_are_refused() {
         let text = set_in(&good, section, key, value);
         assert_ne!(text, good, "{section}.{key} not found");
         match parse_err(&text) {
-            RigError::Invalid { field: f, reason } => {
+            CalibrationContentsError::Invalid { field: f, reason } => {
                 assert_eq!(f, field, "{section}.{key} = {value}: {reason}")
             }
             other => panic!("{section}.{key} = {value}: {other:?}"),
@@ -152,12 +167,14 @@ fn impossible_cameras_are_refused() {
         .trim_start_matches("c_mm = ")
         .to_owned();
     let same = set_in(&good, "right", "c_mm", &left_c);
-    assert!(matches!(parse_err(&same), RigError::Invalid { field, .. } if field == "right.c_mm"));
+    assert!(
+        matches!(parse_err(&same), CalibrationContentsError::Invalid { field, .. } if field == "right.c_mm")
+    );
     // A pinhole-only method cannot carry lens coefficients.
     let dlt = rig(Method::Dlt).to_toml_string().unwrap();
     let text = set_in(&dlt, "left.distortion", "k1", "-0.1");
     assert!(
-        matches!(parse_err(&text), RigError::Invalid { field, .. } if field == "left.distortion")
+        matches!(parse_err(&text), CalibrationContentsError::Invalid { field, .. } if field == "left.distortion")
     );
 }
 
@@ -166,12 +183,12 @@ fn load_names_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("nope.toml");
     let err = StereoRig::load(&missing).unwrap_err();
-    assert!(matches!(err, RigFileError::Io { .. }));
+    assert!(matches!(err, CalibrationFileError::Io { .. }));
     assert!(err.to_string().contains("nope.toml"), "{err}");
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "format = 1").unwrap();
     let err = StereoRig::load(&bad).unwrap_err();
-    assert!(matches!(err, RigFileError::Contents { .. }));
+    assert!(matches!(err, CalibrationFileError::Contents { .. }));
     assert!(err.to_string().contains("bad.toml"), "{err}");
 }
 
@@ -188,14 +205,14 @@ fn a_failed_save_leaves_the_old_file_intact() {
         .join(format!(".rig.toml.tmp-{}", std::process::id()));
     std::fs::create_dir(&blocker).unwrap();
     let err = rig(Method::Lm).save(&path).unwrap_err();
-    assert!(matches!(err, RigFileError::Io { .. }), "{err:?}");
+    assert!(matches!(err, CalibrationFileError::Io { .. }), "{err:?}");
     assert_eq!(std::fs::read(&path).unwrap(), before);
     assert_eq!(StereoRig::load(&path).unwrap(), old);
     // Saving into a missing directory fails cleanly too.
     let err = old
         .save(dir.path().join("no/such/dir/rig.toml"))
         .unwrap_err();
-    assert!(matches!(err, RigFileError::Io { .. }));
+    assert!(matches!(err, CalibrationFileError::Io { .. }));
     // And a successful save replaces the file whole, leaving no temporary behind.
     std::fs::remove_dir(&blocker).unwrap();
     let new = rig(Method::Lm);
