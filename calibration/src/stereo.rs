@@ -13,28 +13,8 @@ use crate::camera::KakCamera;
 use crate::lens::{CalibratedCamera, UndistortError};
 use crate::Method;
 
-/// One camera of the pair.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Side {
-    Left,
-    Right,
-}
-
-impl Side {
-    /// `left` or `right`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Side::Left => "left",
-            Side::Right => "right",
-        }
-    }
-}
-
-impl fmt::Display for Side {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
+/// One camera of the pair: the robot's camera side, one definition for host, world and here.
+pub use protocol::Side;
 
 /// How to intersect the two rays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]

@@ -4,7 +4,7 @@
 //! `cargo bench -p firmware-sim --bench world`
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use firmware_sim::world::camera::CameraSide;
+use firmware_sim::world::camera::Side;
 use firmware_sim::world::render::Renderer;
 use firmware_sim::world::{World, WorldConfig};
 
@@ -21,9 +21,9 @@ fn render(c: &mut Criterion) {
     let w = scene();
     let mut r = Renderer::new(&w);
     // A frame while the robot stands still: cached green, the ball drawn, noise.
-    r.render(&w, CameraSide::Left);
+    r.render(&w, Side::Left);
     g.bench_function("frame_cached_background", |b| {
-        b.iter(|| r.render(&w, CameraSide::Left))
+        b.iter(|| r.render(&w, Side::Left))
     });
     // The first frame after the robot moved: the whole green re-rendered.
     let mut moving = scene();
@@ -33,7 +33,7 @@ fn render(c: &mut Criterion) {
         b.iter(|| {
             heading += 1e-4;
             moving.set_robot_pose([0.0, 0.0], heading);
-            r2.render(&moving, CameraSide::Left)
+            r2.render(&moving, Side::Left)
         })
     });
     g.finish();

@@ -1,7 +1,7 @@
 //! The simulated cameras: determinism, what the frames show, where things project.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use firmware_sim::world::camera::CameraSide;
+use firmware_sim::world::camera::Side;
 use firmware_sim::world::render::{LightingPreset, Renderer};
 use firmware_sim::world::{World, WorldConfig};
 
@@ -34,8 +34,8 @@ fn same_seed_gives_bit_identical_frames_and_outcomes() {
         let mut frames = Vec::new();
         for _ in 0..5 {
             w.advance_by(100_000);
-            frames.push(r.render(&w, CameraSide::Left));
-            frames.push(r.render(&w, CameraSide::Right));
+            frames.push(r.render(&w, Side::Left));
+            frames.push(r.render(&w, Side::Right));
         }
         let truth = w.run_until_ball_settles(30.0).unwrap().clone();
         (frames, truth)
@@ -57,7 +57,7 @@ fn frames_show_a_black_cup_and_a_white_ball_where_they_project() {
         let mut r = Renderer::new(&w);
         r.set_lighting(preset.lighting());
         w.place_ball(-150.0, 1_800.0).unwrap();
-        for side in CameraSide::BOTH {
+        for side in Side::BOTH {
             let f = r.render(&w, side);
             dump(&format!("{}_{side:?}", preset.name()), &f);
             let at = |p: [f64; 3]| {
@@ -92,7 +92,7 @@ fn a_ball_at_the_bottom_of_the_cup_is_hidden_by_the_rim() {
     w.roll_ball(900.0, std::f64::consts::FRAC_PI_2 + 0.0);
     let truth = w.run_until_ball_settles(20.0).unwrap().clone();
     assert!(truth.dropped);
-    for side in CameraSide::BOTH {
+    for side in Side::BOTH {
         let f = r.render(&w, side);
         assert!(
             f.pixels.iter().all(|&p| p <= 250),
@@ -104,8 +104,8 @@ fn a_ball_at_the_bottom_of_the_cup_is_hidden_by_the_rim() {
 #[test]
 fn frame_times_follow_the_frame_rate_and_phase() {
     let cfg = WorldConfig::default().cameras;
-    assert_eq!(cfg.frame_time_after(CameraSide::Left, 0), 33_333);
-    assert_eq!(cfg.frame_time_after(CameraSide::Right, 0), 16_667);
-    assert_eq!(cfg.frame_time_after(CameraSide::Left, 33_333), 66_667);
-    assert_eq!(cfg.frame_time_after(CameraSide::Right, 16_666), 16_667);
+    assert_eq!(cfg.frame_time_after(Side::Left, 0), 33_333);
+    assert_eq!(cfg.frame_time_after(Side::Right, 0), 16_667);
+    assert_eq!(cfg.frame_time_after(Side::Left, 33_333), 66_667);
+    assert_eq!(cfg.frame_time_after(Side::Right, 16_666), 16_667);
 }

@@ -23,49 +23,15 @@ pub use record::{Recorder, RecordingCamera};
 pub use replay::ReplayCamera;
 pub use synthetic::{FnCamera, VirtualClock};
 
-/// Which of the two cameras (they sit 6 in apart, left and right of the arm).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum Side {
-    Left,
-    Right,
-}
+/// Which of the two cameras: the one camera side of host, calibration and world.
+pub use protocol::Side;
 
-impl Side {
-    /// The name used in files and on the command line: `left` or `right`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Side::Left => "left",
-            Side::Right => "right",
-        }
-    }
-
-    /// The other camera.
-    pub fn other(self) -> Side {
-        match self {
-            Side::Left => Side::Right,
-            Side::Right => Side::Left,
-        }
-    }
-}
-
-impl std::fmt::Display for Side {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Side {
-    type Err = CaptureError;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "left" | "l" => Ok(Side::Left),
-            "right" | "r" => Ok(Side::Right),
-            _ => Err(CaptureError::UnknownCamera(s.to_string())),
-        }
+/// A camera named in a file or on the command line: `left`/`l` or `right`/`r`, any case.
+pub fn parse_side(s: &str) -> Result<Side, CaptureError> {
+    match s.trim().to_ascii_lowercase().as_str() {
+        "left" | "l" => Ok(Side::Left),
+        "right" | "r" => Ok(Side::Right),
+        _ => Err(CaptureError::UnknownCamera(s.to_string())),
     }
 }
 

@@ -17,8 +17,8 @@ pub mod writer;
 pub use holes::{group_holes, Hole, HoleOutcome};
 pub use reader::{read_log, LoadedLog, LogWarning, LoggedRecord};
 pub use record::{
-    AbortReason, HoleAborted, Length, LogTime, Miss, PathSample, PointMm, Putt, PuttEvent,
-    PuttRecord, Side, Thresholds, SCHEMA_VERSION,
+    AbortReason, HoleAborted, Length, LogTime, Miss, MissSide, PathSample, PointMm, Putt,
+    PuttEvent, PuttRecord, Thresholds, SCHEMA_VERSION,
 };
 pub use stats::{parse_bands, Band, StatsTable};
 pub use writer::{PuttLog, PuttSink};

@@ -18,7 +18,7 @@ pub mod socket;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-pub use firmware_sim::world::camera::{CameraSide, PinholeCamera};
+pub use firmware_sim::world::camera::PinholeCamera;
 pub use firmware_sim::world::render::{Lighting, LightingPreset};
 pub use firmware_sim::world::{PuttTruth, World, WorldConfig, WorldError};
 
@@ -27,7 +27,7 @@ pub use devices::{SimCamera, SimClock, SimTransport};
 
 use self::core::SimCore;
 use crate::capture::Side;
-use devices::{camera_side, lock, Shared};
+use devices::{lock, Shared};
 
 /// Building the rig failed.
 #[derive(Debug, thiserror::Error)]
@@ -180,7 +180,7 @@ impl SimRig {
 
     /// The camera's true intrinsics and pose on the robot (robot frame).
     pub fn true_camera(&self, side: Side) -> PinholeCamera {
-        self.with_world(|w| w.cameras()[camera_side(side).index()])
+        self.with_world(|w| w.cameras()[side.index()])
     }
 
     /// Where a robot-frame point appears in `side`'s image, through the true camera (with its

@@ -5,7 +5,6 @@
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use firmware_sim::world::camera::CameraSide;
 use firmware_sim::world::render::Renderer;
 use firmware_sim::world::socket::{CameraServer, SharedWorldCameras};
 use host::capture::{Camera, Side};
@@ -50,7 +49,7 @@ fn socket_frames_are_the_worlds_frames() {
     // Nothing moves in this world, so a frame is a function of its time alone.
     let mut check = reference.clone();
     let mut renderer = Renderer::new(&check);
-    for (f, side) in [(&a, CameraSide::Left), (&c, CameraSide::Right)] {
+    for (f, side) in [(&a, Side::Left), (&c, Side::Right)] {
         check.advance_to(f.t.as_micros() as u64);
         let want = renderer.render(&check, side);
         assert!(

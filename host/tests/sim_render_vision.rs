@@ -77,10 +77,7 @@ fn expected_cup_sizes_from_the_calibration_match_the_rendered_cup() {
     .unwrap();
     let mut worst_range: f64 = 0.0;
     for side in [Side::Left, Side::Right] {
-        let cal = stereo.camera(match side {
-            Side::Left => calibration::Side::Left,
-            Side::Right => calibration::Side::Right,
-        });
+        let cal = stereo.camera(side);
         let config = CupFinderConfig::default();
         let sizes = ExpectedSizes::from_camera(cal, &config.geometry, 640, 480);
         let finder = CupFinder::with_sizes(config, sizes);

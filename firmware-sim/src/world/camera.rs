@@ -23,23 +23,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::putter::sample;
 
-/// Which camera.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum CameraSide {
-    Left,
-    Right,
-}
-
-impl CameraSide {
-    pub const BOTH: [CameraSide; 2] = [CameraSide::Left, CameraSide::Right];
-
-    pub fn index(self) -> usize {
-        match self {
-            CameraSide::Left => 0,
-            CameraSide::Right => 1,
-        }
-    }
-}
+/// Which camera: the robot's camera side, one definition for host, calibration and world.
+pub use protocol::Side;
 
 /// Lens distortion coefficients (Brown–Conrady), all zero for an ideal pinhole.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -352,11 +337,11 @@ impl CameraRigConfig {
 
     /// Time of `side`'s first frame strictly after `t_us`, µs: frame k of the left camera is at
     /// k / fps, the right camera's are `right_phase_frames` of a period later.
-    pub fn frame_time_after(&self, side: CameraSide, t_us: u64) -> u64 {
+    pub fn frame_time_after(&self, side: Side, t_us: u64) -> u64 {
         let period = 1e6 / self.fps;
         let phase = match side {
-            CameraSide::Left => 0.0,
-            CameraSide::Right => self.right_phase_frames.rem_euclid(1.0) * period,
+            Side::Left => 0.0,
+            Side::Right => self.right_phase_frames.rem_euclid(1.0) * period,
         };
         let t = t_us as f64;
         let mut k = ((t - phase) / period).floor().max(-1.0) + 1.0;

@@ -20,7 +20,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::camera::{dot, CameraSide, PinholeCamera};
+use super::camera::{dot, PinholeCamera, Side};
 use super::cup::CupConfig;
 use super::green::Green;
 use super::putter::sample;
@@ -223,7 +223,7 @@ impl Default for RenderConfig {
 /// One camera frame: row-major grey pixels, pixel (i, j) at `pixels[j * width + i]`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Frame {
-    pub side: CameraSide,
+    pub side: Side,
     /// Capture time on the world's clock, µs.
     pub t_us: u64,
     pub width: u32,
@@ -469,20 +469,20 @@ impl Renderer {
     }
 
     /// Render `side`'s frame of the world as it is now, stamped `world.now_us()`.
-    pub fn render(&mut self, world: &World, side: CameraSide) -> Frame {
+    pub fn render(&mut self, world: &World, side: Side) -> Frame {
         self.render_stamped(world, side, world.now_us())
     }
 
     /// Render the world as it is now, as the frame of capture time `t_us` (its timestamp and
     /// its sensor noise), for a caller whose world runs a little past the frame time.
-    pub fn render_stamped(&mut self, world: &World, side: CameraSide, t_us: u64) -> Frame {
+    pub fn render_stamped(&mut self, world: &World, side: Side, t_us: u64) -> Frame {
         self.render_scene(&Scene::of(world), side, t_us)
     }
 
     /// Render a [`Scene`] taken from the world, as the frame of capture time `t_us`: what a
     /// caller sharing the world with other threads uses, so the world is not held while the
     /// frame is drawn.
-    pub fn render_scene(&mut self, world: &Scene, side: CameraSide, t_us: u64) -> Frame {
+    pub fn render_scene(&mut self, world: &Scene, side: Side, t_us: u64) -> Frame {
         let k = side.index();
         let key = BackgroundKey {
             heading: world.heading_rad().to_bits(),
@@ -513,7 +513,7 @@ impl Renderer {
         }
     }
 
-    fn add_noise(&self, side: CameraSide, t_us: u64, pixels: &mut [u8]) {
+    fn add_noise(&self, side: Side, t_us: u64, pixels: &mut [u8]) {
         if self.cfg.noise_sigma <= 0.0 {
             return;
         }
@@ -673,7 +673,7 @@ impl Renderer {
     /// [`SPAN`]th pixel of a row and interpolated between, while each pixel still meets the
     /// tilt plane itself and reads the fine texture at its own hit point. Spans whose ends see
     /// different ground (green edge, horizon) are worked out pixel by pixel.
-    fn render_background(&self, world: &Scene, side: CameraSide) -> Vec<u8> {
+    fn render_background(&self, world: &Scene, side: Side) -> Vec<u8> {
         let k = side.index();
         let cam = &self.cams[k];
         let wall = (self.cfg.lighting.fringe_grey * 1.1).min(235.0) as u8;
@@ -702,7 +702,7 @@ impl Renderer {
     }
 
     /// The green (without the cup) on whole rows: `rays` and `out` hold the same rows.
-    fn render_rows(&self, world: &Scene, side: CameraSide, rays: &[[f32; 3]], out: &mut [u8]) {
+    fn render_rows(&self, world: &Scene, side: Side, rays: &[[f32; 3]], out: &mut [u8]) {
         let cam = &self.cams[side.index()];
         let c = world.robot_to_world(cam.pose.centre_mm);
         let (sh, ch) = world.heading_rad().sin_cos();
@@ -765,13 +765,7 @@ impl Renderer {
     }
 
     /// Pixel box (inclusive) around a set of world points, clipped to the frame.
-    fn window(
-        &self,
-        world: &Scene,
-        side: CameraSide,
-        pts: &[[f64; 3]],
-        margin: f64,
-    ) -> Option<[i64; 4]> {
+    fn window(&self, world: &Scene, side: Side, pts: &[[f64; 3]], margin: f64) -> Option<[i64; 4]> {
         let cam = &self.cams[side.index()];
         let mut b = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
         for p in pts {
@@ -787,13 +781,13 @@ impl Renderer {
         (i0 <= i1 && j0 <= j1).then_some([i0, j0, i1, j1])
     }
 
-    fn sub_ray(&self, world: &Scene, side: CameraSide, i: f64, j: f64) -> [f64; 3] {
+    fn sub_ray(&self, world: &Scene, side: Side, i: f64, j: f64) -> [f64; 3] {
         world
             .robot()
             .dir_to_world(self.cams[side.index()].ray(i, j))
     }
 
-    fn draw_cup(&self, world: &Scene, side: CameraSide, cup: [f64; 3], out: &mut [u8]) {
+    fn draw_cup(&self, world: &Scene, side: Side, cup: [f64; 3], out: &mut [u8]) {
         let rad = world.cup_config().radius_mm;
         let rim: Vec<[f64; 3]> = (0..24)
             .map(|n| {
@@ -846,7 +840,7 @@ impl Renderer {
         }
     }
 
-    fn draw_ball(&self, world: &Scene, side: CameraSide, out: &mut [u8]) {
+    fn draw_ball(&self, world: &Scene, side: Side, out: &mut [u8]) {
         let Some(b) = world.ball_world_mm() else {
             return;
         };
@@ -958,12 +952,7 @@ impl Renderer {
     }
 
     /// The true projection of a world point through `side`'s camera at the robot's pose.
-    pub fn project_world(
-        &self,
-        world: &World,
-        side: CameraSide,
-        p: [f64; 3],
-    ) -> Option<(f64, f64)> {
+    pub fn project_world(&self, world: &World, side: Side, p: [f64; 3]) -> Option<(f64, f64)> {
         self.cams[side.index()].project(world.world_to_robot(p))
     }
 }
@@ -1102,7 +1091,7 @@ mod tests {
             w.set_robot_pose([100.0, 50.0], 0.4);
             let r = Renderer::new(&w);
             let scene = Scene::of(&w);
-            let bg = r.render_background(&scene, CameraSide::Left);
+            let bg = r.render_background(&scene, Side::Left);
             let cam = &r.cams[0];
             let c = w.robot_to_world(cam.pose.centre_mm);
             let (sh, ch) = w.heading_rad().sin_cos();

@@ -30,7 +30,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use super::camera::CameraSide;
+use super::camera::Side;
 use super::render::{Frame, Renderer, Scene};
 use super::World;
 
@@ -42,7 +42,7 @@ pub const FRAME_HEADER_LEN: usize = 20;
 /// Something that can produce a camera's next frame after a given world time, waiting for the
 /// world to get there.
 pub trait FrameSource: Send + Sync {
-    fn frame_after(&self, side: CameraSide, after_us: u64) -> Result<Frame, String>;
+    fn frame_after(&self, side: Side, after_us: u64) -> Result<Frame, String>;
 
     /// Put a ball at rest in front of the putter (between tries of a hole).
     fn place_ball_at_address(&self) -> Result<(), String> {
@@ -83,7 +83,7 @@ impl FrameSource for SharedWorldCameras {
         Ok(())
     }
 
-    fn frame_after(&self, side: CameraSide, after_us: u64) -> Result<Frame, String> {
+    fn frame_after(&self, side: Side, after_us: u64) -> Result<Frame, String> {
         let mut target = None;
         loop {
             let scene = {
@@ -179,10 +179,10 @@ impl Drop for CameraServer {
     }
 }
 
-fn side_byte(side: CameraSide) -> u8 {
+fn side_byte(side: Side) -> u8 {
     match side {
-        CameraSide::Left => b'L',
-        CameraSide::Right => b'R',
+        Side::Left => b'L',
+        Side::Right => b'R',
     }
 }
 
@@ -215,8 +215,8 @@ fn serve_client(mut stream: UnixStream, source: &dyn FrameSource) {
             return;
         }
         let side = match req {
-            [b'F', b'L'] => CameraSide::Left,
-            [b'F', b'R'] => CameraSide::Right,
+            [b'F', b'L'] => Side::Left,
+            [b'F', b'R'] => Side::Right,
             [b'B', b'A'] => {
                 let reply = match source.place_ball_at_address() {
                     Ok(()) => vec![b'A', b'K', CAMERA_SOCKET_VERSION],

@@ -11,12 +11,12 @@ use std::fmt::Write as _;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::camera::{CameraSide, PinholeCamera};
+use super::camera::{PinholeCamera, Side};
 
 /// One surveyed point as one camera sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurveyPoint {
-    pub side: CameraSide,
+    pub side: Side,
     /// Robot-base frame, mm.
     pub xyz_mm: [f64; 3],
     /// Image column and row, pixels (with the reading noise).
@@ -43,7 +43,7 @@ pub fn survey(cameras: &[PinholeCamera; 2], noise_px: f64, seed: u64) -> Vec<Sur
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6361_6c69_6272_6174);
     let field = target_field();
     let mut out = Vec::new();
-    for (cam, side) in cameras.iter().zip([CameraSide::Left, CameraSide::Right]) {
+    for (cam, side) in cameras.iter().zip([Side::Left, Side::Right]) {
         for &p in &field {
             let Some(ij) = cam.project(p) else { continue };
             if !cam.in_frame(ij) {
@@ -66,10 +66,7 @@ pub fn survey(cameras: &[PinholeCamera; 2], noise_px: f64, seed: u64) -> Vec<Sur
 pub fn survey_csv(points: &[SurveyPoint]) -> String {
     let mut s = String::from("camera,x_mm,y_mm,z_mm,i_px,j_px\n");
     for p in points {
-        let side = match p.side {
-            CameraSide::Left => "left",
-            CameraSide::Right => "right",
-        };
+        let side = p.side.name();
         let [x, y, z] = p.xyz_mm;
         let _ = writeln!(
             s,
@@ -101,7 +98,7 @@ mod tests {
     fn both_cameras_see_most_of_the_field_and_the_csv_has_a_row_each() {
         let w = World::new(WorldConfig::default()).unwrap();
         let pts = survey(w.cameras(), 0.2, 1);
-        for side in [CameraSide::Left, CameraSide::Right] {
+        for side in [Side::Left, Side::Right] {
             let n = pts.iter().filter(|p| p.side == side).count();
             assert!(n >= 40, "{side:?} camera sees {n} of 84 points");
         }

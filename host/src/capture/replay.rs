@@ -68,8 +68,7 @@ pub fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, CaptureError> {
         if !(0.0..=1e9).contains(&t_s) {
             return Err(bad(line, format!("t_s {t_s} is not a time in seconds ≥ 0")));
         }
-        let side: Side = rec[1]
-            .parse()
+        let side = super::parse_side(&rec[1])
             .map_err(|_| bad(line, format!("camera {:?} is not left or right", &rec[1])))?;
         if rec[2].is_empty() {
             return Err(bad(line, "empty file name".into()));

@@ -4,7 +4,7 @@
 use std::io::Write;
 
 use super::reader::LoadedLog;
-use super::record::{Length, PuttEvent, Side};
+use super::record::{Length, MissSide, PuttEvent};
 
 /// The CSV header, in column order.
 pub const CSV_COLUMNS: &[&str] = &[
@@ -82,9 +82,9 @@ pub fn write_csv<'a>(
                     let (side, lateral, length, along) = match &p.miss {
                         Some(m) => (
                             match m.side {
-                                Side::Left => "left",
-                                Side::Right => "right",
-                                Side::Centre => "centre",
+                                MissSide::Left => "left",
+                                MissSide::Right => "right",
+                                MissSide::Centre => "centre",
                             },
                             f(m.lateral_mm),
                             match m.length {

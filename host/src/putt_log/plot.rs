@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use super::holes::{Hole, HoleOutcome};
-use super::record::{Length, PointMm, Putt, Side};
+use super::record::{Length, MissSide, PointMm, Putt};
 use super::stats::{StatsTable, TRIES_SHOWN};
 
 /// DejaVu Sans (Bitstream Vera licence, see `assets/fonts/DejaVuSans-LICENSE.txt`).
@@ -363,9 +363,9 @@ pub fn try_caption(p: &Putt) -> String {
         match &p.miss {
             Some(m) => {
                 let side = match m.side {
-                    Side::Left => "left",
-                    Side::Right => "right",
-                    Side::Centre => "on line",
+                    MissSide::Left => "left",
+                    MissSide::Right => "right",
+                    MissSide::Centre => "on line",
                 };
                 let length = match m.length {
                     Length::Long => "long",

@@ -174,7 +174,7 @@ pub struct PathSample {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Miss {
     /// Which side of the cup the ball passed.
-    pub side: Side,
+    pub side: MissSide,
     /// Sideways distance of the closest-approach point from the cup centre, measured
     /// perpendicular to the putt line (ball start → cup) on the green, mm (≥ 0).
     pub lateral_mm: f64,
@@ -187,7 +187,7 @@ pub struct Miss {
 /// Side of the cup the ball passed, as the robot sees it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Side {
+pub enum MissSide {
     Left,
     Right,
     /// Dead on line (lateral offset below the tracker's resolution).

@@ -171,7 +171,7 @@ mod tests {
                 closest_distance_mm: 40.0,
                 rest_mm: PointMm::new(150.0, 4200.0, 21.3),
                 miss: (!holed).then_some(Miss {
-                    side: Side::Right,
+                    side: MissSide::Right,
                     lateral_mm: 40.0,
                     length: Length::Long,
                     along_mm: 200.0,

@@ -66,7 +66,7 @@ pub fn calibrated_finders(
     (w, h): (u32, u32),
 ) -> Result<[CupFinder; 2], String> {
     let config = CupFinderConfig::default();
-    let finder = |side: calibration::Side| {
+    let finder = |side: Side| {
         let sizes = ExpectedSizes::from_camera(stereo.camera(side), &config.geometry, w, h);
         if sizes.rows_expecting_a_cup() == 0 {
             return Err(format!(
@@ -78,10 +78,7 @@ pub fn calibrated_finders(
         }
         Ok(CupFinder::with_sizes(config.clone(), sizes))
     };
-    Ok([
-        finder(calibration::Side::Left)?,
-        finder(calibration::Side::Right)?,
-    ])
+    Ok([finder(Side::Left)?, finder(Side::Right)?])
 }
 
 impl CameraEyes {

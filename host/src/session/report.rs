@@ -3,9 +3,7 @@
 
 use std::fmt::Write as _;
 
-use crate::putt_log::{
-    Length, Miss, PathSample, PointMm, Putt, PuttRecord, Side as LogSide, Thresholds,
-};
+use crate::putt_log::{Length, Miss, MissSide, PathSample, PointMm, Putt, PuttRecord, Thresholds};
 use crate::strategy::MM_PER_IN;
 use crate::tracking::{BallTrack, PuttResult};
 
@@ -47,11 +45,11 @@ pub fn putt_record(
         .unwrap_or(o.closest_mm);
     let miss = (!o.holed()).then(|| Miss {
         side: if o.lateral_mm.abs() < CENTRE_MM {
-            LogSide::Centre
+            MissSide::Centre
         } else if o.lateral_mm > 0.0 {
-            LogSide::Right
+            MissSide::Right
         } else {
-            LogSide::Left
+            MissSide::Left
         },
         lateral_mm: o.lateral_mm.abs(),
         length: match o.along_mm {

@@ -19,7 +19,7 @@ use std::time::Duration;
 
 use calibration::{calibrate, Correspondence, Method, StereoRig};
 use firmware_sim::hal::{ArmHardware, BaseHardware};
-use firmware_sim::world::camera::{CameraSide, PinholeCamera};
+use firmware_sim::world::camera::{PinholeCamera, Side};
 use firmware_sim::world::green::GreenConfig;
 use firmware_sim::world::putter::PutterConfig;
 use firmware_sim::world::robot::RobotConfig;
@@ -440,7 +440,7 @@ pub fn calibrate_cameras(
 ) -> Result<StereoRig, SimError> {
     let survey = firmware_sim::world::survey::survey(cameras, noise_px, seed);
     let mut solved = Vec::new();
-    for side in [CameraSide::Left, CameraSide::Right] {
+    for side in [Side::Left, Side::Right] {
         let points: Vec<Correspondence> = survey
             .iter()
             .filter(|p| p.side == side)

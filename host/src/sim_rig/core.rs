@@ -8,7 +8,7 @@
 
 use firmware_sim::arm::ArmController;
 use firmware_sim::base::BaseController;
-use firmware_sim::world::camera::CameraSide;
+use firmware_sim::world::camera::Side;
 use firmware_sim::world::render::{Frame, Renderer};
 use firmware_sim::world::World;
 
@@ -145,7 +145,7 @@ impl SimCore {
     }
 
     /// Render `side`'s frame of the world as it is now.
-    pub fn render(&mut self, side: CameraSide) -> Frame {
+    pub fn render(&mut self, side: Side) -> Frame {
         self.renderer.render(&self.world, side)
     }
 }

@@ -5,8 +5,6 @@
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::Duration;
 
-use firmware_sim::world::camera::CameraSide;
-
 use super::core::{Controller, SimCore};
 use crate::capture::{Camera, CaptureError, GreyFrame, Side, TimedFrame};
 use crate::clock::Clock;
@@ -81,13 +79,6 @@ impl Clock for SimClock {
     }
 }
 
-pub(crate) fn camera_side(side: Side) -> CameraSide {
-    match side {
-        Side::Left => CameraSide::Left,
-        Side::Right => CameraSide::Right,
-    }
-}
-
 /// One of the rig's simulated cameras. `next_frame` waits (in virtual time) for the camera's
 /// next frame after now and renders the world at that instant.
 #[derive(Debug, Clone)]
@@ -115,7 +106,7 @@ impl Camera for SimCamera {
     fn next_frame(&mut self) -> Result<TimedFrame, CaptureError> {
         let mut core = lock(&self.core);
         let after = core.now_us().max(self.last_us.unwrap_or(0));
-        let side = camera_side(self.side);
+        let side = self.side;
         let t = core.world.config().cameras.frame_time_after(side, after);
         core.advance_to(t);
         self.last_us = Some(t);

@@ -56,7 +56,7 @@ pub fn putt(
             closest_mm: closest,
             rest_mm: rest,
             miss: (!holed).then_some(Miss {
-                side: Side::Right,
+                side: MissSide::Right,
                 lateral_mm: closest_mm,
                 length: Length::Long,
                 along_mm: rest_mm,
