@@ -12,6 +12,7 @@ use firmware_sim::hal::ArmHardware;
 use firmware_sim::world::putter::PutterConfig;
 use firmware_sim::world::scripted::{play_step, putt_stroke};
 use firmware_sim::world::{World, WorldConfig};
+use protocol::golf::MM_PER_IN;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -63,7 +64,7 @@ fn default_green_success_rates() {
         let putter: PutterConfig = world.config().putter;
         let d_in = rng.gen_range(120.0..220.0);
         let bearing = rng.gen_range(-0.3..0.3);
-        world.set_cup_from_robot(d_in * 25.4, bearing).unwrap();
+        world.set_cup_from_robot(d_in * MM_PER_IN, bearing).unwrap();
         let cup_w = world.cup_world_mm().unwrap();
         let mut correction = 0.0;
         let mut extra_in = 12.0;
@@ -81,7 +82,7 @@ fn default_green_success_rates() {
                 + turn_settle_sigma * n.sample(&mut rng);
             world.set_robot_pose([0.0, 0.0], heading);
             world.place_ball_at_address();
-            let dist_in = seen[0].hypot(seen[1]) / 25.4 + extra_in;
+            let dist_in = seen[0].hypot(seen[1]) / MM_PER_IN + extra_in;
             putt_stroke(&mut world, 252, seed_pitch(dist_in)).unwrap();
             let truth = world.run_until_ball_settles(40.0).unwrap().clone();
             let p = seed_pitch(dist_in);
@@ -103,7 +104,7 @@ fn default_green_success_rates() {
             correction += 0.5 * (th_actual - th_cup);
             if let Some(rest) = truth.rest_mm {
                 let r = world.world_to_robot(rest);
-                let past_in = (r[0].hypot(r[1]) - cup[0].hypot(cup[1])) / 25.4;
+                let past_in = (r[0].hypot(r[1]) - cup[0].hypot(cup[1])) / MM_PER_IN;
                 extra_in -= 0.5 * (past_in - 12.0);
             }
         }

@@ -5,6 +5,7 @@ use firmware_sim::world::ball::BallPhase;
 use firmware_sim::world::green::{Green, GreenConfig};
 use firmware_sim::world::{World, WorldConfig};
 use proptest::prelude::*;
+use protocol::golf::CUP_RADIUS_MM;
 
 /// A ball rolling (not skidding) along +Y that reaches the cup's front rim at `speed_mm_s`,
 /// its line `offset_mm` to the right of the cup centre. Returns whether it dropped.
@@ -17,7 +18,10 @@ fn arrive(speed_mm_s: f64, offset_mm: f64) -> bool {
     let a = world.green().rolling_resistance_mm_s2();
     let s = 1_500.0;
     let v_roll = (speed_mm_s * speed_mm_s + 2.0 * a * s).sqrt();
-    let rim_y = cup[1] - (54.0f64 * 54.0 - offset_mm * offset_mm).max(0.0).sqrt();
+    let rim_y = cup[1]
+        - (CUP_RADIUS_MM * CUP_RADIUS_MM - offset_mm * offset_mm)
+            .max(0.0)
+            .sqrt();
     let start = rim_y - s;
     // Already rolling: a skid would change the arrival speed.
     world.place_ball(0.0, start).unwrap();
@@ -69,7 +73,7 @@ fn a_holed_ball_ends_at_the_bottom_of_the_cup() {
     assert_eq!(world.ball_phase(), Some(BallPhase::InCup));
     let b = world.ball_world_mm().unwrap();
     assert!(b[2] < -50.0, "ball centre {b:?} below the surface");
-    assert!((b[0]).hypot(b[1] - 2_000.0) < 54.0);
+    assert!((b[0]).hypot(b[1] - 2_000.0) < CUP_RADIUS_MM);
 }
 
 fn world_on_plane(tilt: f64) -> World {

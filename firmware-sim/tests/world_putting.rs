@@ -4,6 +4,7 @@
 use firmware_sim::hal::ArmHardware;
 use firmware_sim::world::scripted::putt_stroke;
 use firmware_sim::world::{World, WorldConfig};
+use protocol::golf::MM_PER_IN;
 
 /// Seed §2: Pitch = 21.865 + 0.116·D + 0.001·D², D in inches, at speed 252.
 fn seed_pitch(distance_in: f64) -> f64 {
@@ -20,7 +21,7 @@ fn putt_distance_in(world: &mut World, speed: u8, pitch: i32) -> f64 {
     let truth = world.run_until_ball_settles(30.0).unwrap().clone();
     firmware_sim::world::scripted::play_step(world, 96, [0, 0, 0, pitch, pitch, 0]).unwrap();
     let rest = truth.rest_mm.expect("the ball stops on a flat green");
-    rest[0].hypot(rest[1]) / 25.4
+    rest[0].hypot(rest[1]) / MM_PER_IN
 }
 
 #[test]

@@ -118,7 +118,7 @@ impl Default for SessionConfig {
             ball_address_mm: [PUTTER_OFFSET_MM, 300.0],
             backswing_speed: 96,
             hold: Duration::from_secs(1),
-            cup_radius_mm: 54.0,
+            cup_radius_mm: protocol::golf::CUP_RADIUS_MM,
             min_turn_rad: 1e-5,
         }
     }

@@ -15,4 +15,4 @@ pub use putter_table::{PutterTable, PutterTableError, SpeedCurve};
 pub use stroke::{plan_stroke, Strategy, StrokeConfig, StrokeError, StrokePlan};
 
 /// Millimetres per inch: the seed's pitch equations and offsets are in inches.
-pub const MM_PER_IN: f64 = 25.4;
+pub use protocol::golf::MM_PER_IN;

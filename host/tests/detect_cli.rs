@@ -6,6 +6,7 @@ use std::path::Path;
 use std::process::Command;
 
 use host::vision::synth::{Ellipse, Lighting, Scene};
+use host::vision::BALL_LEVEL;
 
 fn arnie(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_arnie"))
@@ -91,7 +92,7 @@ fn detect_ball_and_bad_files() {
     );
     let v: serde_json::Value =
         serde_json::from_str(String::from_utf8(out.stdout).unwrap().trim()).unwrap();
-    assert_eq!(v["threshold"], 250);
+    assert_eq!(v["threshold"], BALL_LEVEL);
     assert!((v["centroid_i"].as_f64().unwrap() - 400.0).abs() < 0.2);
 
     let junk = dir.path().join("junk.png");

@@ -8,6 +8,7 @@ use host::capture::{Camera, Side};
 use host::clock::Clock;
 use host::robot::{Arm, Base};
 use host::sim_rig::{SimRig, WorldConfig};
+use protocol::golf::MM_PER_IN;
 
 fn seed_pitch(distance_in: f64) -> i32 {
     (21.865 + 0.116 * distance_in + 0.001 * distance_in * distance_in).round() as i32
@@ -35,7 +36,7 @@ fn a_putt_through_the_drivers_lands_where_the_seed_equation_says() {
     }
     let truth = rig.putt_truth().expect("the swing struck the ball");
     let rest = truth.rest_mm.expect("stopped");
-    let got_in = rest[0].hypot(rest[1]) / 25.4;
+    let got_in = rest[0].hypot(rest[1]) / MM_PER_IN;
     assert!(
         (got_in - d_in).abs() < 0.05 * d_in,
         "landed {got_in:.1} in for D = {d_in} in (strike {:?})",

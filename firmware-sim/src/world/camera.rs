@@ -435,7 +435,7 @@ mod tests {
     fn default_rig_sees_the_cup_range_and_looks_down() {
         let [l, r] = CameraRigConfig::default().build(1);
         for d_in in [120.0, 220.0, 339.0] {
-            let p = [0.0, d_in * 25.4, 0.0];
+            let p = [0.0, d_in * protocol::golf::MM_PER_IN, 0.0];
             assert!(l.in_frame(l.project(p).unwrap()));
             assert!(r.in_frame(r.project(p).unwrap()));
         }

@@ -28,7 +28,7 @@ pub struct CupConfig {
 impl Default for CupConfig {
     fn default() -> Self {
         CupConfig {
-            radius_mm: 54.0,
+            radius_mm: protocol::golf::CUP_RADIUS_MM,
             depth_mm: 101.6,
         }
     }
@@ -97,20 +97,24 @@ pub fn resolve_entry(
 #[allow(clippy::unwrap_used, clippy::field_reassign_with_default)]
 mod tests {
     use super::*;
+    use protocol::golf::CUP_RADIUS_MM;
 
     #[test]
     fn dead_centre_capture_speed_is_about_1_63_m_s() {
-        let v = capture_speed_mm_s(0.0, 54.0, 42.67 / 2.0);
+        let v = capture_speed_mm_s(0.0, CUP_RADIUS_MM, 42.67 / 2.0);
         assert!((v - 1_635.0).abs() < 15.0, "{v}");
-        assert!(capture_speed_mm_s(30.0, 54.0, 21.335) < v);
-        assert_eq!(capture_speed_mm_s(54.0, 54.0, 21.335), 0.0);
+        assert!(capture_speed_mm_s(30.0, CUP_RADIUS_MM, 21.335) < v);
+        assert_eq!(
+            capture_speed_mm_s(CUP_RADIUS_MM, CUP_RADIUS_MM, 21.335),
+            0.0
+        );
     }
 
     #[test]
     fn lip_out_turns_away_from_the_centre_and_slows() {
         let cup = CupConfig::default();
         // Line passes 30 mm to the right of the centre (centre on the left of a +Y line).
-        let entry = [30.0, -(54.0f64 * 54.0 - 900.0).sqrt()];
+        let entry = [30.0, -(CUP_RADIUS_MM * CUP_RADIUS_MM - 900.0).sqrt()];
         match resolve_entry([0.0, 0.0], &cup, 21.335, entry, [0.0, 2_000.0]) {
             CupEntry::LipOut {
                 exit_mm,

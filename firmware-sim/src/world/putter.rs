@@ -62,7 +62,7 @@ impl Default for PutterConfig {
             smash_factor: 1.6,
             contact_sigma: 0.02,
             face_sigma_rad: PutterConfig::FACE_SIGMA_DEG.to_radians(),
-            offset_mm: 2.5 * 25.4,
+            offset_mm: 2.5 * protocol::golf::MM_PER_IN,
             ball_ahead_mm: 300.0,
             roll_rad_per_step: 100f64.to_radians() / 280.0,
         }

@@ -165,7 +165,10 @@ pub fn start(o: &Options) -> Result<ServedWorld, ServingError> {
         }
     };
     let mut world = World::new(cfg)?;
-    world.set_cup_from_robot(o.cup_distance_in * 25.4, o.cup_bearing_deg.to_radians())?;
+    world.set_cup_from_robot(
+        o.cup_distance_in * protocol::golf::MM_PER_IN,
+        o.cup_bearing_deg.to_radians(),
+    )?;
     // The arm powers on at its home switches, which is the address pitch.
     world.place_ball_at_address();
     let shared = Arc::new(Mutex::new(world));

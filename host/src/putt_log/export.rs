@@ -142,7 +142,9 @@ pub fn write_csv<'a>(
                         cup(|c| c.y_mm).unwrap_or_default(),
                         cup(|c| c.z_mm).unwrap_or_default(),
                         a.distance_in.map(f).unwrap_or_default(),
-                        a.distance_in.map(|d| f(d * 25.4)).unwrap_or_default(),
+                        a.distance_in
+                            .map(|d| f(d * protocol::golf::MM_PER_IN))
+                            .unwrap_or_default(),
                     ]);
                     // Stroke, path and miss columns are empty for an aborted hole.
                     row.resize(CSV_COLUMNS.len() - 2, String::new());

@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
+use protocol::golf::{CUP_RADIUS_MM, MM_PER_IN};
 
 use super::holes::{Hole, HoleOutcome};
 use super::record::{Length, MissSide, PointMm, Putt};
@@ -20,8 +21,6 @@ const FONT: &str = "sans-serif";
 
 /// Radius of the mobile base as drawn, mm (the RWI B12 is about 300 mm across).
 const BASE_RADIUS_MM: f64 = 150.0;
-/// Cup radius, mm (108 mm hole).
-const CUP_RADIUS_MM: f64 = 54.0;
 
 /// Colours for tries 1, 2, 3, … (cycled).
 const TRY_COLOURS: [RGBColor; 5] = [
@@ -389,9 +388,9 @@ pub fn try_caption(p: &Putt) -> String {
         p.theta3_deg(),
         p.adjustment_deg(),
         p.closest_distance_mm,
-        p.closest_distance_mm / 25.4,
+        p.closest_distance_mm / MM_PER_IN,
         p.rest_distance_mm(),
-        p.rest_distance_mm() / 25.4,
+        p.rest_distance_mm() / MM_PER_IN,
     )
 }
 

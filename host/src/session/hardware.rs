@@ -6,9 +6,7 @@ use thiserror::Error;
 
 use crate::putt_log::AbortReason;
 use crate::tracking::{Pixel, SnapSeries};
-
-/// Seed §8: a pixel brighter than this is the white ball.
-pub const BALL_LEVEL: u8 = 250;
+use crate::vision::BALL_LEVEL;
 
 /// Why the hardware could not do what the session asked. Each kind ends the hole with its own
 /// log reason; none of them is ever followed by a swing.

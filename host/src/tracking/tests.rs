@@ -191,7 +191,7 @@ fn a_ball_rolling_right_of_the_cup_misses_right_and_long() {
         &HoleGeometry {
             start_mm: [63.5, 300.0, 0.0],
             cup_mm: cup,
-            capture_radius_mm: 54.0,
+            capture_radius_mm: protocol::golf::CUP_RADIUS_MM,
         },
     );
     assert_eq!(out.result, PuttResult::Missed);
@@ -226,7 +226,7 @@ fn a_ball_left_of_the_cup_and_short() {
         &HoleGeometry {
             start_mm: [63.5, 300.0, 0.0],
             cup_mm: [63.5, 2800.0, 0.0],
-            capture_radius_mm: 54.0,
+            capture_radius_mm: protocol::golf::CUP_RADIUS_MM,
         },
     );
     assert_eq!(out.side(), "left");
@@ -254,7 +254,7 @@ fn a_ball_that_vanishes_at_the_cup_is_holed() {
         &HoleGeometry {
             start_mm: [63.5, 300.0, 0.0],
             cup_mm: cup,
-            capture_radius_mm: 54.0,
+            capture_radius_mm: protocol::golf::CUP_RADIUS_MM,
         },
     );
     assert!(out.holed());
@@ -279,7 +279,7 @@ fn a_ball_that_vanishes_away_from_the_cup_is_lost_not_holed() {
         &HoleGeometry {
             start_mm: [63.5, 300.0, 0.0],
             cup_mm: cup,
-            capture_radius_mm: 54.0,
+            capture_radius_mm: protocol::golf::CUP_RADIUS_MM,
         },
     );
     assert_eq!(out.result, PuttResult::Lost);

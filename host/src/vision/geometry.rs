@@ -43,7 +43,7 @@ impl Default for CameraGeometry {
             principal_j_px: 240.0,
             camera_height_mm: 550.0,
             tilt_rad: 16f64.to_radians(),
-            cup_diameter_mm: 108.0,
+            cup_diameter_mm: protocol::golf::CUP_DIAMETER_MM,
             min_distance_mm: 800.0,
             max_distance_mm: 10_000.0,
         }

@@ -2,6 +2,7 @@
 #![allow(dead_code, clippy::unwrap_used)]
 
 use host::putt_log::*;
+use protocol::golf::MM_PER_IN;
 
 /// Cup at `distance_in` straight ahead; the ball's closest approach `closest_mm` to the right
 /// of the cup and its rest `rest_mm` beyond it (or in the cup when holed).
@@ -14,7 +15,7 @@ pub fn putt(
     closest_mm: f64,
     rest_mm: f64,
 ) -> PuttRecord {
-    let d_mm = distance_in * 25.4;
+    let d_mm = distance_in * MM_PER_IN;
     let cup = PointMm::new(0.0, d_mm, 0.0);
     let (closest, rest) = if holed {
         (cup, cup)
@@ -65,7 +66,7 @@ pub fn putt(
             thresholds: Thresholds {
                 cup_left: 58,
                 cup_right: 61,
-                ball: 250,
+                ball: host::vision::BALL_LEVEL,
             },
         },
     );
@@ -89,7 +90,7 @@ pub fn aborted(
             try_number,
             reason,
             message: format!("{reason} during try {try_number}"),
-            cup_mm: distance_in.map(|d| PointMm::new(0.0, d * 25.4, 0.0)),
+            cup_mm: distance_in.map(|d| PointMm::new(0.0, d * MM_PER_IN, 0.0)),
             distance_in,
         },
     )
