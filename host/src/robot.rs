@@ -20,7 +20,7 @@ pub mod in_process;
 
 pub use arm::Arm;
 pub use base::{Base, BasePose};
-pub use channel::StopHandle;
+pub use channel::{ControllerLink, StopHandle};
 pub use error::RobotError;
 pub use in_process::InProcess;
 pub use transport::{MemoryTransport, SerialTransport, Transport};

@@ -56,7 +56,7 @@ fn measure(label: &str, args: &[&str]) -> Result<(), Box<dyn std::error::Error>>
     arm.wait_idle()?;
     let rate = count as f64 / t.elapsed().as_secs_f64();
     let s = arm.status()?;
-    let (hn, hcrc) = arm.tally();
+    let (hn, hcrc) = arm.link().tally();
     println!(
         "{label:<32} median command→ack {:>8.1?}  p90 {:>8.1?}  throughput {:>7.0} commands/s  \
          (exactly-once check: firmware {}/{:#010x}, host {}/{:#010x}; retransmitted {})",
@@ -71,7 +71,7 @@ fn measure(label: &str, args: &[&str]) -> Result<(), Box<dyn std::error::Error>>
         s.crc,
         hn,
         hcrc,
-        arm.link_stats().retransmitted
+        arm.link().link_stats().retransmitted
     );
     Ok(())
 }

@@ -51,7 +51,7 @@ fn run(args: &[&str]) {
         Arm::connect_with(SerialTransport::open(&sim.arm, 115_200).unwrap(), config).unwrap();
     arm.home().unwrap();
     // Count from after Home: compare the tally deltas.
-    let (n0, _) = arm.tally();
+    let (n0, _) = arm.link().tally();
     let s0 = arm.status().unwrap();
     assert_eq!(s0.executed, n0);
     for i in 0..N {
@@ -60,7 +60,7 @@ fn run(args: &[&str]) {
     }
     let end = arm.wait_idle().unwrap();
     let s = arm.status().unwrap();
-    let (n, crc) = arm.tally();
+    let (n, crc) = arm.link().tally();
     assert_eq!(s.executed, n, "firmware vs host count");
     assert_eq!(s.crc, crc, "firmware vs host CRC");
     assert_eq!(n - n0, N, "every Step accepted once");
@@ -77,8 +77,8 @@ fn run(args: &[&str]) {
     let net: i32 = (0..N).map(|i| command(i).steps[0]).sum();
     assert_eq!(end[0], net);
     assert_eq!(s.positions[0], net);
-    let ls = arm.link_stats();
-    eprintln!("{args:?}: link {ls:?}, srtt {:?}", arm.srtt());
+    let ls = arm.link().link_stats();
+    eprintln!("{args:?}: link {ls:?}, srtt {:?}", arm.link().srtt());
     if args.is_empty() {
         assert_eq!(
             ls.retransmitted, 0,

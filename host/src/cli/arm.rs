@@ -7,17 +7,14 @@ use anyhow::Context;
 use protocol::limits::check_backswing;
 use protocol::ArmStatus;
 
+use super::serial::{failure, SerialArgs};
 use super::{Failure, JobResult};
-use crate::robot::{Arm, RobotError, SerialTransport};
+use crate::robot::Arm;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Serial port of the arm controller (e.g. /dev/ttyUSB0, or a firmware-sim pty).
-    #[arg(long, global = true, default_value = "")]
-    pub port: String,
-    /// Line speed, bits per second.
-    #[arg(long, global = true, default_value_t = 115_200)]
-    pub baud: u32,
+    #[command(flatten)]
+    pub serial: SerialArgs,
     #[command(subcommand)]
     pub action: Action,
 }
@@ -69,26 +66,10 @@ fn status_json(s: &ArmStatus) -> serde_json::Value {
     })
 }
 
-/// Map driver errors onto exit codes: a missing or unusable port is configuration (2),
-/// anything the robot did or refused is a failed job (1).
-pub(crate) fn failure(e: RobotError) -> Failure {
-    match e {
-        RobotError::Open { .. }
-        | RobotError::SchemaMismatch { .. }
-        | RobotError::WrongDevice { .. } => Failure::Config(e.into()),
-        e => Failure::Job(e.into()),
-    }
-}
-
 pub fn run(args: Args) -> JobResult {
-    if args.port.is_empty() {
-        return Err(Failure::Config(anyhow::anyhow!(
-            "--port is required (the arm controller's serial port)"
-        )));
-    }
-    let t = SerialTransport::open(&args.port, args.baud).map_err(failure)?;
+    let t = args.serial.open("arm")?;
     let mut arm = Arm::connect(t).map_err(failure)?;
-    let stop = arm.stop_handle();
+    let stop = arm.link().stop_handle();
     // Ctrl-C sends Stop at the driver's next wait. Only one handler per process can be set;
     // if one already is, the driver's own error paths still stop the arm.
     let _ = ctrlc::set_handler(move || stop.trigger());

@@ -3,18 +3,14 @@
 
 use protocol::BaseStatus;
 
-use super::arm::failure;
-use super::{Failure, JobResult};
-use crate::robot::{Base, BasePose, SerialTransport};
+use super::serial::{failure, SerialArgs};
+use super::JobResult;
+use crate::robot::{Base, BasePose};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Serial port of the base controller.
-    #[arg(long, global = true, default_value = "")]
-    pub port: String,
-    /// Line speed, bits per second.
-    #[arg(long, global = true, default_value_t = 115_200)]
-    pub baud: u32,
+    #[command(flatten)]
+    pub serial: SerialArgs,
     #[command(subcommand)]
     pub action: Action,
 }
@@ -69,14 +65,9 @@ fn status_json(s: &BaseStatus) -> serde_json::Value {
 }
 
 pub fn run(args: Args) -> JobResult {
-    if args.port.is_empty() {
-        return Err(Failure::Config(anyhow::anyhow!(
-            "--port is required (the base controller's serial port)"
-        )));
-    }
-    let t = SerialTransport::open(&args.port, args.baud).map_err(failure)?;
+    let t = args.serial.open("base")?;
     let mut base = Base::connect(t).map_err(failure)?;
-    let stop = base.stop_handle();
+    let stop = base.link().stop_handle();
     let _ = ctrlc::set_handler(move || stop.trigger());
     let out = match args.action {
         Action::Rotate {

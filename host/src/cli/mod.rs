@@ -12,6 +12,7 @@ pub mod calibrate_putter;
 pub mod detect;
 pub mod log;
 pub mod play;
+pub mod serial;
 pub mod sim;
 pub mod triangulate;
 

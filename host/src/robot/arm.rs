@@ -8,11 +8,11 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use protocol::limits::{check_step, MOTION_QUEUE_DEPTH};
-use protocol::link::{LinkConfig, LinkStats};
+use protocol::link::LinkConfig;
 use protocol::motion::{Profile, HOMING_MAX_TRAVEL_STEPS, HOMING_RATE_STEPS_S};
 use protocol::{ArmCommand, ArmReply, ArmStatus, DeviceKind, ErrorCode, Fault, HelloAck, Step};
 
-use super::channel::{self, Channel, Reply, Route, StopHandle, REPLY_TIMEOUT};
+use super::channel::{self, ControllerLink, Reply, Route, REPLY_TIMEOUT};
 use super::{RobotError, Transport};
 
 impl Reply for ArmReply {
@@ -46,7 +46,7 @@ const DONE_MARGIN: Duration = Duration::from_secs(2);
 /// A connected arm controller.
 #[derive(Debug)]
 pub struct Arm<T: Transport> {
-    ch: Channel<T, ArmReply>,
+    ch: ControllerLink<T, ArmReply>,
     /// Position once everything submitted has run, if known.
     planned: Option<[i32; 6]>,
     /// Last reported position.
@@ -65,7 +65,7 @@ impl<T: Transport> Arm<T> {
 
     /// As [`Self::connect`] with the link layer's timers set by `config`.
     pub fn connect_with(transport: T, config: LinkConfig) -> Result<Self, RobotError> {
-        let mut ch = Channel::with_config(transport, config);
+        let mut ch = ControllerLink::with_config(transport, config);
         ch.handshake(DeviceKind::Arm)?;
         let mut arm = Arm {
             ch,
@@ -92,31 +92,15 @@ impl<T: Transport> Arm<T> {
         &self.connect_status
     }
 
-    /// A handle that makes the driver send Stop at its next wait or `service` call (for
-    /// Ctrl-C handlers).
-    pub fn stop_handle(&self) -> StopHandle {
-        StopHandle(self.ch.stop.clone())
-    }
-
-    /// (count, CRC-32) of the commands this host saw the controller accept, in order: equal to
-    /// the controller's `executed`/`crc` when every command ran exactly once.
-    pub fn tally(&self) -> (u32, u32) {
-        self.ch.tally()
-    }
-
-    /// Link counters (retransmissions, NAKs, duplicates).
-    pub fn link_stats(&self) -> LinkStats {
-        self.ch.link_stats()
-    }
-
-    /// The smoothed round-trip time, once measured.
-    pub fn srtt(&self) -> Option<Duration> {
-        self.ch.srtt()
-    }
-
     /// The position the arm will have when everything submitted has run, if known.
     pub fn planned_position(&self) -> Option<[i32; 6]> {
         self.planned
+    }
+
+    /// The link to the controller: command tally, link and decoder counters, round-trip
+    /// time, and the [`StopHandle`](super::StopHandle) for Ctrl-C handlers.
+    pub fn link(&self) -> &ControllerLink<T, ArmReply> {
+        &self.ch
     }
 
     /// Give the transport back (e.g. to reconnect with a fresh session).
@@ -124,14 +108,9 @@ impl<T: Transport> Arm<T> {
         self.ch.t
     }
 
-    /// Frame decoder counters: frames dropped for bad CRC, bad COBS, oversize.
-    pub fn decode_stats(&self) -> protocol::frame::DecodeStats {
-        self.ch.decode_stats()
-    }
-
     /// Keep the link alive without blocking: send a due heartbeat, drain replies. Call at
     /// least every 100 ms while doing something else; the firmware stops after 500 ms of
-    /// silence. Sends Stop if a [`StopHandle`] was triggered.
+    /// silence. Sends Stop if a [`StopHandle`](super::StopHandle) was triggered.
     pub fn service(&mut self) -> Result<(), RobotError> {
         channel::service(self)
     }
@@ -335,7 +314,7 @@ impl<T: Transport> channel::Driver for Arm<T> {
     type T = T;
     type R = ArmReply;
 
-    fn channel(&mut self) -> &mut Channel<T, ArmReply> {
+    fn channel(&mut self) -> &mut ControllerLink<T, ArmReply> {
         &mut self.ch
     }
 

@@ -4,12 +4,12 @@
 use std::time::Duration;
 
 use protocol::limits::{MAX_ROTATE_MRAD_S, MAX_TRANSLATE_MM_S};
-use protocol::link::{LinkConfig, LinkStats};
+use protocol::link::LinkConfig;
 use protocol::{
     BaseCommand, BaseReply, BaseStatus, DeviceKind, ErrorCode, HelloAck, Rotate, Translate,
 };
 
-use super::channel::{self, Channel, Reply, Route, StopHandle, REPLY_TIMEOUT};
+use super::channel::{self, ControllerLink, Reply, Route, REPLY_TIMEOUT};
 use super::{RobotError, Transport};
 
 impl Reply for BaseReply {
@@ -64,7 +64,7 @@ impl From<&BaseStatus> for BasePose {
 /// A connected base controller.
 #[derive(Debug)]
 pub struct Base<T: Transport> {
-    ch: Channel<T, BaseReply>,
+    ch: ControllerLink<T, BaseReply>,
     connect_status: BaseStatus,
 }
 
@@ -76,7 +76,7 @@ impl<T: Transport> Base<T> {
 
     /// As [`Self::connect`] with the link layer's timers set by `config`.
     pub fn connect_with(transport: T, config: LinkConfig) -> Result<Self, RobotError> {
-        let mut ch = Channel::with_config(transport, config);
+        let mut ch = ControllerLink::with_config(transport, config);
         ch.handshake(DeviceKind::Base)?;
         let mut b = Base {
             ch,
@@ -99,18 +99,10 @@ impl<T: Transport> Base<T> {
         &self.connect_status
     }
 
-    /// See [`super::Arm::stop_handle`].
-    pub fn stop_handle(&self) -> StopHandle {
-        StopHandle(self.ch.stop.clone())
-    }
-
-    /// (count, CRC-32) of the commands this host saw accepted.
-    pub fn tally(&self) -> (u32, u32) {
-        self.ch.tally()
-    }
-
-    pub fn link_stats(&self) -> LinkStats {
-        self.ch.link_stats()
+    /// The link to the controller: command tally, link and decoder counters, round-trip
+    /// time, and the [`StopHandle`](super::StopHandle) for Ctrl-C handlers.
+    pub fn link(&self) -> &ControllerLink<T, BaseReply> {
+        &self.ch
     }
 
     /// Give the transport back (e.g. to reconnect with a fresh session).
@@ -118,13 +110,8 @@ impl<T: Transport> Base<T> {
         self.ch.t
     }
 
-    /// Frame decoder counters: frames dropped for bad CRC, bad COBS, oversize.
-    pub fn decode_stats(&self) -> protocol::frame::DecodeStats {
-        self.ch.decode_stats()
-    }
-
     /// Keep the link alive without blocking (heartbeat, drain replies); sends Stop if a
-    /// [`StopHandle`] was triggered.
+    /// [`StopHandle`](super::StopHandle) was triggered.
     pub fn service(&mut self) -> Result<(), RobotError> {
         channel::service(self)
     }
@@ -277,7 +264,7 @@ impl<T: Transport> channel::Driver for Base<T> {
     type T = T;
     type R = BaseReply;
 
-    fn channel(&mut self) -> &mut Channel<T, BaseReply> {
+    fn channel(&mut self) -> &mut ControllerLink<T, BaseReply> {
         &mut self.ch
     }
 

@@ -53,12 +53,12 @@ impl StopHandle {
     }
 }
 
-/// A driver on a [`Channel`]: what the arm and base drivers share for keeping their link
+/// A driver on a [`ControllerLink`]: what the arm and base drivers share for keeping their link
 /// alive ([`service`], [`idle`]).
 pub(crate) trait Driver {
     type T: Transport;
     type R: Reply;
-    fn channel(&mut self) -> &mut Channel<Self::T, Self::R>;
+    fn channel(&mut self) -> &mut ControllerLink<Self::T, Self::R>;
     /// Send Stop to the controller and wait for it.
     fn send_stop(&mut self) -> Result<(), RobotError>;
 }
@@ -85,9 +85,10 @@ pub(crate) fn idle<D: Driver>(d: &mut D, dur: Duration) -> Result<(), RobotError
     Ok(())
 }
 
+/// The host end of one controller link: the arm and the base driver each hold one.
 #[derive(Debug)]
-pub(crate) struct Channel<T, R> {
-    pub t: T,
+pub struct ControllerLink<T, R> {
+    pub(crate) t: T,
     link: Link,
     dec: FrameDecoder,
     /// Commands awaiting their immediate reply, in order: (seq, payload).
@@ -98,7 +99,7 @@ pub(crate) struct Channel<T, R> {
     crc: Crc32,
     nonce: u32,
     rebased: bool,
-    pub stop: Arc<AtomicBool>,
+    pub(crate) stop: Arc<AtomicBool>,
     buf: Vec<u8>,
 }
 
@@ -106,10 +107,44 @@ fn us(d: Duration) -> u64 {
     d.as_micros().min(u64::MAX as u128) as u64
 }
 
-impl<T: Transport, R: Reply> Channel<T, R> {
+/// What a driver's link can tell about itself, the same for the arm and the base (reached
+/// through [`Arm::link`](super::Arm::link) and [`Base::link`](super::Base::link)).
+impl<T, R> ControllerLink<T, R> {
+    /// (count, CRC-32) of the commands this host saw the controller accept, in order (SPEC
+    /// §6.2): equal to the controller's `executed`/`crc` when every command ran exactly once.
+    pub fn tally(&self) -> (u32, u32) {
+        (self.executed, self.crc.value())
+    }
+
+    /// Link counters (retransmissions, NAKs, duplicates).
+    pub fn link_stats(&self) -> LinkStats {
+        self.link.stats
+    }
+
+    /// The smoothed round-trip time, once measured.
+    pub fn srtt(&self) -> Option<Duration> {
+        self.link.srtt_us().map(Duration::from_micros)
+    }
+
+    /// Frame decoder counters: frames dropped for bad CRC, bad COBS, oversize.
+    pub fn decode_stats(&self) -> protocol::frame::DecodeStats {
+        self.dec.stats
+    }
+
+    /// A handle that makes the driver send Stop at its next wait or `service` call (for
+    /// Ctrl-C handlers).
+    pub fn stop_handle(&self) -> StopHandle {
+        StopHandle(self.stop.clone())
+    }
+}
+
+// Every method here is crate-private: outside the crate only the bound-free impl above is
+// visible, so the crate-private `Reply` bound exposes nothing.
+#[allow(private_bounds)]
+impl<T: Transport, R: Reply> ControllerLink<T, R> {
     /// A channel on `t` whose link layer's timers are set by `config` (a faster heartbeat for
     /// a controller whose clock runs faster than the host's, as a sped-up simulator's does).
-    pub fn with_config(t: T, config: LinkConfig) -> Self {
+    pub(crate) fn with_config(t: T, config: LinkConfig) -> Self {
         let now = us(t.now());
         // A nonce that differs between connections: time since the transport's origin mixed
         // with the process id and wall-clock nanoseconds.
@@ -119,7 +154,7 @@ impl<T: Transport, R: Reply> Channel<T, R> {
             .unwrap_or(0);
         let nonce = (wall ^ (std::process::id() as u64).rotate_left(32) ^ now)
             .wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        Channel {
+        ControllerLink {
             t,
             link: Link::new(Role::Host, config, now),
             dec: FrameDecoder::new(),
@@ -135,33 +170,20 @@ impl<T: Transport, R: Reply> Channel<T, R> {
         }
     }
 
-    pub fn now_us(&self) -> u64 {
+    pub(crate) fn now_us(&self) -> u64 {
         us(self.t.now())
     }
 
-    pub fn link_stats(&self) -> LinkStats {
-        self.link.stats
-    }
-
-    pub fn decode_stats(&self) -> protocol::frame::DecodeStats {
-        self.dec.stats
-    }
-
-    pub fn srtt(&self) -> Option<Duration> {
-        self.link.srtt_us().map(Duration::from_micros)
-    }
-
-    /// (count, CRC-32) of the commands this host saw acknowledged, in order (SPEC §6.2).
-    pub fn tally(&self) -> (u32, u32) {
-        (self.executed, self.crc.value())
-    }
-
     /// Open the session: Hello, wait for the HelloAck, check version, schema and device.
-    pub fn handshake(&mut self, expected: DeviceKind) -> Result<(), RobotError> {
+    pub(crate) fn handshake(&mut self, expected: DeviceKind) -> Result<(), RobotError> {
         self.handshake_with(Hello::current(self.nonce), expected)
     }
 
-    pub fn handshake_with(&mut self, hello: Hello, expected: DeviceKind) -> Result<(), RobotError> {
+    pub(crate) fn handshake_with(
+        &mut self,
+        hello: Hello,
+        expected: DeviceKind,
+    ) -> Result<(), RobotError> {
         self.nonce = hello.nonce;
         let mut p = [0u8; MAX_PAYLOAD];
         // Variant 0 of both command enums is Hello (SPEC §4.1).
@@ -202,14 +224,14 @@ impl<T: Transport, R: Reply> Channel<T, R> {
     }
 
     /// Encode and send a command; waits (servicing the link) for window room.
-    pub fn send_cmd<C: Serialize>(&mut self, cmd: &C) -> Result<u8, RobotError> {
+    pub(crate) fn send_cmd<C: Serialize>(&mut self, cmd: &C) -> Result<u8, RobotError> {
         let mut p = [0u8; MAX_PAYLOAD];
         let n = encode_payload(cmd, &mut p).map_err(|e| RobotError::Protocol(e.to_string()))?;
         self.send_payload(&p[..n])
     }
 
     /// Send an already-encoded command payload (tests use this for malformed ones).
-    pub fn send_payload(&mut self, payload: &[u8]) -> Result<u8, RobotError> {
+    pub(crate) fn send_payload(&mut self, payload: &[u8]) -> Result<u8, RobotError> {
         let start = self.t.now();
         while self.link.window_free() == 0 || self.sent.len() >= WINDOW {
             if self.t.now() - start > REPLY_TIMEOUT {
@@ -235,7 +257,7 @@ impl<T: Transport, R: Reply> Channel<T, R> {
 
     /// Receive what is there (waiting up to `wait`), process frames, run link timers, and check
     /// for link loss.
-    pub fn pump(&mut self, wait: Duration) -> Result<(), RobotError> {
+    pub(crate) fn pump(&mut self, wait: Duration) -> Result<(), RobotError> {
         let now = self.now_us();
         let until_timer = Duration::from_micros(self.link.next_deadline_us().saturating_sub(now));
         let n = self.t.recv(&mut self.buf, wait.min(until_timer))?;
@@ -319,21 +341,21 @@ impl<T: Transport, R: Reply> Channel<T, R> {
         }
     }
 
-    pub fn peek_immediate(&self, seq: u8) -> Option<&R> {
+    pub(crate) fn peek_immediate(&self, seq: u8) -> Option<&R> {
         self.immediate.get(&seq)
     }
 
-    pub fn take_immediate(&mut self, seq: u8) -> Option<R> {
+    pub(crate) fn take_immediate(&mut self, seq: u8) -> Option<R> {
         self.immediate.remove(&seq)
     }
 
     /// Whether Stop was requested through a [`StopHandle`] (clears the request).
-    pub fn stop_requested(&self) -> bool {
+    pub(crate) fn stop_requested(&self) -> bool {
         self.stop.swap(false, Ordering::SeqCst)
     }
 
     /// Pump until the immediate reply to `seq` arrives.
-    pub fn wait_immediate(
+    pub(crate) fn wait_immediate(
         &mut self,
         seq: u8,
         what: &'static str,
@@ -357,7 +379,11 @@ impl<T: Transport, R: Reply> Channel<T, R> {
     /// Pump until the Done for `seq` arrives. `on_wait` runs between pumps and may abort.
     /// Send `cmd` and wait for its immediate reply; a refusal is `RobotError::Refused`.
     /// Returns the command's sequence number (for its Done, if it has one).
-    pub fn command(&mut self, cmd: &impl Serialize, name: &'static str) -> Result<u8, RobotError> {
+    pub(crate) fn command(
+        &mut self,
+        cmd: &impl Serialize,
+        name: &'static str,
+    ) -> Result<u8, RobotError> {
         let seq = self.send_cmd(cmd)?;
         let r = self.wait_immediate(seq, name, REPLY_TIMEOUT)?;
         match r.error_code() {
@@ -371,7 +397,7 @@ impl<T: Transport, R: Reply> Channel<T, R> {
 
     /// As [`Self::wait_done`], giving up with `RobotError::Interrupted` (the stop flag left
     /// set for the driver to act on) when a [`StopHandle`] is triggered meanwhile.
-    pub fn wait_done_or_stop(
+    pub(crate) fn wait_done_or_stop(
         &mut self,
         seq: u8,
         what: &'static str,
@@ -387,7 +413,7 @@ impl<T: Transport, R: Reply> Channel<T, R> {
         })
     }
 
-    pub fn wait_done(
+    pub(crate) fn wait_done(
         &mut self,
         seq: u8,
         what: &'static str,
@@ -411,7 +437,7 @@ impl<T: Transport, R: Reply> Channel<T, R> {
     }
 
     /// Let `d` pass on the transport's clock while keeping the link alive.
-    pub fn idle(&mut self, d: Duration) -> Result<(), RobotError> {
+    pub(crate) fn idle(&mut self, d: Duration) -> Result<(), RobotError> {
         let end = self.t.now() + d;
         loop {
             let now = self.t.now();

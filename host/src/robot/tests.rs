@@ -42,7 +42,7 @@ fn putting_motion_through_the_driver() {
     );
     let s = a.status().unwrap();
     assert_eq!(s.fault, None);
-    assert_eq!((s.executed, s.crc), a.tally());
+    assert_eq!((s.executed, s.crc), a.link().tally());
     assert_eq!(s.executed, 4);
 }
 
@@ -50,10 +50,10 @@ fn putting_motion_through_the_driver() {
 fn host_refuses_an_overswing_before_sending() {
     let mut a = arm();
     a.home().unwrap();
-    let before = a.tally();
+    let before = a.link().tally();
     let e = a.step(96, [0, 0, 0, 281, 281, 0]).unwrap_err();
     assert!(matches!(e, RobotError::Limit(_)), "{e}");
-    assert_eq!(a.tally(), before);
+    assert_eq!(a.link().tally(), before);
     // The link and the arm are still fine; the largest legal backswing runs.
     assert_eq!(
         a.step(96, [0, 0, 0, 280, 280, 0]).unwrap(),
@@ -131,7 +131,7 @@ fn an_idle_host_going_quiet_leaves_no_fault() {
 fn stop_handle_interrupts_a_long_move() {
     let mut a = arm();
     a.home().unwrap();
-    let h = a.stop_handle();
+    let h = a.link().stop_handle();
     a.submit_step(1, [3000, 0, 0, 0, 0, 0]).unwrap();
     a.idle(Duration::from_millis(300)).unwrap();
     h.trigger();
@@ -158,7 +158,7 @@ fn base_rotates_and_translates_in_radians_and_millimetres() {
         Err(RobotError::InvalidArgument(_))
     ));
     let s = b.status().unwrap();
-    assert_eq!((s.executed, s.crc), b.tally());
+    assert_eq!((s.executed, s.crc), b.link().tally());
 }
 
 #[test]

@@ -218,8 +218,8 @@ pub fn play_on_rig(
     // Ctrl-C must stop a motion in progress, not only the next one: the drivers send Stop at
     // their next wait when their stop handle is triggered.
     let handles = (
-        hw.links().with_arm(|a| a.stop_handle()),
-        hw.links().with_base(|b| b.stop_handle()),
+        hw.links().with_arm(|a| a.link().stop_handle()),
+        hw.links().with_base(|b| b.link().stop_handle()),
     );
     let session_over = std::sync::atomic::AtomicBool::new(false);
     std::thread::scope(|scope| {
