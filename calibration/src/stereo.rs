@@ -8,33 +8,13 @@ use std::fmt;
 use nalgebra::{Matrix3, Matrix4x3, Point3, Vector3, Vector4};
 use time::OffsetDateTime;
 
+use crate::calibration_file::CalibrationContentsError;
 use crate::camera::KakCamera;
 use crate::lens::{CalibratedCamera, UndistortError};
-use crate::rig_file::RigError;
 use crate::Method;
 
-/// One camera of the pair.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Side {
-    Left,
-    Right,
-}
-
-impl Side {
-    /// `left` or `right`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Side::Left => "left",
-            Side::Right => "right",
-        }
-    }
-}
-
-impl fmt::Display for Side {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
+/// One camera of the pair: the robot's camera side, one definition for host, world and here.
+pub use protocol::Side;
 
 /// How to intersect the two rays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -115,9 +95,9 @@ impl StereoRig {
         left: CalibratedCamera,
         right: CalibratedCamera,
         created: OffsetDateTime,
-    ) -> Result<Self, RigError> {
+    ) -> Result<Self, CalibrationContentsError> {
         if left.method != right.method {
-            return Err(RigError::MixedMethods {
+            return Err(CalibrationContentsError::MixedMethods {
                 left: left.method,
                 right: right.method,
             });

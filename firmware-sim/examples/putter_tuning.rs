@@ -8,7 +8,7 @@
 //! ```
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use firmware_sim::hal::ArmHardware;
+use firmware::hal::ArmHardware;
 use firmware_sim::world::scripted::putt_stroke;
 use firmware_sim::world::{World, WorldConfig};
 

@@ -1,7 +1,6 @@
 //! The one capture path: two cameras, one 8-bit frame buffer, set_camera / vmask / snap.
 //!
-//! Everything that produces pixels for the rest of the host lives here: the grey frame type,
-//! the `Camera` trait and its backends (replayed directories, V4L2 behind the `v4l2` feature,
+//! Everything that produces pixels for the rest of the host lives here: the `Camera` trait and its backends (replayed directories, V4L2 behind the `v4l2` feature,
 //! closures for simulation and tests), the recorder that writes replayable directories, and the
 //! single-frame-buffer `CapturePath` of seed §8 with its bit-plane decoding.
 
@@ -9,65 +8,30 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 pub mod buffer;
-pub mod frame;
 pub mod record;
 pub mod replay;
 pub mod synthetic;
 #[cfg(feature = "v4l2")]
 pub mod v4l2;
 
+pub use crate::frame::{FrameError, GreyFrame};
 pub use buffer::{
     decode_planes, BallSighting, CapturePath, CaptureTiming, FrameBuffer, SnapRecord,
     TrackingSnaps, Trigger,
 };
-pub use frame::GreyFrame;
 pub use record::{Recorder, RecordingCamera};
 pub use replay::ReplayCamera;
 pub use synthetic::{FnCamera, VirtualClock};
 
-/// Which of the two cameras (they sit 6 in apart, left and right of the arm).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum Side {
-    Left,
-    Right,
-}
+/// Which of the two cameras: the one camera side of host, calibration and world.
+pub use protocol::Side;
 
-impl Side {
-    /// The name used in files and on the command line: `left` or `right`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Side::Left => "left",
-            Side::Right => "right",
-        }
-    }
-
-    /// The other camera.
-    pub fn other(self) -> Side {
-        match self {
-            Side::Left => Side::Right,
-            Side::Right => Side::Left,
-        }
-    }
-}
-
-impl std::fmt::Display for Side {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Side {
-    type Err = CaptureError;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "left" | "l" => Ok(Side::Left),
-            "right" | "r" => Ok(Side::Right),
-            _ => Err(CaptureError::UnknownCamera(s.to_string())),
-        }
+/// A camera named in a file or on the command line: `left`/`l` or `right`/`r`, any case.
+pub fn parse_side(s: &str) -> Result<Side, CaptureError> {
+    match s.trim().to_ascii_lowercase().as_str() {
+        "left" | "l" => Ok(Side::Left),
+        "right" | "r" => Ok(Side::Right),
+        _ => Err(CaptureError::UnknownCamera(s.to_string())),
     }
 }
 
@@ -102,25 +66,9 @@ impl Camera for Box<dyn Camera> {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CaptureError {
-    #[error("frame size {width}x{height} with {len} pixel bytes: {why}")]
-    BadFrameSize {
-        width: u32,
-        height: u32,
-        len: usize,
-        why: &'static str,
-    },
-    #[error("cannot read image {path}: {source}")]
-    ImageRead {
-        path: PathBuf,
-        #[source]
-        source: image::ImageError,
-    },
-    #[error("cannot write image {path}: {source}")]
-    ImageWrite {
-        path: PathBuf,
-        #[source]
-        source: image::ImageError,
-    },
+    /// Making, loading or saving a frame (its own message, unchanged).
+    #[error(transparent)]
+    Frame(#[from] FrameError),
     #[error("I/O error on {path}: {source}")]
     Io {
         path: PathBuf,

@@ -1,7 +1,8 @@
 //! The `arnie` host program as a library: everything the binary does, callable from tests.
 //!
 //! Data flows capture → vision → stereo (the `calibration` crate) → strategy → robot → tracking →
-//! strategy (feedback) → putt log; `session` is the only module that knows the order.
+//! strategy (feedback) → putt log; `session` is the only module that knows the order. The grey
+//! frame type (`frame`) sits below both capture and vision, so vision needs nothing of capture.
 //!
 //! "The seed" in these docs is the paper this system rebuilds, *A Robot Golfing System Using
 //! Binocular Stereo Vision* (the ARNIE P project); `seed §n` cites its numbered sections
@@ -11,6 +12,7 @@
 pub mod capture;
 pub mod cli;
 pub mod clock;
+pub mod frame;
 pub mod putt_log;
 pub mod rig;
 pub mod robot;

@@ -17,16 +17,15 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use protocol::camera_socket::{self as wire, FrameFields, ReplyKind, Request, FRAME_HEADER_LEN};
-use protocol::Side;
 
-use super::camera::CameraSide;
+use super::camera::Side;
 use super::render::{Frame, Renderer, Scene};
 use super::World;
 
 /// Something that can produce a camera's next frame after a given world time, waiting for the
 /// world to get there.
 pub trait FrameSource: Send + Sync {
-    fn frame_after(&self, side: CameraSide, after_us: u64) -> Result<Frame, String>;
+    fn frame_after(&self, side: Side, after_us: u64) -> Result<Frame, String>;
 
     /// Put a ball at rest in front of the putter (between tries of a hole).
     fn place_ball_at_address(&self) -> Result<(), String> {
@@ -67,7 +66,7 @@ impl FrameSource for SharedWorldCameras {
         Ok(())
     }
 
-    fn frame_after(&self, side: CameraSide, after_us: u64) -> Result<Frame, String> {
+    fn frame_after(&self, side: Side, after_us: u64) -> Result<Frame, String> {
         let mut target = None;
         loop {
             let scene = {
@@ -163,24 +162,10 @@ impl Drop for CameraServer {
     }
 }
 
-fn wire_side(side: CameraSide) -> Side {
-    match side {
-        CameraSide::Left => Side::Left,
-        CameraSide::Right => Side::Right,
-    }
-}
-
-fn camera_side(side: Side) -> CameraSide {
-    match side {
-        Side::Left => CameraSide::Left,
-        Side::Right => CameraSide::Right,
-    }
-}
-
 /// Encode a frame reply.
 pub fn encode_frame(f: &Frame) -> Vec<u8> {
     let fields = FrameFields {
-        side: wire_side(f.side),
+        side: f.side,
         width: f.width,
         height: f.height,
         t_us: f.t_us,
@@ -208,7 +193,7 @@ fn serve_client(mut stream: UnixStream, source: &dyn FrameSource) {
             return;
         }
         let side = match Request::decode(req) {
-            Ok(Request::Frame(side)) => camera_side(side),
+            Ok(Request::Frame(side)) => side,
             Ok(Request::PlaceBall) => {
                 let reply = match source.place_ball_at_address() {
                     Ok(()) => ReplyKind::Ok.head().to_vec(),

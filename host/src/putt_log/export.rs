@@ -4,7 +4,7 @@
 use std::io::Write;
 
 use super::reader::LoadedLog;
-use super::record::{Length, PuttEvent, Side};
+use super::record::{Length, MissSide, PuttEvent};
 
 /// The CSV header, in column order.
 pub const CSV_COLUMNS: &[&str] = &[
@@ -82,9 +82,9 @@ pub fn write_csv<'a>(
                     let (side, lateral, length, along) = match &p.miss {
                         Some(m) => (
                             match m.side {
-                                Side::Left => "left",
-                                Side::Right => "right",
-                                Side::Centre => "centre",
+                                MissSide::Left => "left",
+                                MissSide::Right => "right",
+                                MissSide::Centre => "centre",
                             },
                             f(m.lateral_mm),
                             match m.length {
@@ -142,7 +142,9 @@ pub fn write_csv<'a>(
                         cup(|c| c.y_mm).unwrap_or_default(),
                         cup(|c| c.z_mm).unwrap_or_default(),
                         a.distance_in.map(f).unwrap_or_default(),
-                        a.distance_in.map(|d| f(d * 25.4)).unwrap_or_default(),
+                        a.distance_in
+                            .map(|d| f(d * protocol::golf::MM_PER_IN))
+                            .unwrap_or_default(),
                     ]);
                     // Stroke, path and miss columns are empty for an aborted hole.
                     row.resize(CSV_COLUMNS.len() - 2, String::new());

@@ -9,7 +9,7 @@
 use firmware::arm::ArmController;
 use firmware::base::BaseController;
 use firmware::virtual_time::{self, schedule, VirtualRig};
-use firmware_sim::world::camera::CameraSide;
+use firmware_sim::world::camera::Side;
 use firmware_sim::world::render::{Frame, Renderer};
 use firmware_sim::world::World;
 
@@ -105,7 +105,7 @@ impl SimCore {
     }
 
     /// Render `side`'s frame of the world as it is now.
-    pub fn render(&mut self, side: CameraSide) -> Frame {
+    pub fn render(&mut self, side: Side) -> Frame {
         self.renderer.render(&self.world, side)
     }
 }

@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use protocol::camera_socket::{self as wire, FrameFields, ReplyKind, Request};
 
-use crate::capture::{Camera, CaptureError, GreyFrame, Side, TimedFrame};
+use crate::capture::{Camera, CaptureError, FrameError, GreyFrame, Side, TimedFrame};
 
 /// Largest frame side the client accepts, pixels.
 const MAX_SIDE: u32 = 8192;
@@ -119,12 +119,13 @@ impl Camera for SocketCamera {
             )));
         };
         if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
-            return Err(CaptureError::BadFrameSize {
+            return Err(FrameError::BadFrameSize {
                 width,
                 height,
                 len: 0,
                 why: "camera socket announced an impossible frame size",
-            });
+            }
+            .into());
         }
         let mut pixels = vec![0u8; width as usize * height as usize];
         self.read(&mut pixels)?;
