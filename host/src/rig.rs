@@ -29,6 +29,7 @@ pub mod hardware;
 pub mod links;
 pub mod parts;
 pub mod rendered;
+pub mod rig_file;
 
 pub use eyes::CameraEyes;
 pub use hardware::{FeederMode, HardwareRig, OpenError, OpenOptions, OperatorFeeder};

@@ -13,7 +13,6 @@
 pub mod hardware;
 pub mod putter_calibration;
 pub mod report;
-pub mod rig_file;
 pub mod sim;
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -34,7 +33,7 @@ pub use hardware::{
 };
 
 /// How the session chooses its next putt.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Policy {
     /// The seed's heuristics: half-difference angle, roll correction, strategy change.

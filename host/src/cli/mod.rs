@@ -9,6 +9,7 @@ pub mod arm;
 pub mod base;
 pub mod calibrate_cameras;
 pub mod calibrate_putter;
+pub mod choice;
 pub mod detect;
 pub mod log;
 pub mod play;

@@ -8,11 +8,13 @@ use std::sync::Arc;
 
 use anyhow::{anyhow, Context};
 
+use super::choice::{Green, SimRig, Strategy};
 use super::{Failure, JobResult};
 use crate::putt_log::{AbortReason, PuttLog};
+use crate::rig::rig_file::{self, RigFile};
 use crate::session::report::{putt_line, summary_table};
-use crate::session::sim::{play_sim_hole, GreenPreset, SimConfig};
-use crate::session::{HoleReport, Policy, PuttReport, SessionConfig, SessionObserver};
+use crate::session::sim::{hole_seed, play_sim_hole, SimConfig, SimRigKind};
+use crate::session::{HoleReport, PuttReport, SessionConfig, SessionObserver};
 use crate::strategy::PutterTable;
 
 #[derive(Debug, clap::Args)]
@@ -27,16 +29,16 @@ pub struct Args {
     #[arg(long, default_value_t = 3)]
     pub tries: u32,
     /// Putting policy: the seed's heuristics, or no feedback between tries.
-    #[arg(long, value_enum, default_value_t = Policy::Arnie)]
-    pub strategy: Policy,
+    #[arg(long, value_enum, default_value_t = Strategy::Arnie)]
+    pub strategy: Strategy,
     /// Simulated green (without --rig).
-    #[arg(long, value_enum, default_value_t = GreenPreset::Default)]
-    pub green: GreenPreset,
+    #[arg(long, value_enum, default_value_t = Green::Default)]
+    pub green: Green,
     /// Simulated rig (without --rig): `rendered` runs the controller firmware behind the wire
     /// protocol and sees rendered camera frames through the capture path and vision; `fast`
     /// projects the true cup and ball into the cameras with pixel noise (what `arnie sim` runs).
-    #[arg(long, value_enum, default_value_t = SimRigKind::Rendered)]
-    pub sim_rig: SimRigKind,
+    #[arg(long, value_enum, default_value_t = SimRig::Rendered)]
+    pub sim_rig: SimRig,
     /// Putts shorter than this (inches from the base) start with hit-hard, longer ones with
     /// approach.
     #[arg(long, value_name = "IN")]
@@ -57,22 +59,6 @@ pub struct Args {
     /// Play on the hardware (or HIL simulator) a rig file describes.
     #[arg(long, value_name = "FILE")]
     pub rig: Option<PathBuf>,
-}
-
-/// Which in-process simulated rig `arnie play` drives.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum SimRigKind {
-    Rendered,
-    Fast,
-}
-
-impl SimRigKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            SimRigKind::Rendered => "rendered",
-            SimRigKind::Fast => "fast",
-        }
-    }
 }
 
 /// Prints each putt, and speaks it when asked.
@@ -168,7 +154,7 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
     };
     let mut cfg = SessionConfig {
         session_id,
-        policy: a.strategy,
+        policy: a.strategy.into(),
         tries: a.tries,
         table,
         ..SessionConfig::default()
@@ -212,11 +198,9 @@ pub fn run(a: Args) -> JobResult {
     let cfg = session_config(&a, id)?;
     let mut log = open_log(&a.log)?;
     let reports = match &a.rig {
-        Some(rig) => {
-            crate::session::rig_file::play_on_rig(rig, &a, &cfg, &mut log, &mut observer, &stop)?
-        }
+        Some(rig) => play_on_rig(rig, &a, &cfg, &mut log, &mut observer, &stop)?,
         None => {
-            if a.record.is_some() && a.sim_rig == SimRigKind::Fast {
+            if a.record.is_some() && a.sim_rig == SimRig::Fast {
                 return Err(Failure::Config(anyhow!(
                     "--record needs camera frames; the fast simulated rig projects the cup and \
                      ball without rendering: use --sim-rig rendered or --rig"
@@ -241,10 +225,11 @@ fn play_simulated(
     observer: &mut Operator,
     stop: &AtomicBool,
 ) -> Result<Vec<HoleReport>, Failure> {
-    let sim = SimConfig::new(a.green);
+    let sim = SimConfig::new(a.green.into());
+    let sim_rig = SimRigKind::from(a.sim_rig);
     println!(
         "simulated rig ({}): {} green, holes {:.0}-{:.0} in, seed {}, {} tries, strategy {}",
-        a.sim_rig.name(),
+        sim_rig.name(),
         sim.green.name(),
         sim.min_distance_in,
         sim.max_distance_in,
@@ -257,8 +242,8 @@ fn play_simulated(
         if stop.load(Ordering::SeqCst) {
             break;
         }
-        let seed = super::sim::hole_seed(a.seed, hole as usize - 1);
-        let r = match a.sim_rig {
+        let seed = hole_seed(a.seed, hole as usize - 1);
+        let r = match sim_rig {
             SimRigKind::Fast => play_sim_hole(cfg, &sim, hole, seed, log, observer, stop)
                 .with_context(|| format!("hole {hole}"))?,
             SimRigKind::Rendered => {
@@ -298,4 +283,115 @@ fn finish(reports: &[HoleReport], log: &Path, stopped: bool) -> JobResult {
         )));
     }
     Ok(())
+}
+
+/// Play the session on the rig a rig file describes: open it (calibration, cameras, both
+/// controllers with their handshakes), then play `--holes` holes. The ball is placed by the
+/// rig's feeder: the operator (asked before each try when the terminal is interactive) or the
+/// simulator's ball return.
+fn play_on_rig(
+    path: &Path,
+    args: &Args,
+    cfg: &SessionConfig,
+    log: &mut PuttLog,
+    observer: &mut dyn SessionObserver,
+    stop: &AtomicBool,
+) -> Result<Vec<HoleReport>, Failure> {
+    use std::io::IsTerminal;
+    let rig = RigFile::load(path).map_err(Failure::Config)?;
+    let mut cfg = cfg.clone();
+    if let (Some(t), None) = (&rig.putter_table, &args.table) {
+        cfg.table = crate::strategy::PutterTable::load(t)
+            .with_context(|| format!("rig {}: putter_table", path.display()))
+            .map_err(Failure::Config)?;
+    }
+    let opts = crate::rig::OpenOptions {
+        record_dir: args.record.clone(),
+        time_scale: rig.time_scale.unwrap_or(1.0),
+        heartbeat: rig
+            .heartbeat_ms
+            .map_or(crate::rig::OpenOptions::default().heartbeat, |ms| {
+                std::time::Duration::from_millis(ms)
+            }),
+        feeder: match &rig.feeder {
+            rig_file::Feeder::Socket { path } => crate::rig::FeederMode::Socket(path.clone()),
+            rig_file::Feeder::Operator if std::io::stdin().is_terminal() => {
+                crate::rig::FeederMode::Prompt
+            }
+            rig_file::Feeder::Operator => crate::rig::FeederMode::Announce,
+        },
+        ..crate::rig::OpenOptions::default()
+    };
+    let mut hw = match crate::rig::HardwareRig::open(&rig, &opts) {
+        Ok(hw) => hw,
+        // What the rig file names cannot be opened: a configuration error.
+        Err(e @ crate::rig::RigError::Open(_)) => {
+            return Err(Failure::Config(
+                anyhow::Error::new(e).context(format!("rig {}", path.display())),
+            ))
+        }
+        Err(e) => {
+            return Err(Failure::Job(
+                anyhow::Error::new(e).context(format!("rig {}", path.display())),
+            ))
+        }
+    };
+    println!(
+        "rig {}: arm {}, base {}, calibration {}",
+        path.display(),
+        rig.arm.port,
+        rig.base.port,
+        hw.stereo().id
+    );
+    // Ctrl-C must stop a motion in progress, not only the next one: the drivers send Stop at
+    // their next wait when their stop handle is triggered.
+    let handles = (
+        hw.links().with_arm(|a| a.stop_handle()),
+        hw.links().with_base(|b| b.stop_handle()),
+    );
+    let session_over = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        if let (Ok(arm), Ok(base)) = handles {
+            let over = &session_over;
+            scope.spawn(move || {
+                while !over.load(std::sync::atomic::Ordering::SeqCst) {
+                    if stop.load(std::sync::atomic::Ordering::SeqCst) {
+                        arm.trigger();
+                        base.trigger();
+                        break;
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(10));
+                }
+            });
+        }
+        let result = play_holes(&mut hw, args, &cfg, log, observer, stop);
+        session_over.store(true, std::sync::atomic::Ordering::SeqCst);
+        result
+    })
+}
+
+fn play_holes(
+    hw: &mut crate::rig::HardwareRig,
+    args: &Args,
+    cfg: &SessionConfig,
+    log: &mut PuttLog,
+    observer: &mut dyn SessionObserver,
+    stop: &AtomicBool,
+) -> Result<Vec<HoleReport>, Failure> {
+    let mut reports = Vec::new();
+    for hole in 1..=args.holes {
+        if stop.load(std::sync::atomic::Ordering::SeqCst) {
+            break;
+        }
+        let r = crate::session::play_hole(&mut hw.rig(), cfg, hole, log, observer, stop)
+            .with_context(|| format!("hole {hole}"))
+            .map_err(Failure::Job)?;
+        let ended = r.aborted.is_some();
+        reports.push(r);
+        if ended {
+            // A fault or lost link on real hardware needs the operator before anything else.
+            break;
+        }
+    }
+    Ok(reports)
 }

@@ -16,13 +16,13 @@ use calibration::{RigFileError, StereoRig};
 use super::eyes::calibrated_finders;
 use super::links::Links;
 use super::parts::{Capture, DriverRig};
+use super::rig_file::{CameraBackend, RigFile};
 use super::RigError;
 use crate::capture::{
     Camera, CaptureError, CaptureTiming, GreyFrame, Recorder, RecordingCamera, ReplayCamera, Side,
 };
 use crate::clock::{ScaledClock, SystemClock};
 use crate::robot::{RobotError, SerialTransport};
-use crate::session::rig_file::{CameraBackend, RigFile};
 use crate::session::{BallFeeder, HardwareError, Rig};
 use crate::sim_rig::socket::SocketCamera;
 
@@ -258,7 +258,7 @@ impl HardwareRig {
             left = Box::new(RecordingCamera::new(left, Side::Left, rec.clone()));
             right = Box::new(RecordingCamera::new(right, Side::Right, rec));
         }
-        let serial = |controller, link: &crate::session::rig_file::SerialLink| {
+        let serial = |controller, link: &super::rig_file::SerialLink| {
             SerialTransport::open(&link.port, link.baud).map_err(|source| OpenError::Serial {
                 controller,
                 port: link.port.clone(),

@@ -9,9 +9,9 @@ use protocol::{ErrorCode, Fault};
 
 use super::hardware::{FeederMode, HardwareRig, OpenError, OpenOptions, OperatorFeeder};
 use super::links::hardware_error;
+use super::rig_file::{CameraBackend, Cameras, Feeder, RigFile, SerialLink};
 use crate::capture::Side;
 use crate::robot::RobotError;
-use crate::session::rig_file::{CameraBackend, Cameras, Feeder, RigFile, SerialLink};
 use crate::session::sim::calibrate_cameras;
 use crate::session::{BallFeeder, HardwareError};
 use crate::sim_rig::{SimRig, WorldConfig};

@@ -14,6 +14,9 @@
 //! calibrated with the calibration crate from known 3D points projected through them with a
 //! little pixel noise, as a surveyor's target field would be on a real green.
 
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
@@ -32,12 +35,12 @@ use thiserror::Error;
 use super::hardware::{ArmDrive, BallFeeder, BaseDrive, CupSighting, Eyes, HardwareError, Rig};
 use super::{play_hole, HoleReport, SessionConfig, SessionError, SessionObserver};
 use crate::clock::Clock;
-use crate::putt_log::PuttSink;
+use crate::putt_log::{PuttRecord, PuttSink};
 use crate::strategy::MM_PER_IN;
 use crate::tracking::{Pixel, Sighting, SnapSeries};
 
 /// A named simulated green.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GreenPreset {
     /// The simulator's default world (`WorldConfig::default()`, also what `firmware-sim
     /// --world` serves): a lab putting surface like the seed's, a 0.15 % tilt with ±4 mm
@@ -63,15 +66,13 @@ impl GreenPreset {
         }
     }
 
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "default" => Some(GreenPreset::Default),
-            "rough" => Some(GreenPreset::Rough),
-            "flat" => Some(GreenPreset::Flat),
-            "ideal" | "flat-ideal" => Some(GreenPreset::Ideal),
-            _ => None,
-        }
-    }
+    /// Every preset, in the order the command line lists them.
+    pub const ALL: [GreenPreset; 4] = [
+        GreenPreset::Default,
+        GreenPreset::Rough,
+        GreenPreset::Flat,
+        GreenPreset::Ideal,
+    ];
 }
 
 /// How the simulated holes are laid out and seen.
@@ -163,6 +164,108 @@ impl SimConfig {
             world,
         }
     }
+}
+
+/// Which simulated rig plays a hole: `Rendered` runs the controller firmware behind the wire
+/// protocol and sees rendered camera frames through the capture path and vision; `Fast`
+/// projects the true cup and ball into the cameras with pixel noise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimRigKind {
+    Rendered,
+    Fast,
+}
+
+impl SimRigKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            SimRigKind::Rendered => "rendered",
+            SimRigKind::Fast => "fast",
+        }
+    }
+}
+
+/// The seed of hole `index` under master seed `seed`: SplitMix64 of both, so neighbouring
+/// holes and neighbouring master seeds get unrelated streams.
+pub fn hole_seed(seed: u64, index: usize) -> u64 {
+    fn splitmix64(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    splitmix64(seed ^ splitmix64(index as u64))
+}
+
+/// Play `holes` holes on `jobs` threads with `play(index, hole_seed)`, handing each hole's
+/// records to `write` strictly in hole order (index 0, 1, 2, …) as soon as they are ready.
+/// `tick` is called once per finished hole, from the writing thread. Stops at the first error.
+pub fn run_ordered<P, W, T>(
+    holes: usize,
+    jobs: usize,
+    seed: u64,
+    play: P,
+    mut write: W,
+    mut tick: T,
+) -> anyhow::Result<()>
+where
+    P: Fn(usize, u64) -> anyhow::Result<Vec<PuttRecord>> + Sync,
+    W: FnMut(usize, Vec<PuttRecord>) -> anyhow::Result<()>,
+    T: FnMut(),
+{
+    let jobs = jobs.clamp(1, holes.max(1));
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let (tx, rx) = mpsc::channel::<(usize, anyhow::Result<Vec<PuttRecord>>)>();
+        for _ in 0..jobs {
+            let tx = tx.clone();
+            let (next, stop, play) = (&next, &stop, &play);
+            scope.spawn(move || loop {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= holes {
+                    break;
+                }
+                let result = play(i, hole_seed(seed, i));
+                if tx.send((i, result)).is_err() {
+                    break;
+                }
+            });
+        }
+        drop(tx);
+        // Holes finish out of order; keep the early ones until their turn comes.
+        let mut pending: BTreeMap<usize, Vec<PuttRecord>> = BTreeMap::new();
+        let mut expected = 0usize;
+        let mut outcome = Ok(());
+        for (i, result) in rx {
+            match result {
+                Ok(records) => {
+                    pending.insert(i, records);
+                }
+                Err(e) => {
+                    outcome = Err(e.context(format!("hole {}", i + 1)));
+                    break;
+                }
+            }
+            while let Some(records) = pending.remove(&expected) {
+                if let Err(e) = write(expected, records) {
+                    outcome = Err(e);
+                    break;
+                }
+                tick();
+                expected += 1;
+            }
+            if outcome.is_err() {
+                break;
+            }
+        }
+        if outcome.is_err() {
+            stop.store(true, Ordering::Relaxed);
+        }
+        outcome
+    })
 }
 
 /// Why a simulated hole could not be set up.
@@ -586,4 +689,95 @@ pub fn play_sim_hole(
 ) -> Result<HoleReport, SimError> {
     let mut h = SimHole::new(sim, seed)?;
     Ok(h.play(cfg, hole, log, observer, stop)?)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod run_tests {
+    use super::*;
+    use crate::putt_log::record::*;
+
+    /// A stand-in hole whose records depend only on its seed, taking a seed-dependent time.
+    fn fake_hole(i: usize, seed: u64) -> anyhow::Result<Vec<PuttRecord>> {
+        std::thread::sleep(std::time::Duration::from_micros(seed % 500));
+        let tries = 1 + (seed % 3) as u32;
+        Ok((1..=tries)
+            .map(|t| {
+                PuttRecord::hole_aborted(
+                    "test",
+                    i as u32 + 1,
+                    &format!("{seed}"),
+                    HoleAborted {
+                        try_number: t,
+                        reason: AbortReason::BallNeverSeen,
+                        message: String::new(),
+                        cup_mm: None,
+                        distance_in: None,
+                    },
+                )
+            })
+            .collect())
+    }
+
+    fn collect(holes: usize, jobs: usize, seed: u64) -> Vec<(u32, String)> {
+        let mut out = Vec::new();
+        let mut ticks = 0;
+        run_ordered(
+            holes,
+            jobs,
+            seed,
+            fake_hole,
+            |_, recs| {
+                out.extend(recs.into_iter().map(|r| (r.hole, r.calibration_id)));
+                Ok(())
+            },
+            || ticks += 1,
+        )
+        .unwrap();
+        assert_eq!(ticks, holes);
+        out
+    }
+
+    #[test]
+    fn same_seed_same_records_in_hole_order_whatever_the_jobs() {
+        let one = collect(200, 1, 42);
+        let four = collect(200, 4, 42);
+        assert_eq!(one, four);
+        let holes: Vec<u32> = one.iter().map(|(h, _)| *h).collect();
+        let mut sorted = holes.clone();
+        sorted.sort();
+        assert_eq!(holes, sorted);
+        assert_eq!(*holes.last().unwrap(), 200);
+        assert_ne!(collect(200, 2, 43), one);
+    }
+
+    #[test]
+    fn hole_seeds_differ_between_holes_and_seeds() {
+        let mut seen = std::collections::HashSet::new();
+        for s in 0..20 {
+            for i in 0..200 {
+                assert!(seen.insert(hole_seed(s, i)));
+            }
+        }
+    }
+
+    #[test]
+    fn a_failing_hole_stops_the_run_with_its_number() {
+        let err = run_ordered(
+            50,
+            3,
+            7,
+            |i, s| {
+                if i == 17 {
+                    Err(anyhow::anyhow!("link lost"))
+                } else {
+                    fake_hole(i, s)
+                }
+            },
+            |_, _| Ok(()),
+            || {},
+        )
+        .unwrap_err();
+        assert!(format!("{err:#}").contains("hole 18"), "{err:#}");
+    }
 }

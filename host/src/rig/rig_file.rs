@@ -31,15 +31,9 @@
 //! Relative paths are taken from the rig file's directory.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 use anyhow::{anyhow, Context};
 use serde::Deserialize;
-
-use super::{HoleReport, SessionConfig, SessionObserver};
-use crate::cli::play::Args;
-use crate::cli::Failure;
-use crate::putt_log::PuttLog;
 
 /// A serial controller link.
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
@@ -157,113 +151,4 @@ impl RigFile {
         }
         Ok(rig)
     }
-}
-
-/// Play the session on the rig a rig file describes: open it (calibration, cameras, both
-/// controllers with their handshakes), then play `--holes` holes. The ball is placed by the
-/// rig's feeder: the operator (asked before each try when the terminal is interactive) or the
-/// simulator's ball return.
-pub fn play_on_rig(
-    path: &Path,
-    args: &Args,
-    cfg: &SessionConfig,
-    log: &mut PuttLog,
-    observer: &mut dyn SessionObserver,
-    stop: &AtomicBool,
-) -> Result<Vec<HoleReport>, Failure> {
-    use std::io::IsTerminal;
-    let rig = RigFile::load(path).map_err(Failure::Config)?;
-    let mut cfg = cfg.clone();
-    if let (Some(t), None) = (&rig.putter_table, &args.table) {
-        cfg.table = crate::strategy::PutterTable::load(t)
-            .with_context(|| format!("rig {}: putter_table", path.display()))
-            .map_err(Failure::Config)?;
-    }
-    let opts = crate::rig::OpenOptions {
-        record_dir: args.record.clone(),
-        time_scale: rig.time_scale.unwrap_or(1.0),
-        heartbeat: rig
-            .heartbeat_ms
-            .map_or(crate::rig::OpenOptions::default().heartbeat, |ms| {
-                std::time::Duration::from_millis(ms)
-            }),
-        feeder: match &rig.feeder {
-            Feeder::Socket { path } => crate::rig::FeederMode::Socket(path.clone()),
-            Feeder::Operator if std::io::stdin().is_terminal() => crate::rig::FeederMode::Prompt,
-            Feeder::Operator => crate::rig::FeederMode::Announce,
-        },
-        ..crate::rig::OpenOptions::default()
-    };
-    let mut hw = match crate::rig::HardwareRig::open(&rig, &opts) {
-        Ok(hw) => hw,
-        // What the rig file names cannot be opened: a configuration error.
-        Err(e @ crate::rig::RigError::Open(_)) => {
-            return Err(Failure::Config(
-                anyhow::Error::new(e).context(format!("rig {}", path.display())),
-            ))
-        }
-        Err(e) => {
-            return Err(Failure::Job(
-                anyhow::Error::new(e).context(format!("rig {}", path.display())),
-            ))
-        }
-    };
-    println!(
-        "rig {}: arm {}, base {}, calibration {}",
-        path.display(),
-        rig.arm.port,
-        rig.base.port,
-        hw.stereo().id
-    );
-    // Ctrl-C must stop a motion in progress, not only the next one: the drivers send Stop at
-    // their next wait when their stop handle is triggered.
-    let handles = (
-        hw.links().with_arm(|a| a.stop_handle()),
-        hw.links().with_base(|b| b.stop_handle()),
-    );
-    let session_over = std::sync::atomic::AtomicBool::new(false);
-    std::thread::scope(|scope| {
-        if let (Ok(arm), Ok(base)) = handles {
-            let over = &session_over;
-            scope.spawn(move || {
-                while !over.load(std::sync::atomic::Ordering::SeqCst) {
-                    if stop.load(std::sync::atomic::Ordering::SeqCst) {
-                        arm.trigger();
-                        base.trigger();
-                        break;
-                    }
-                    std::thread::sleep(std::time::Duration::from_millis(10));
-                }
-            });
-        }
-        let result = play_holes(&mut hw, args, &cfg, log, observer, stop);
-        session_over.store(true, std::sync::atomic::Ordering::SeqCst);
-        result
-    })
-}
-
-fn play_holes(
-    hw: &mut crate::rig::HardwareRig,
-    args: &Args,
-    cfg: &SessionConfig,
-    log: &mut PuttLog,
-    observer: &mut dyn SessionObserver,
-    stop: &AtomicBool,
-) -> Result<Vec<HoleReport>, Failure> {
-    let mut reports = Vec::new();
-    for hole in 1..=args.holes {
-        if stop.load(std::sync::atomic::Ordering::SeqCst) {
-            break;
-        }
-        let r = super::play_hole(&mut hw.rig(), cfg, hole, log, observer, stop)
-            .with_context(|| format!("hole {hole}"))
-            .map_err(Failure::Job)?;
-        let ended = r.aborted.is_some();
-        reports.push(r);
-        if ended {
-            // A fault or lost link on real hardware needs the operator before anything else.
-            break;
-        }
-    }
-    Ok(reports)
 }
