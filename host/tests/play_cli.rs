@@ -52,6 +52,7 @@ fn speak_without_espeak_says_why() {
 #[test]
 fn the_example_rig_file_parses_and_a_missing_calibration_is_a_config_error() {
     let rig = concat!(env!("CARGO_MANIFEST_DIR"), "/../rigs/firmware-sim.toml");
+    use host::rig::rig_file::LoadRigFile;
     let parsed = host::rig::rig_file::RigFile::load(std::path::Path::new(rig)).unwrap();
     assert_eq!(parsed.arm.baud, 115_200);
     let dir = tempfile::tempdir().unwrap();

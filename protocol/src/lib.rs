@@ -8,6 +8,8 @@
 //! - [`limits`] and [`motion`]: soft limits and speed-code timing, shared by host and firmware.
 //! - [`golf`]: the cup's size, millimetres per inch and the camera [`Side`], shared by the host and
 //!   the simulated world.
+//! - `rig_file` (with `std`): the hardware rig file's schema, written by the simulated world and
+//!   read by the host.
 #![no_std]
 
 pub mod cobs;
@@ -18,6 +20,8 @@ pub mod limits;
 pub mod link;
 pub mod messages;
 pub mod motion;
+#[cfg(feature = "std")]
+pub mod rig_file;
 
 pub use crc::{crc32, Crc32};
 pub use frame::{Frame, FrameDecoder, FrameError, Kind, MAX_PAYLOAD, MAX_WIRE};

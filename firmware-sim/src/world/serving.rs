@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, PoisonError};
 
+use protocol::rig_file::{CameraBackend, Cameras, Feeder, RigFile, SerialLink, DEFAULT_BAUD};
+
 use super::green::GreenConfig;
 use super::plant::WorldPlant;
 use super::putter::PutterConfig;
@@ -35,6 +37,12 @@ pub enum ServingError {
         path: PathBuf,
         #[source]
         source: std::io::Error,
+    },
+    #[error("cannot write the rig file {path}: {source}")]
+    RigFile {
+        path: PathBuf,
+        #[source]
+        source: protocol::rig_file::SerializeError,
     },
     #[error("cannot serve the cameras on {path}: {source}")]
     Socket {
@@ -97,54 +105,58 @@ pub fn write_rig_dir(
         calibration: dir.join("calibration.toml"),
     };
     std::fs::write(&out.survey, super::survey::survey_csv(&points)).map_err(io(&out.survey))?;
-    let socket = toml_str(&served.socket_path().display().to_string());
+    let socket = served.socket_path().to_path_buf();
     // The firmware's watchdog and session timeout run on world time: a host must ping k times
     // as often when the world runs k times faster than real time.
     let scale = served.plant.time_scale();
-    let heartbeat = if scale > 1.0 {
+    let (time_scale, heartbeat_ms, note) = if scale > 1.0 {
         let ms = (100.0 / scale).floor().max(5.0);
         let warn = if 100.0 / scale < 5.0 {
             " (too slow for this time scale: expect watchdog stops)"
         } else {
             ""
         };
-        format!(
-            "# World time runs {scale}x faster than wall time{warn}.\n\
-             time_scale = {scale:?}\nheartbeat_ms = {ms}\n"
+        (
+            Some(scale),
+            // At least 5 and at most 100 (scale > 1): a whole number of ms in range.
+            Some(ms as u64),
+            format!("# World time runs {scale}x faster than wall time{warn}.\n"),
         )
     } else {
-        String::new()
+        (None, None, String::new())
     };
+    let link = |port: &str| SerialLink {
+        port: port.to_string(),
+        baud: DEFAULT_BAUD,
+    };
+    let file = RigFile {
+        calibration: PathBuf::from("calibration.toml"),
+        putter_table: None,
+        heartbeat_ms,
+        time_scale,
+        arm: link(arm_port),
+        base: link(base_port),
+        cameras: Cameras {
+            left: CameraBackend::Socket {
+                path: socket.clone(),
+            },
+            right: CameraBackend::Socket {
+                path: socket.clone(),
+            },
+        },
+        feeder: Feeder::Socket { path: socket },
+    };
+    let body = file.to_toml().map_err(|source| ServingError::RigFile {
+        path: out.rig.clone(),
+        source,
+    })?;
     let rig = format!(
         "# Written by firmware-sim for its world (seed {seed}); rewritten on every start.\n\
          # Calibrate first:  arnie calibrate cameras --points survey.csv --out calibration.toml\n\
-         # Then:             arnie play --rig rig.toml\n\n\
-         calibration = \"calibration.toml\"\n{heartbeat}\n\
-         [arm]\nport = {arm}\n\n[base]\nport = {base}\n\n\
-         [cameras.left]\nbackend = \"socket\"\npath = {socket}\n\n\
-         [cameras.right]\nbackend = \"socket\"\npath = {socket}\n\n\
-         [feeder]\nbackend = \"socket\"\npath = {socket}\n",
-        arm = toml_str(arm_port),
-        base = toml_str(base_port),
+         # Then:             arnie play --rig rig.toml\n{note}\n{body}"
     );
     std::fs::write(&out.rig, rig).map_err(io(&out.rig))?;
     Ok(out)
-}
-
-/// A TOML basic string.
-fn toml_str(s: &str) -> String {
-    let mut out = String::with_capacity(s.len() + 2);
-    out.push('"');
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            c if c.is_control() => out.push_str(&format!("\\u{:04X}", c as u32)),
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
 }
 
 pub fn start(o: &Options) -> Result<ServedWorld, ServingError> {

@@ -11,7 +11,7 @@ use anyhow::{anyhow, Context};
 use super::choice::{Green, SimRig, Strategy};
 use super::{Failure, JobResult};
 use crate::putt_log::{AbortReason, PuttLog};
-use crate::rig::rig_file::{self, RigFile};
+use crate::rig::rig_file::{self, LoadRigFile, RigFile};
 use crate::session::report::{putt_line, summary_table};
 use crate::session::sim::{hole_seed, play_sim_hole, SimConfig, SimRigKind};
 use crate::session::{HoleReport, PuttReport, SessionConfig, SessionObserver};
@@ -298,7 +298,9 @@ fn play_on_rig(
     stop: &AtomicBool,
 ) -> Result<Vec<HoleReport>, Failure> {
     use std::io::IsTerminal;
-    let rig = RigFile::load(path).map_err(Failure::Config)?;
+    let rig = RigFile::load(path)
+        .map_err(anyhow::Error::new)
+        .map_err(Failure::Config)?;
     let mut cfg = cfg.clone();
     if let (Some(t), None) = (&rig.putter_table, &args.table) {
         cfg.table = crate::strategy::PutterTable::load(t)

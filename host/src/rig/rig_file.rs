@@ -1,106 +1,57 @@
-//! The rig file: what `arnie play --rig rig.toml` drives. It names each camera's backend (a
-//! V4L2 device, a replay directory, or the firmware-sim camera socket), the arm and base serial
-//! ports and baud, the camera calibration file and the putter table.
-//!
-//! ```toml
-//! calibration = "rig-calibration.toml"   # written by `arnie calibrate cameras`
-//! putter_table = "putter_table.toml"     # optional; default: the shipped seed table
-//! heartbeat_ms = 100                      # optional; idle-link ping, 5–100 ms (default 100)
-//! time_scale = 1                          # optional; a simulator's world runs this much faster
-//!
-//! [arm]
-//! port = "/dev/ttyUSB0"
-//! baud = 115200
-//!
-//! [base]
-//! port = "/dev/ttyUSB1"
-//! baud = 115200
-//!
-//! [cameras.left]
-//! backend = "v4l2"            # or "replay" (dir = ...) or "socket" (path = ..., side = "left")
-//! device = "/dev/video0"
-//!
-//! [cameras.right]
-//! backend = "v4l2"
-//! device = "/dev/video1"
-//!
-//! [feeder]                    # optional; default: the operator
-//! backend = "operator"        # or "socket" (path = ...): firmware-sim's ball return
-//! ```
-//!
-//! Relative paths are taken from the rig file's directory.
+//! Reading the rig file that `arnie play --rig rig.toml` drives. Its schema is
+//! [`protocol::rig_file`], the one definition the simulated world writes with; this module adds
+//! what only the reader can do: resolve relative paths against the file's directory and refuse
+//! values outside their ranges, naming the file and the field.
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, Context};
-use serde::Deserialize;
+pub use protocol::rig_file::{CameraBackend, Cameras, Feeder, RigFile, SerialLink, DEFAULT_BAUD};
 
-/// A serial controller link.
-#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SerialLink {
-    pub port: String,
-    #[serde(default = "default_baud")]
-    pub baud: u32,
+/// Why a rig file cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RigFileError {
+    #[error("cannot read rig file {}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("malformed rig file {}", path.display())]
+    Malformed {
+        path: PathBuf,
+        #[source]
+        source: protocol::rig_file::ParseError,
+    },
+    #[error(
+        "rig file {}: heartbeat_ms = {ms}: must be 5-100 ms (the controllers' watchdog is \
+         500 ms)", path.display()
+    )]
+    Heartbeat { path: PathBuf, ms: u64 },
+    #[error("rig file {}: time_scale = {scale}: must be a number in (0, 100]", path.display())]
+    TimeScale { path: PathBuf, scale: f64 },
+    #[error("rig file {}: [{link}] port is empty", path.display())]
+    EmptyPort { path: PathBuf, link: &'static str },
+    #[error("rig file {}: [{link}] baud is 0", path.display())]
+    ZeroBaud { path: PathBuf, link: &'static str },
 }
 
-fn default_baud() -> u32 {
-    115_200
-}
-
-/// Where one camera's frames come from.
-#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
-#[serde(tag = "backend", rename_all = "lowercase", deny_unknown_fields)]
-pub enum CameraBackend {
-    V4l2 { device: String },
-    Replay { dir: PathBuf },
-    Socket { path: PathBuf },
-}
-
-#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Cameras {
-    pub left: CameraBackend,
-    pub right: CameraBackend,
-}
-
-/// Who puts the ball back at address before each try.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize)]
-#[serde(tag = "backend", rename_all = "lowercase", deny_unknown_fields)]
-pub enum Feeder {
-    /// A person: asked and waited for when the terminal is interactive, told otherwise.
-    #[default]
-    Operator,
-    /// The `firmware-sim` world's ball return, asked over its camera socket.
-    Socket { path: PathBuf },
-}
-
-/// The whole rig file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RigFile {
-    pub calibration: PathBuf,
-    pub putter_table: Option<PathBuf>,
-    /// Ping an idle controller link this often, ms (the protocol's 100 ms by default; a
-    /// simulator running k times faster than real time needs 100/k).
-    pub heartbeat_ms: Option<u64>,
-    /// A simulator's world time per wall second (`firmware-sim --time-scale`): the session's
-    /// holds and waits are scaled to it. 1 (the default) on real hardware.
-    pub time_scale: Option<f64>,
-    pub arm: SerialLink,
-    pub base: SerialLink,
-    pub cameras: Cameras,
-    #[serde(default)]
-    pub feeder: Feeder,
-}
-
-impl RigFile {
+/// Reading a [`RigFile`] from disk (a trait, as the schema lives in `protocol`).
+pub trait LoadRigFile: Sized {
     /// Read and check a rig file; relative paths are resolved against its directory.
-    pub fn load(path: &Path) -> anyhow::Result<RigFile> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read rig file {}", path.display()))?;
-        let mut rig: RigFile = toml::from_str(&text)
-            .with_context(|| format!("malformed rig file {}", path.display()))?;
+    fn load(path: &Path) -> Result<Self, RigFileError>;
+}
+
+impl LoadRigFile for RigFile {
+    fn load(path: &Path) -> Result<RigFile, RigFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RigFileError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut rig = RigFile::from_toml(&text).map_err(|source| RigFileError::Malformed {
+            path: path.to_path_buf(),
+            source,
+        })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let fix = |p: &mut PathBuf| {
             if p.is_relative() {
@@ -121,32 +72,23 @@ impl RigFile {
         if let Feeder::Socket { path } = &mut rig.feeder {
             fix(path);
         }
-        if let Some(h) = rig.heartbeat_ms {
-            if !(5..=100).contains(&h) {
-                return Err(anyhow!(
-                    "rig file {}: heartbeat_ms = {h}: must be 5-100 ms (the controllers' \
-                     watchdog is 500 ms)",
-                    path.display()
-                ));
+        let path = path.to_path_buf();
+        if let Some(ms) = rig.heartbeat_ms {
+            if !(5..=100).contains(&ms) {
+                return Err(RigFileError::Heartbeat { path, ms });
             }
         }
-        if let Some(k) = rig.time_scale {
-            if !(k.is_finite() && k > 0.0 && k <= 100.0) {
-                return Err(anyhow!(
-                    "rig file {}: time_scale = {k}: must be a number in (0, 100]",
-                    path.display()
-                ));
+        if let Some(scale) = rig.time_scale {
+            if !(scale.is_finite() && scale > 0.0 && scale <= 100.0) {
+                return Err(RigFileError::TimeScale { path, scale });
             }
         }
-        for (name, link) in [("arm", &rig.arm), ("base", &rig.base)] {
-            if link.port.trim().is_empty() {
-                return Err(anyhow!(
-                    "rig file {}: [{name}] port is empty",
-                    path.display()
-                ));
+        for (link, serial) in [("arm", &rig.arm), ("base", &rig.base)] {
+            if serial.port.trim().is_empty() {
+                return Err(RigFileError::EmptyPort { path, link });
             }
-            if link.baud == 0 {
-                return Err(anyhow!("rig file {}: [{name}] baud is 0", path.display()));
+            if serial.baud == 0 {
+                return Err(RigFileError::ZeroBaud { path, link });
             }
         }
         Ok(rig)

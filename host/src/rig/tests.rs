@@ -9,7 +9,7 @@ use protocol::{ErrorCode, Fault};
 
 use super::hardware::{FeederMode, HardwareRig, OpenError, OpenOptions, OperatorFeeder};
 use super::links::hardware_error;
-use super::rig_file::{CameraBackend, Cameras, Feeder, RigFile, SerialLink};
+use super::rig_file::{CameraBackend, Cameras, Feeder, LoadRigFile, RigFile, SerialLink};
 use crate::capture::Side;
 use crate::robot::RobotError;
 use crate::session::sim::calibrate_cameras;
