@@ -29,7 +29,8 @@ use crate::tracking::outcome::{analyse, HoleGeometry};
 use crate::tracking::{track, PuttOutcome, TrackingConfig};
 
 pub use hardware::{
-    ArmDrive, BallFeeder, BaseDrive, CupSighting, Eyes, HardwareError, Rig, Stereo,
+    ArmDrive, BallFeeder, BallMiss, BaseDrive, CameraFailure, ControllerError, CupMiss,
+    CupSighting, Eyes, HardwareError, LinkLoss, Refusal, Rig, Stereo,
 };
 
 /// How the session chooses its next putt.
@@ -201,7 +202,7 @@ impl HoleRun<'_, '_> {
 
     fn aim_at(&self, cup: [f64; 3]) -> Result<crate::strategy::Aim, HardwareError> {
         aim(cup, self.cfg.putter_offset_mm)
-            .map_err(|e| HardwareError::CupNotFound(format!("cup at an unusable place: {e}")))
+            .map_err(|e| HardwareError::CupNotFound(CupMiss::Unusable(e)))
     }
 
     fn turn(&mut self, rad: f64) -> Result<(), HardwareError> {
@@ -371,7 +372,7 @@ fn play_tries(
             &cfg.table,
             &cfg.stroke,
         )
-        .map_err(|e| HardwareError::Refused(format!("no safe stroke: {e}")))?;
+        .map_err(|e| HardwareError::Refused(Refusal::NoSafeStroke(e)))?;
         run.stroke(&plan)?;
         let snaps = run.rig.eyes.track_ball();
         // Whatever the cameras saw, the club goes back to address before anything else.
@@ -379,7 +380,7 @@ fn play_tries(
         let snaps = snaps?;
         let stereo = run.rig.stereo;
         let track = track(&snaps, |l, r| stereo.triangulate(l, r), &cfg.tracking)
-            .map_err(|e| HardwareError::BallNeverSeen(format!("could not track the ball: {e}")))?;
+            .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
         let outcome = analyse(
             &track,
             &HoleGeometry {

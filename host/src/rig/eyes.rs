@@ -8,7 +8,7 @@
 
 use crate::capture::{CaptureError, CapturePath, GreyFrame, Side, TimedFrame};
 use crate::clock::Clock;
-use crate::session::{CupSighting, Eyes, HardwareError};
+use crate::session::{BallMiss, CameraFailure, CupMiss, CupSighting, Eyes, HardwareError};
 use crate::tracking::{Pixel, Sighting, SnapSeries};
 use crate::vision::{find_ball, CupFinder, CupFinderConfig, CupSearch, ExpectedSizes};
 use calibration::StereoRig;
@@ -32,7 +32,10 @@ impl std::fmt::Debug for CameraEyes {
 }
 
 fn camera_error(what: &str, e: CaptureError) -> HardwareError {
-    HardwareError::Camera(format!("{what}: {e}"))
+    HardwareError::Camera(CameraFailure::Capture {
+        what: what.to_string(),
+        source: e,
+    })
 }
 
 fn pixel_of(i: f64, j: f64) -> Pixel {
@@ -54,7 +57,7 @@ fn no_cup(side: Side, search: &CupSearch) -> HardwareError {
         ));
     }
     why.push(')');
-    HardwareError::CupNotFound(why)
+    HardwareError::CupNotFound(CupMiss::NotSeen(why))
 }
 
 /// Cup finders (left, right) that expect the cup as each calibrated camera of `stereo` sees it
@@ -140,11 +143,11 @@ impl Eyes for CameraEyes {
         match self.path.wait_for_trigger(self.clock.as_mut()) {
             Ok(_) => {}
             Err(CaptureError::TriggerTimeout { waited }) => {
-                return Err(HardwareError::BallNeverSeen(format!(
+                return Err(HardwareError::BallNeverSeen(BallMiss::NotSeen(format!(
                     "nothing brighter than the ball level crossed the left camera's bottom row \
                      within {:.1} s",
                     waited.as_secs_f64()
-                )))
+                ))))
             }
             Err(e) => return Err(camera_error("watching the trigger line", e)),
         }

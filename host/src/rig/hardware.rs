@@ -23,7 +23,7 @@ use crate::capture::{
 };
 use crate::clock::{ScaledClock, SystemClock};
 use crate::robot::{RobotError, SerialTransport};
-use crate::session::{BallFeeder, HardwareError, Rig};
+use crate::session::{BallFeeder, CameraFailure, HardwareError, Rig};
 use crate::sim_rig::socket::SocketCamera;
 
 /// Why the hardware rig could not be opened.
@@ -156,7 +156,7 @@ impl BallFeeder for OperatorFeeder {
     fn place_ball(&mut self) -> Result<(), HardwareError> {
         self.tries += 1;
         let n = self.tries;
-        let console = |e: std::io::Error| HardwareError::Camera(format!("operator console: {e}"));
+        let console = |e: std::io::Error| HardwareError::Camera(CameraFailure::Console(e));
         match &self.mode {
             FeederMode::Announce => {
                 writeln!(self.output, "putt {n}: ball at address expected").map_err(console)
@@ -177,8 +177,11 @@ impl BallFeeder for OperatorFeeder {
             }
             FeederMode::Socket(path) => {
                 crate::sim_rig::socket::place_ball_at_address(path, Duration::from_secs(5))
-                    .map_err(|e| {
-                        HardwareError::Camera(format!("ball return on {}: {e}", path.display()))
+                    .map_err(|source| {
+                        HardwareError::Camera(CameraFailure::BallReturn {
+                            path: path.clone(),
+                            source,
+                        })
                     })?;
                 writeln!(
                     self.output,

@@ -18,7 +18,7 @@ use protocol::link::{LinkConfig, HEARTBEAT_US};
 use crate::capture::{Camera, CaptureError, TimedFrame};
 use crate::clock::Clock;
 use crate::robot::{Arm, Base, RobotError, Transport};
-use crate::session::{ArmDrive, BaseDrive, HardwareError};
+use crate::session::{ArmDrive, BaseDrive, ControllerError, HardwareError, LinkLoss, Refusal};
 
 /// A byte link of either kind (serial port, simulated line).
 pub type DynTransport = Box<dyn Transport>;
@@ -39,23 +39,26 @@ pub const MIN_HEARTBEAT: Duration = Duration::from_millis(5);
 /// Faults are the controller's latched conditions; refusals are commands the driver or the
 /// controller would not run; everything that means the host can no longer trust the line
 /// (timeouts, I/O, garbled replies, a foreign or mismatched controller) is a lost link.
-pub fn hardware_error(controller: &str, e: RobotError) -> HardwareError {
-    let m = format!("{controller}: {e}");
-    match e {
-        RobotError::Faulted(_) => HardwareError::Fault(m),
+pub fn hardware_error(controller: &'static str, e: RobotError) -> HardwareError {
+    let kind: fn(ControllerError) -> HardwareError = match &e {
+        RobotError::Faulted(_) => HardwareError::Fault,
         RobotError::Refused { .. }
         | RobotError::Limit(_)
         | RobotError::InvalidArgument(_)
-        | RobotError::NotHomed => HardwareError::Refused(m),
-        RobotError::Interrupted => HardwareError::Stopped,
+        | RobotError::NotHomed => |c| HardwareError::Refused(Refusal::Driver(c)),
+        RobotError::Interrupted => return HardwareError::Stopped,
         RobotError::Open { .. }
         | RobotError::Io(_)
         | RobotError::Timeout { .. }
         | RobotError::LinkLost(_)
         | RobotError::SchemaMismatch { .. }
         | RobotError::WrongDevice { .. }
-        | RobotError::Protocol(_) => HardwareError::LinkLost(m),
-    }
+        | RobotError::Protocol(_) => |c| HardwareError::LinkLost(LinkLoss::Driver(c)),
+    };
+    kind(ControllerError {
+        controller,
+        source: e,
+    })
 }
 
 impl<T: Transport> ArmDrive for Arm<T> {
@@ -276,7 +279,7 @@ impl Links {
         let mut g = lock(&self.0.arm);
         let a = g
             .as_mut()
-            .ok_or_else(|| HardwareError::LinkLost("arm: not connected".into()))?;
+            .ok_or_else(|| HardwareError::LinkLost(LinkLoss::NotConnected("arm")))?;
         Ok(f(a))
     }
 
@@ -288,7 +291,7 @@ impl Links {
         let mut g = lock(&self.0.base);
         let b = g
             .as_mut()
-            .ok_or_else(|| HardwareError::LinkLost("base: not connected".into()))?;
+            .ok_or_else(|| HardwareError::LinkLost(LinkLoss::NotConnected("base")))?;
         Ok(f(b))
     }
 

@@ -19,9 +19,9 @@ use crate::sim_rig::{SimRig, WorldConfig};
 #[test]
 fn driver_errors_map_onto_the_sessions_kinds() {
     let kind = |e| match hardware_error("arm", e) {
-        HardwareError::Fault(m) => ("fault", m),
-        HardwareError::LinkLost(m) => ("link", m),
-        HardwareError::Refused(m) => ("refused", m),
+        HardwareError::Fault(m) => ("fault", m.to_string()),
+        HardwareError::LinkLost(m) => ("link", m.to_string()),
+        HardwareError::Refused(m) => ("refused", m.to_string()),
         HardwareError::Stopped => ("stopped", String::new()),
         other => panic!("unexpected {other:?}"),
     };
@@ -52,14 +52,14 @@ fn the_operator_is_prompted_and_end_of_input_stops() {
         Box::new(Cursor::new(b"\n".to_vec())),
         Box::new(Vec::new()),
     );
-    assert_eq!(f.place_ball(), Ok(()));
-    assert_eq!(f.place_ball(), Err(HardwareError::Stopped));
+    assert!(matches!(f.place_ball(), Ok(())));
+    assert!(matches!(f.place_ball(), Err(HardwareError::Stopped)));
     let mut a = OperatorFeeder::with_io(
         FeederMode::Announce,
         Box::new(Cursor::new(Vec::new())),
         Box::new(Vec::new()),
     );
-    assert_eq!(a.place_ball(), Ok(()));
+    assert!(matches!(a.place_ball(), Ok(())));
 }
 
 fn rig_file(dir: &Path, left: CameraBackend) -> RigFile {
@@ -197,7 +197,7 @@ fn the_simulators_ball_return_puts_the_ball_at_address() {
         Box::new(Cursor::new(Vec::new())),
         Box::new(Vec::new()),
     );
-    assert_eq!(f.place_ball(), Ok(()));
+    assert!(matches!(f.place_ball(), Ok(())));
     let ball = world.lock().unwrap().ball_world_mm().unwrap();
     for k in 0..3 {
         assert!(
@@ -214,7 +214,10 @@ fn the_simulators_ball_return_puts_the_ball_at_address() {
         Box::new(Vec::new()),
     );
     match f.place_ball() {
-        Err(HardwareError::Camera(m)) => assert!(m.contains("no-such.sock"), "{m}"),
+        Err(HardwareError::Camera(c)) => {
+            let m = c.to_string();
+            assert!(m.contains("no-such.sock"), "{m}");
+        }
         other => panic!("unexpected {other:?}"),
     }
 }

@@ -2,33 +2,126 @@
 //! (capture path plus vision), stereo, and whoever puts the ball back. The same session code
 //! drives the in-process simulated rig and real hardware or HIL through these.
 
+use calibration::TriangulationError;
+use protocol::limits::LimitError;
 use thiserror::Error;
 
+use crate::capture::CaptureError;
 use crate::putt_log::AbortReason;
+use crate::robot::RobotError;
+use crate::strategy::{AimError, StrokeError};
+use crate::tracking::TrackingError;
 use crate::tracking::{Pixel, SnapSeries};
 
 /// Seed §8: a pixel brighter than this is the white ball.
 pub const BALL_LEVEL: u8 = 250;
 
 /// Why the hardware could not do what the session asked. Each kind ends the hole with its own
-/// log reason; none of them is ever followed by a swing.
-#[derive(Debug, Clone, PartialEq, Error)]
+/// log reason; none of them is ever followed by a swing. Each keeps the error that caused it as
+/// its `source()`; the message says it too, as the operator reads only the message.
+#[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum HardwareError {
     #[error("controller fault: {0}")]
-    Fault(String),
+    Fault(#[source] ControllerError),
     #[error("link lost: {0}")]
-    LinkLost(String),
+    LinkLost(#[source] LinkLoss),
     #[error("the controller refused the command: {0}")]
-    Refused(String),
+    Refused(#[source] Refusal),
     #[error("cup not found: {0}")]
-    CupNotFound(String),
+    CupNotFound(#[source] CupMiss),
     #[error("the ball was never seen crossing the trigger line: {0}")]
-    BallNeverSeen(String),
+    BallNeverSeen(#[source] BallMiss),
     #[error("camera: {0}")]
-    Camera(String),
+    Camera(#[source] CameraFailure),
     #[error("stopped by the operator")]
     Stopped,
+}
+
+/// A controller driver's error, with the controller it came from.
+#[derive(Debug, Error)]
+#[error("{controller}: {source}")]
+pub struct ControllerError {
+    /// `arm` or `base`.
+    pub controller: &'static str,
+    #[source]
+    pub source: RobotError,
+}
+
+/// Why the host can no longer trust a controller link.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum LinkLoss {
+    #[error(transparent)]
+    Driver(#[from] ControllerError),
+    /// The rig was built without this controller's link, or it was taken down.
+    #[error("{0}: not connected")]
+    NotConnected(&'static str),
+}
+
+/// A command the controller, its driver or the session would not run.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum Refusal {
+    #[error(transparent)]
+    Driver(#[from] ControllerError),
+    /// The soft limits the firmware checks, checked before moving (the projected rig).
+    #[error(transparent)]
+    Limit(#[from] LimitError),
+    /// A speed code the step schedule has no speed for.
+    #[error("speed code {0} is not a speed")]
+    Speed(u8),
+    /// A turn that is not a number of radians.
+    #[error("turn {0} rad")]
+    Turn(f64),
+    #[error("no safe stroke: {0}")]
+    NoSafeStroke(#[source] StrokeError),
+}
+
+/// Why no cup could be used.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum CupMiss {
+    /// What the cameras saw instead, for the operator (the vision's candidates and rejects).
+    #[error("{0}")]
+    NotSeen(String),
+    #[error("cup at an unusable place: {0}")]
+    Unusable(#[source] AimError),
+}
+
+/// Why the rolling ball gave no track.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum BallMiss {
+    /// What the cameras saw instead, for the operator.
+    #[error("{0}")]
+    NotSeen(String),
+    #[error("could not track the ball: {0}")]
+    Untracked(#[source] TrackingError),
+}
+
+/// A camera, the stereo rig, or the other things seen through the camera side of the rig (the
+/// operator's console, the simulator's ball return) failed.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum CameraFailure {
+    #[error("{what}: {source}")]
+    Capture {
+        /// Which camera, or what the capture path was doing.
+        what: String,
+        #[source]
+        source: CaptureError,
+    },
+    #[error("stereo: {0}")]
+    Stereo(#[source] TriangulationError),
+    #[error("operator console: {0}")]
+    Console(#[source] std::io::Error),
+    #[error("ball return on {}: {source}", path.display())]
+    BallReturn {
+        path: std::path::PathBuf,
+        #[source]
+        source: CaptureError,
+    },
 }
 
 impl HardwareError {
@@ -101,7 +194,7 @@ impl Stereo for calibration::StereoRig {
             (right.i_px, right.j_px),
             calibration::TriangulationMethod::Lsq,
         )
-        .map_err(|e| HardwareError::Camera(format!("stereo: {e}")))?;
+        .map_err(|e| HardwareError::Camera(CameraFailure::Stereo(e)))?;
         Ok([t.point_mm.x, t.point_mm.y, t.point_mm.z])
     }
 

@@ -32,7 +32,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
-use super::hardware::{ArmDrive, BallFeeder, BaseDrive, CupSighting, Eyes, HardwareError, Rig};
+use super::hardware::{
+    ArmDrive, BallFeeder, BallMiss, BaseDrive, CupMiss, CupSighting, Eyes, HardwareError, Refusal,
+    Rig,
+};
 use super::{play_hole, HoleReport, SessionConfig, SessionError, SessionObserver};
 use crate::clock::Clock;
 use crate::putt_log::{PuttRecord, PuttSink};
@@ -310,7 +313,7 @@ impl ArmDrive for SimArm {
         let back = self.position.map(|p| -p);
         if back.iter().any(|&s| s != 0) {
             scripted::play_step(&mut self.world.lock(), 96, back)
-                .map_err(|e| HardwareError::Refused(e.to_string()))?;
+                .map_err(|_| HardwareError::Refused(Refusal::Speed(96)))?;
         }
         self.position = [0; 6];
         Ok(())
@@ -318,9 +321,9 @@ impl ArmDrive for SimArm {
 
     fn step(&mut self, speed: u8, steps: [i32; 6]) -> Result<(), HardwareError> {
         let target = protocol::limits::check_step(&self.position, &steps)
-            .map_err(|e| HardwareError::Refused(e.to_string()))?;
+            .map_err(|e| HardwareError::Refused(Refusal::Limit(e)))?;
         scripted::play_step(&mut self.world.lock(), speed, steps)
-            .map_err(|e| HardwareError::Refused(e.to_string()))?;
+            .map_err(|_| HardwareError::Refused(Refusal::Speed(speed)))?;
         self.position = target;
         Ok(())
     }
@@ -340,7 +343,7 @@ pub struct SimBase {
 impl BaseDrive for SimBase {
     fn rotate(&mut self, turn_rad: f64) -> Result<(), HardwareError> {
         if !turn_rad.is_finite() {
-            return Err(HardwareError::Refused(format!("turn {turn_rad} rad")));
+            return Err(HardwareError::Refused(Refusal::Turn(turn_rad)));
         }
         let rate = self.rate_mrad_s.max(1);
         let us = (turn_rad.abs() / (f64::from(rate) * 1e-3) * 1e6).round() as u64;
@@ -462,7 +465,9 @@ impl Eyes for SimEyes {
             let w = self.world.lock();
             (w.cup_robot_mm(), w.now_us())
         };
-        let cup = cup.ok_or_else(|| HardwareError::CupNotFound("no cup on the green".into()))?;
+        let cup = cup.ok_or_else(|| {
+            HardwareError::CupNotFound(CupMiss::NotSeen("no cup on the green".into()))
+        })?;
         let tl = self.next_frame_us(0, now);
         let tr = self.next_frame_us(1, tl + self.lag_us);
         self.world.lock().advance_to(tr);
@@ -475,12 +480,12 @@ impl Eyes for SimEyes {
                 threshold_left: 0,
                 threshold_right: 0,
             }),
-            (None, _) => Err(HardwareError::CupNotFound(
+            (None, _) => Err(HardwareError::CupNotFound(CupMiss::NotSeen(
                 "no cup in the left camera's view".into(),
-            )),
-            (_, None) => Err(HardwareError::CupNotFound(
+            ))),
+            (_, None) => Err(HardwareError::CupNotFound(CupMiss::NotSeen(
                 "no cup in the right camera's view".into(),
-            )),
+            ))),
         }
     }
 
@@ -499,10 +504,10 @@ impl Eyes for SimEyes {
         loop {
             t = self.next_frame_us(0, t + 1);
             if t > start + self.trigger_timeout_us {
-                return Err(HardwareError::BallNeverSeen(format!(
+                return Err(HardwareError::BallNeverSeen(BallMiss::NotSeen(format!(
                     "nothing crossed the left camera's bottom row within {:.1} s",
                     self.trigger_timeout_us as f64 * 1e-6
-                )));
+                ))));
             }
             self.world.lock().advance_to(t);
             if let (Some(px), _) = self.ball_seen(0) {
