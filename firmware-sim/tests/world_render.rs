@@ -51,6 +51,18 @@ fn same_seed_gives_bit_identical_frames_and_outcomes() {
 }
 
 #[test]
+fn frames_are_the_same_on_the_calling_thread_and_on_several() {
+    let w = world(9);
+    let mut one = Renderer::new(&w);
+    let mut three = Renderer::new(&w).with_threads(3);
+    for side in CameraSide::BOTH {
+        let a = one.render(&w, side);
+        let b = three.render(&w, side);
+        assert!(a == b, "{side:?} frame differs with the thread count");
+    }
+}
+
+#[test]
 fn frames_show_a_black_cup_and_a_white_ball_where_they_project() {
     for preset in LightingPreset::ALL {
         let mut w = world(5);

@@ -12,6 +12,7 @@ pub mod buffer;
 pub mod frame;
 pub mod record;
 pub mod replay;
+pub mod socket;
 pub mod synthetic;
 #[cfg(feature = "v4l2")]
 pub mod v4l2;

@@ -10,7 +10,8 @@ pub mod putt_log;
 pub mod rig;
 pub mod robot;
 pub mod session;
-pub mod sim_rig;
+#[cfg(feature = "sim")]
+pub mod sim;
 pub mod strategy;
 pub mod tracking;
 pub mod vision;

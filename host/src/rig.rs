@@ -8,27 +8,14 @@
 //! - [`eyes`]: [`CameraEyes`], the session's eyes over the capture path and the vision.
 //! - [`hardware`]: [`HardwareRig`], the robot a rig file describes (serial controllers,
 //!   V4L2 / replay / socket cameras, the calibration file) and [`OperatorFeeder`].
-//! - [`rendered`]: [`RenderedSimRig`], the simulator with the real firmware, rendered frames
-//!   and the real vision.
-//!
-//! ```no_run
-//! use std::sync::atomic::AtomicBool;
-//! use host::rig::RenderedSimRig;
-//! use host::session::sim::{GreenPreset, SimConfig};
-//! use host::session::{Quiet, SessionConfig};
-//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
-//! let mut log = host::putt_log::PuttLog::open_append("putts.jsonl")?;
-//! let sim = SimConfig::new(GreenPreset::Flat);
-//! let mut rig = RenderedSimRig::for_hole(&sim, 7)?;
-//! let report = rig.play(&SessionConfig::default(), 1, &mut log, &mut Quiet, &AtomicBool::new(false))?;
-//! # let _ = report; Ok(()) }
-//! ```
+//! - [`rig_file`]: reading the rig file a [`HardwareRig`] is opened from.
+//! - [`parts`]: [`DriverRig`], drivers, capture path and clock assembled into a session rig,
+//!   shared with the rendered simulated rig (`crate::sim::rendered`, feature `sim`).
 
 pub mod eyes;
 pub mod hardware;
 pub mod links;
 pub mod parts;
-pub mod rendered;
 pub mod rig_file;
 
 pub use eyes::CameraEyes;
@@ -38,11 +25,10 @@ pub use links::{
     DEFAULT_TURN_RATE_RAD_S, SERVICE_PERIOD,
 };
 pub use parts::{Capture, DriverRig};
-pub use rendered::{play_rendered_hole, timing_for, RenderedSimRig, SimBallFeeder};
 
 use crate::session::{HardwareError, SessionError};
 
-#[cfg(test)]
+#[cfg(all(test, feature = "sim"))]
 mod tests;
 
 /// Building or running a rig failed.

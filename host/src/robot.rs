@@ -1,8 +1,8 @@
 //! Host-side drivers for the arm and base controllers over a byte transport.
 //!
 //! - [`Transport`]: the byte link ([`SerialTransport`] for a serial port or pseudo-terminal,
-//!   [`MemoryTransport`] for an in-memory pipe, [`InProcess`] for a controller in this thread
-//!   on virtual time). All link timers read time from [`Transport::now`].
+//!   [`MemoryTransport`] for an in-memory pipe, [`InProcess`] (feature `sim`) for a controller in
+//!   this thread on virtual time). All link timers read time from [`Transport::now`].
 //! - [`Arm`] and [`Base`]: typed drivers speaking the `protocol` crate's wire format, with
 //!   handshake, exactly-once delivery, heartbeats, and [`RobotError`] for every failure.
 //!
@@ -16,14 +16,16 @@ mod transport;
 
 pub mod arm;
 pub mod base;
+#[cfg(feature = "sim")]
 pub mod in_process;
 
 pub use arm::Arm;
 pub use base::{Base, BasePose};
 pub use channel::StopHandle;
 pub use error::RobotError;
+#[cfg(feature = "sim")]
 pub use in_process::InProcess;
 pub use transport::{MemoryTransport, SerialTransport, Transport};
 
-#[cfg(test)]
+#[cfg(all(test, feature = "sim"))]
 mod tests;

@@ -13,7 +13,6 @@
 pub mod hardware;
 pub mod putter_calibration;
 pub mod report;
-pub mod sim;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -458,6 +457,6 @@ pub fn strategy_log_name(s: Strategy) -> &'static str {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "sim"))]
 #[allow(clippy::unwrap_used)]
 mod tests;

@@ -3,15 +3,16 @@
 //!
 //! The longer runs are `#[ignore]`d; run them with
 //! `cargo test --release -p host --test rig_rendered -- --ignored --nocapture`.
+#![cfg(feature = "sim")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use host::putt_log::{AbortReason, PuttEvent, PuttRecord};
-use host::rig::RenderedSimRig;
-use host::session::sim::{GreenPreset, SimConfig};
 use host::session::{Quiet, SessionConfig};
+use host::sim::rendered::RenderedSimRig;
+use host::sim::{GreenPreset, SimConfig};
 
 fn one_try() -> SessionConfig {
     SessionConfig {

@@ -1,12 +1,13 @@
 //! The seed's putter calibration on the simulated flat green gives a table whose predicted
 //! distances are within 5 % of the measured stops. (The CLI runs all six speeds:
 //! `cargo run --release -- calibrate putter`.)
+#![cfg(feature = "sim")]
 #![allow(clippy::unwrap_used)]
 
 use std::sync::atomic::AtomicBool;
 
 use host::session::putter_calibration::{calibrate_putter, PutterCalibrationConfig};
-use host::session::sim::{GreenPreset, SimConfig, SimHole};
+use host::sim::{GreenPreset, SimConfig, SimHole};
 
 #[test]
 fn calibrated_table_predicts_stops_within_five_percent() {

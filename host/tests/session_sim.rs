@@ -1,11 +1,12 @@
 //! Sessions end to end on the in-process simulated rig.
+#![cfg(feature = "sim")]
 #![allow(clippy::unwrap_used)]
 
 use std::sync::atomic::AtomicBool;
 
 use host::putt_log::{PuttEvent, PuttRecord};
-use host::session::sim::{GreenPreset, SimConfig, SimHole};
 use host::session::{Quiet, SessionConfig, Stereo};
+use host::sim::{GreenPreset, SimConfig, SimHole};
 use host::strategy::{MM_PER_IN, PUTTER_OFFSET_MM};
 use host::tracking::{naive_pairs, path_error_mm, track, Pixel, TrackingConfig};
 

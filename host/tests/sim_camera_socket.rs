@@ -1,5 +1,6 @@
 //! The camera socket: frames served by `firmware_sim::world::socket` and read by the host's
 //! socket camera backend are the world's frames, in order, with their world timestamps.
+#![cfg(feature = "sim")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::sync::{Arc, Mutex};
@@ -8,9 +9,9 @@ use std::time::Duration;
 use firmware_sim::world::camera::CameraSide;
 use firmware_sim::world::render::Renderer;
 use firmware_sim::world::socket::{CameraServer, SharedWorldCameras};
+use host::capture::socket::SocketCamera;
 use host::capture::{Camera, Side};
-use host::sim_rig::socket::SocketCamera;
-use host::sim_rig::{World, WorldConfig};
+use host::sim::engine::{World, WorldConfig};
 
 #[test]
 fn socket_frames_are_the_worlds_frames() {

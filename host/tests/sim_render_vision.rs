@@ -1,9 +1,10 @@
 //! The simulator's frames through the host's vision: rendered cup and ball centroids agree with
 //! the true projections of the world's ground truth within 0.5 px, across poses and lightings.
+#![cfg(feature = "sim")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use host::capture::{Camera, Side};
-use host::sim_rig::{LightingPreset, SimRig, WorldConfig};
+use host::sim::engine::{LightingPreset, SimRig, WorldConfig};
 use host::vision::{find_ball, CupFinder, CupFinderConfig};
 
 #[test]
@@ -62,7 +63,7 @@ fn rendered_centroids_match_projected_truth() {
 /// within 15 % of the expected one.
 #[test]
 fn expected_cup_sizes_from_the_calibration_match_the_rendered_cup() {
-    use host::session::sim::calibrate_cameras;
+    use host::sim::calibrate_cameras;
     use host::vision::ExpectedSizes;
     let rig = SimRig::new(WorldConfig {
         seed: 21,

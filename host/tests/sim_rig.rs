@@ -1,5 +1,6 @@
 //! The in-process simulated rig driven through the host's real drivers and the controller
 //! firmware: a putt, a base rotation, cameras and clock on one virtual time.
+#![cfg(feature = "sim")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::time::Duration;
@@ -7,7 +8,7 @@ use std::time::Duration;
 use host::capture::{Camera, Side};
 use host::clock::Clock;
 use host::robot::{Arm, Base};
-use host::sim_rig::{SimRig, WorldConfig};
+use host::sim::engine::{SimRig, WorldConfig};
 
 fn seed_pitch(distance_in: f64) -> i32 {
     (21.865 + 0.116 * distance_in + 0.001 * distance_in * distance_in).round() as i32

@@ -260,6 +260,9 @@ pub struct Renderer {
     sun: [f64; 3],
     /// The mowing stripes over one period (linear between samples half a millimetre apart).
     stripes: Vec<f32>,
+    /// Threads a background is drawn on: 1 (the calling thread) unless the caller, who owns
+    /// the thread budget, gives more with [`Renderer::with_threads`].
+    threads: usize,
 }
 
 fn mix(mut h: u64) -> u64 {
@@ -434,7 +437,16 @@ impl Renderer {
             cache: [None, None],
             sun: [ce * ca, ce * sa, se],
             stripes: stripe_table(),
+            threads: 1,
         }
+    }
+
+    /// Draw each background on up to `threads` threads (at least 1: the calling thread). Rows
+    /// are independent, so frames are the same whatever the number. A caller that already
+    /// runs one renderer per worker (`arnie sim --jobs N`) keeps 1, so N means N threads in all.
+    pub fn with_threads(mut self, threads: usize) -> Renderer {
+        self.threads = threads.max(1);
+        self
     }
 
     fn ray_table(cam: &PinholeCamera) -> Vec<[f32; 3]> {
@@ -680,10 +692,8 @@ impl Renderer {
         let w = cam.intrinsics.width as usize;
         let mut out = vec![wall; self.rays[k].len()];
         // Rows are independent (the texture cache only remembers lattice corners), so bands
-        // of rows are drawn on separate threads with identical results.
-        let threads = std::thread::available_parallelism()
-            .map_or(1, |n| n.get())
-            .clamp(1, 4);
+        // of rows can be drawn on the caller's thread budget with identical results.
+        let threads = self.threads;
         let rows = self.rays[k].len() / w.max(1);
         let band = rows.div_ceil(threads).max(1) * w;
         if threads == 1 || w == 0 {

@@ -64,7 +64,10 @@ impl SharedWorldCameras {
     pub fn new(world: Arc<Mutex<World>>) -> Self {
         let renderer = {
             let w = world.lock().unwrap_or_else(PoisonError::into_inner);
-            Renderer::new(&w)
+            // This process serves one client's frames in real time and runs nothing else
+            // heavy: it gives the renderer up to 4 of the machine's threads.
+            let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
+            Renderer::new(&w).with_threads(threads)
         };
         SharedWorldCameras {
             world,

@@ -3,13 +3,18 @@
 //! stereo, slope reversals dropped, one quadratic per speed — written as a putter table.
 
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
 
-use anyhow::{anyhow, Context};
+use anyhow::anyhow;
 
-use super::{Failure, JobResult};
-use crate::session::putter_calibration::{calibrate_putter, PutterCalibrationConfig};
-use crate::session::sim::{GreenPreset, SimConfig, SimHole};
+use super::JobResult;
+#[cfg(feature = "sim")]
+use {
+    super::Failure,
+    crate::session::putter_calibration::{calibrate_putter, PutterCalibrationConfig},
+    crate::sim::{GreenPreset, SimConfig, SimHole},
+    anyhow::Context,
+    std::sync::atomic::AtomicBool,
+};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -27,6 +32,7 @@ pub struct Args {
     pub seed: u64,
 }
 
+#[cfg_attr(not(feature = "sim"), allow(dead_code))]
 fn parse_speeds(s: &str) -> anyhow::Result<Vec<u8>> {
     let mut out = Vec::new();
     for part in s.split(',') {
@@ -48,6 +54,7 @@ fn parse_speeds(s: &str) -> anyhow::Result<Vec<u8>> {
     Ok(out)
 }
 
+#[cfg(feature = "sim")]
 pub fn run(a: Args) -> JobResult {
     let speeds = parse_speeds(&a.speeds)
         .with_context(|| format!("--speeds {}", a.speeds))
@@ -112,4 +119,9 @@ pub fn run(a: Args) -> JobResult {
         .map_err(Failure::Job)?;
     println!("putter table written to {}", a.out.display());
     Ok(())
+}
+
+#[cfg(not(feature = "sim"))]
+pub fn run(_: Args) -> JobResult {
+    Err(super::without_sim("arnie calibrate putter"))
 }

@@ -5,8 +5,9 @@ use clap::builder::{PossibleValue, TypedValueParser};
 use clap::error::ErrorKind;
 use clap::ValueEnum;
 
-use crate::session::sim::{GreenPreset, SimRigKind};
 use crate::session::Policy;
+#[cfg(feature = "sim")]
+use crate::sim::{GreenPreset, SimRigKind};
 
 /// `--strategy`: how the session chooses its next putt.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -40,6 +41,7 @@ pub enum Green {
     Ideal,
 }
 
+#[cfg(feature = "sim")]
 impl From<Green> for GreenPreset {
     fn from(g: Green) -> GreenPreset {
         match g {
@@ -60,6 +62,7 @@ pub enum SimRig {
     Fast,
 }
 
+#[cfg(feature = "sim")]
 impl From<SimRig> for SimRigKind {
     fn from(r: SimRig) -> SimRigKind {
         match r {

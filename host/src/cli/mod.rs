@@ -33,6 +33,16 @@ impl From<anyhow::Error> for Failure {
 
 pub type JobResult = Result<(), Failure>;
 
+/// What a job that needs the simulated rig says in a build without it (the real robot's
+/// `--no-default-features` build, which links neither the simulated world nor its renderer).
+#[cfg(not(feature = "sim"))]
+fn without_sim(job: &str) -> Failure {
+    Failure::Config(anyhow::anyhow!(
+        "{job} needs the simulated rig, and this arnie was built without it (cargo feature \
+         `sim`); use --rig with a rig file, or build with the default features"
+    ))
+}
+
 #[derive(Debug, Parser)]
 #[command(
     name = "arnie",

@@ -13,8 +13,9 @@ use super::{Failure, JobResult};
 use crate::putt_log::{AbortReason, PuttLog};
 use crate::rig::rig_file::{self, LoadRigFile, RigFile};
 use crate::session::report::{putt_line, summary_table};
-use crate::session::sim::{hole_seed, play_sim_hole, SimConfig, SimRigKind};
 use crate::session::{HoleReport, PuttReport, SessionConfig, SessionObserver};
+#[cfg(feature = "sim")]
+use crate::sim::{hole_seed, play_sim_hole, SimConfig, SimRigKind};
 use crate::strategy::PutterTable;
 
 #[derive(Debug, clap::Args)]
@@ -218,6 +219,7 @@ pub(crate) fn open_log(path: &Path) -> Result<PuttLog, Failure> {
         .map_err(Failure::Config)
 }
 
+#[cfg(feature = "sim")]
 fn play_simulated(
     a: &Args,
     cfg: &SessionConfig,
@@ -257,7 +259,7 @@ fn play_simulated(
                     }
                     None => None,
                 };
-                crate::rig::rendered::play_rendered_hole_recording(
+                crate::sim::rendered::play_rendered_hole_recording(
                     cfg, &sim, hole, seed, recorder, log, observer, stop,
                 )
                 .with_context(|| format!("hole {hole}"))?
@@ -266,6 +268,17 @@ fn play_simulated(
         reports.push(r);
     }
     Ok(reports)
+}
+
+#[cfg(not(feature = "sim"))]
+fn play_simulated(
+    _: &Args,
+    _: &SessionConfig,
+    _: &mut PuttLog,
+    _: &mut Operator,
+    _: &AtomicBool,
+) -> Result<Vec<HoleReport>, Failure> {
+    Err(super::without_sim("arnie play without --rig"))
 }
 
 fn finish(reports: &[HoleReport], log: &Path, stopped: bool) -> JobResult {

@@ -4,17 +4,21 @@
 //! The result is a normal putt log, summarised with the seed paper's table.
 
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
-use std::time::Instant;
-
-use anyhow::{anyhow, Context};
 
 use super::choice::{Green, Known, SimRig, Strategy};
-use super::{Failure, JobResult};
-use crate::putt_log::stats::{self, PAPER_BANDS};
-use crate::putt_log::{group_holes, read_log, LoadedLog, PuttLog, PuttRecord};
-use crate::session::sim::{play_sim_hole, run_ordered, GreenPreset, SimConfig, SimRigKind};
-use crate::session::{Policy, Quiet, SessionConfig};
+use super::JobResult;
+use crate::putt_log::stats::PAPER_BANDS;
+#[cfg(feature = "sim")]
+use {
+    super::Failure,
+    crate::putt_log::stats,
+    crate::putt_log::{group_holes, read_log, LoadedLog, PuttLog, PuttRecord},
+    crate::session::{Policy, Quiet, SessionConfig},
+    crate::sim::{play_sim_hole, run_ordered, GreenPreset, SimConfig, SimRigKind},
+    anyhow::{anyhow, Context},
+    std::sync::atomic::AtomicBool,
+    std::time::Instant,
+};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -48,11 +52,13 @@ pub struct Args {
     pub bands: String,
 }
 
+#[cfg(feature = "sim")]
 /// Default log name for a run.
 pub fn default_log_path(a: &Args) -> PathBuf {
     PathBuf::from(format!("{}.jsonl", session_id(a)))
 }
 
+#[cfg(feature = "sim")]
 /// Session id of a run: a function of its parameters only, so J=1 and J=2 logs compare equal.
 pub fn session_id(a: &Args) -> String {
     format!(
@@ -64,6 +70,7 @@ pub fn session_id(a: &Args) -> String {
     )
 }
 
+#[cfg(feature = "sim")]
 /// Runs on the rendered rig are named apart from the fast rig's.
 fn rig_suffix(a: &Args) -> &'static str {
     match SimRigKind::from(a.sim_rig) {
@@ -72,6 +79,7 @@ fn rig_suffix(a: &Args) -> &'static str {
     }
 }
 
+#[cfg(feature = "sim")]
 pub fn run(a: Args) -> JobResult {
     let bands = stats::parse_bands(&a.bands)
         .context("--bands")
@@ -141,6 +149,7 @@ pub fn run(a: Args) -> JobResult {
     Ok(())
 }
 
+#[cfg(feature = "sim")]
 /// Appending a second run with the same session id would merge two runs' holes; refuse.
 fn refuse_duplicate_session(path: &std::path::Path, session: &str) -> JobResult {
     if !path.exists() {
@@ -160,8 +169,10 @@ fn refuse_duplicate_session(path: &std::path::Path, session: &str) -> JobResult 
     Ok(())
 }
 
+#[cfg(feature = "sim")]
 type HolePlayer = Box<dyn Fn(usize, u64) -> anyhow::Result<Vec<PuttRecord>> + Sync>;
 
+#[cfg(feature = "sim")]
 /// Build the per-hole player for these arguments on the simulated rig: hole `i` is played as
 /// hole number i + 1 of the session, on a world built from its own seed, and its records are
 /// collected in memory so the writer can put them in hole order.
@@ -187,7 +198,7 @@ fn hole_player(a: &Args) -> anyhow::Result<HolePlayer> {
                 play_sim_hole(&cfg, &sim, hole, seed, &mut records, &mut Quiet, &stop)?;
             }
             SimRigKind::Rendered => {
-                crate::rig::play_rendered_hole(
+                crate::sim::rendered::play_rendered_hole(
                     &cfg,
                     &sim,
                     hole,
@@ -200,4 +211,9 @@ fn hole_player(a: &Args) -> anyhow::Result<HolePlayer> {
         }
         Ok(records)
     }))
+}
+
+#[cfg(not(feature = "sim"))]
+pub fn run(_: Args) -> JobResult {
+    Err(super::without_sim("arnie sim"))
 }

@@ -18,13 +18,13 @@ use super::links::Links;
 use super::parts::{Capture, DriverRig};
 use super::rig_file::{CameraBackend, RigFile};
 use super::RigError;
+use crate::capture::socket::SocketCamera;
 use crate::capture::{
     Camera, CaptureError, CaptureTiming, GreyFrame, Recorder, RecordingCamera, ReplayCamera, Side,
 };
 use crate::clock::{ScaledClock, SystemClock};
 use crate::robot::{RobotError, SerialTransport};
 use crate::session::{BallFeeder, CameraFailure, HardwareError, Rig};
-use crate::sim_rig::socket::SocketCamera;
 
 /// Why the hardware rig could not be opened.
 #[derive(Debug, thiserror::Error)]
@@ -176,7 +176,7 @@ impl BallFeeder for OperatorFeeder {
                 }
             }
             FeederMode::Socket(path) => {
-                crate::sim_rig::socket::place_ball_at_address(path, Duration::from_secs(5))
+                crate::capture::socket::place_ball_at_address(path, Duration::from_secs(5))
                     .map_err(|source| {
                         HardwareError::Camera(CameraFailure::BallReturn {
                             path: path.clone(),

@@ -12,9 +12,9 @@ use super::links::hardware_error;
 use super::rig_file::{CameraBackend, Cameras, Feeder, LoadRigFile, RigFile, SerialLink};
 use crate::capture::Side;
 use crate::robot::RobotError;
-use crate::session::sim::calibrate_cameras;
 use crate::session::{BallFeeder, HardwareError};
-use crate::sim_rig::{SimRig, WorldConfig};
+use crate::sim::calibrate_cameras;
+use crate::sim::engine::{SimRig, WorldConfig};
 
 #[test]
 fn driver_errors_map_onto_the_sessions_kinds() {

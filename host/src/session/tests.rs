@@ -3,8 +3,8 @@
 use std::sync::atomic::AtomicBool;
 
 use super::report::{self, putt_line, summary_table};
-use super::sim::{GreenPreset, SimConfig, SimHole};
 use super::*;
+use crate::sim::{GreenPreset, SimConfig, SimHole};
 
 struct Print;
 impl SessionObserver for Print {
@@ -55,7 +55,7 @@ fn seed_rates_on_the_default_green() {
     let mut log: Vec<PuttRecord> = Vec::new();
     let reports: Vec<HoleReport> = (1..=300u32)
         .map(|h| {
-            let seed = super::sim::hole_seed(1, h as usize - 1);
+            let seed = crate::sim::hole_seed(1, h as usize - 1);
             let mut hole = SimHole::new(&sim, seed).unwrap();
             hole.play(&cfg, h, &mut log, &mut Quiet, &stop).unwrap()
         })
@@ -98,7 +98,7 @@ fn explore_green_rates() {
     let holes = env("HOLES", 100.0) as u32;
     let reports: Vec<HoleReport> = (1..=holes)
         .map(|h| {
-            let mut hole = SimHole::new(&sim, super::sim::hole_seed(1, h as usize - 1)).unwrap();
+            let mut hole = SimHole::new(&sim, crate::sim::hole_seed(1, h as usize - 1)).unwrap();
             hole.play(&cfg, h, &mut log, &mut Quiet, &stop).unwrap()
         })
         .collect();

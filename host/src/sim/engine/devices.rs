@@ -59,17 +59,17 @@ impl Transport for SimTransport {
 
 /// The rig's virtual clock: `sleep` runs the world (firmware, ball, base) forward.
 #[derive(Debug, Clone)]
-pub struct SimClock {
+pub struct EngineClock {
     core: Shared,
 }
 
-impl SimClock {
+impl EngineClock {
     pub(crate) fn new(core: Shared) -> Self {
-        SimClock { core }
+        EngineClock { core }
     }
 }
 
-impl Clock for SimClock {
+impl Clock for EngineClock {
     fn now(&self) -> Duration {
         Duration::from_micros(lock(&self.core).now_us())
     }

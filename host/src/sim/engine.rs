@@ -1,4 +1,5 @@
-//! The simulated rig in-process: the world, both controllers and the cameras on a virtual clock.
+//! The engine under the rendered rig: the world, both controllers and the cameras on a virtual
+//! clock, in-process.
 //!
 //! [`SimRig`] is everything a session needs from a robot, built from one
 //! [`WorldConfig`] (one seed): byte transports for the host's `Arm` and `Base` drivers that
@@ -9,11 +10,9 @@
 //!
 //! It also answers for the world's ground truth: the cup, the ball and its path, whether it
 //! dropped, the cameras' true poses and projections — what tests and calibration compare with.
-//! [`socket`] is the camera backend that reads the `firmware-sim` binary's camera socket.
 
 mod core;
 mod devices;
-pub mod socket;
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -23,7 +22,7 @@ pub use firmware_sim::world::render::{Lighting, LightingPreset};
 pub use firmware_sim::world::{PuttTruth, World, WorldConfig, WorldError};
 
 pub use self::core::{Controller, FINE_TICK_US, IDLE_TICK_US, TICK_US};
-pub use devices::{SimCamera, SimClock, SimTransport};
+pub use devices::{EngineClock, SimCamera, SimTransport};
 
 use self::core::SimCore;
 use crate::capture::Side;
@@ -69,8 +68,8 @@ impl SimRig {
     }
 
     /// The virtual clock.
-    pub fn clock(&self) -> SimClock {
-        SimClock::new(self.core.clone())
+    pub fn clock(&self) -> EngineClock {
+        EngineClock::new(self.core.clone())
     }
 
     /// Virtual time since power-on.

@@ -2,29 +2,29 @@
 //! reached by the real drivers through in-process byte lines, rendered camera frames through
 //! the real capture path and vision, on the simulator's virtual clock.
 //!
-//! Compared with the session's fast rig (`session::sim`, ground truth projected with noise),
+//! Compared with the session's fast rig (`sim::projected`, ground truth projected with noise),
 //! everything between the session and the world here is the code that drives the robot: the
 //! wire protocol and link timers, the step schedules of the firmware, the frame buffer and its
 //! bit planes, the cup and ball finders. Only the cameras' calibration is made from ground
 //! truth: known 3D points projected through the true cameras, as a surveyed target field would
-//! be (`session::sim::calibrate_cameras`).
+//! be (`sim::calibrate_cameras`).
 
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 
 use calibration::StereoRig;
 
-use super::eyes::{calibrated_finders, CameraEyes};
-use super::links::Links;
-use super::parts::{Capture, DriverRig};
-use super::RigError;
+use super::engine::{EngineClock, SimRig, WorldConfig};
+use super::{calibrate_cameras, SimConfig};
 use crate::capture::{Camera, CaptureTiming, Recorder, RecordingCamera, Side};
 use crate::putt_log::PuttSink;
-use crate::session::sim::{calibrate_cameras, SimConfig};
+use crate::rig::eyes::{calibrated_finders, CameraEyes};
+use crate::rig::links::Links;
+use crate::rig::parts::{Capture, DriverRig};
+use crate::rig::RigError;
 use crate::session::{
     play_hole, BallFeeder, HardwareError, HoleReport, Rig, SessionConfig, SessionObserver,
 };
-use crate::sim_rig::{SimClock, SimRig, WorldConfig};
 use crate::strategy::MM_PER_IN;
 
 /// Puts the ball at address through the simulator's set-up API (what the operator does on a
@@ -45,7 +45,7 @@ impl BallFeeder for SimBallFeeder {
 #[derive(Debug)]
 pub struct RenderedSimRig {
     sim: SimRig,
-    parts: DriverRig<SimClock, SimBallFeeder>,
+    parts: DriverRig<EngineClock, SimBallFeeder>,
 }
 
 impl RenderedSimRig {
@@ -101,7 +101,7 @@ impl RenderedSimRig {
 
     /// The rig for one hole of a simulated session: the world of `sim` seeded `seed`, the cup
     /// cut at the distance and bearing the fast rig draws for the same seed
-    /// (`session::sim::SimHole::new`), the capture path on `sim`'s rest wait and trigger
+    /// (`sim::SimHole::new`), the capture path on `sim`'s rest wait and trigger
     /// timeout.
     pub fn for_hole(sim: &SimConfig, seed: u64) -> Result<Self, RigError> {
         let (distance_in, bearing) = sim.draw_cup(seed);
@@ -188,7 +188,7 @@ pub fn timing_for(sim: &SimConfig) -> CaptureTiming {
 }
 
 /// Play hole number `hole` of a simulated session on the rendered rig, seeded `seed` for this
-/// hole: the same hole `session::sim::play_sim_hole` plays on the fast rig.
+/// hole: the same hole `sim::play_sim_hole` plays on the fast rig.
 pub fn play_rendered_hole(
     cfg: &SessionConfig,
     sim: &SimConfig,
