@@ -34,7 +34,7 @@ impl std::fmt::Debug for CameraEyes {
 fn camera_error(what: &str, e: CaptureError) -> HardwareError {
     HardwareError::Camera(CameraFailure::Capture {
         what: what.to_string(),
-        source: e,
+        source: Box::new(e),
     })
 }
 

@@ -180,7 +180,7 @@ impl BallFeeder for OperatorFeeder {
                     .map_err(|source| {
                         HardwareError::Camera(CameraFailure::BallReturn {
                             path: path.clone(),
-                            source,
+                            source: Box::new(source),
                         })
                     })?;
                 writeln!(

@@ -109,8 +109,9 @@ pub enum CameraFailure {
     Capture {
         /// Which camera, or what the capture path was doing.
         what: String,
+        // Boxed: capture errors are large and every session call returns this type.
         #[source]
-        source: CaptureError,
+        source: Box<CaptureError>,
     },
     #[error("stereo: {0}")]
     Stereo(#[source] TriangulationError),
@@ -120,7 +121,7 @@ pub enum CameraFailure {
     BallReturn {
         path: std::path::PathBuf,
         #[source]
-        source: CaptureError,
+        source: Box<CaptureError>,
     },
 }
 
