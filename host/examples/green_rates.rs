@@ -19,8 +19,8 @@ use std::sync::atomic::AtomicBool;
 
 use host::putt_log::PuttRecord;
 use host::session::report::summary_table;
-use host::session::sim::{GreenPreset, SimConfig, SimHole};
 use host::session::{HoleReport, Quiet, SessionConfig};
+use host::sim::{hole_seed, GreenPreset, SimConfig, SimHole};
 
 fn env(k: &str, d: f64) -> f64 {
     std::env::var(k)
@@ -31,7 +31,9 @@ fn env(k: &str, d: f64) -> f64 {
 
 fn main() -> anyhow::Result<()> {
     let green = match std::env::var("GREEN") {
-        Ok(name) => GreenPreset::parse(&name)
+        Ok(name) => GreenPreset::ALL
+            .into_iter()
+            .find(|g| g.name() == name)
             .ok_or_else(|| anyhow::anyhow!("GREEN={name}: known: default, rough, flat, ideal"))?,
         Err(_) => GreenPreset::Rough,
     };
@@ -52,7 +54,7 @@ fn main() -> anyhow::Result<()> {
     let holes = env("HOLES", 100.0) as u32;
     let mut reports: Vec<HoleReport> = Vec::new();
     for h in 1..=holes {
-        let mut hole = SimHole::new(&sim, host::cli::sim::hole_seed(1, h as usize - 1))?;
+        let mut hole = SimHole::new(&sim, hole_seed(1, h as usize - 1))?;
         reports.push(hole.play(&cfg, h, &mut log, &mut Quiet, &stop)?);
     }
     println!(

@@ -10,6 +10,7 @@ use std::time::Duration;
 pub mod buffer;
 pub mod record;
 pub mod replay;
+pub mod socket;
 pub mod synthetic;
 #[cfg(feature = "v4l2")]
 pub mod v4l2;

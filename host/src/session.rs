@@ -13,8 +13,6 @@
 pub mod hardware;
 pub mod putter_calibration;
 pub mod report;
-pub mod rig_file;
-pub mod sim;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -30,11 +28,12 @@ use crate::tracking::outcome::{analyse, HoleGeometry};
 use crate::tracking::{track, PuttOutcome, TrackingConfig};
 
 pub use hardware::{
-    ArmDrive, BallFeeder, BaseDrive, CupSighting, Eyes, HardwareError, Rig, Stereo,
+    ArmDrive, BallFeeder, BallMiss, BaseDrive, CameraFailure, ControllerError, CupMiss,
+    CupSighting, Eyes, HardwareError, LinkLoss, Refusal, Rig, Stereo,
 };
 
 /// How the session chooses its next putt.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Policy {
     /// The seed's heuristics: half-difference angle, roll correction, strategy change.
@@ -202,7 +201,7 @@ impl HoleRun<'_, '_> {
 
     fn aim_at(&self, cup: [f64; 3]) -> Result<crate::strategy::Aim, HardwareError> {
         aim(cup, self.cfg.putter_offset_mm)
-            .map_err(|e| HardwareError::CupNotFound(format!("cup at an unusable place: {e}")))
+            .map_err(|e| HardwareError::CupNotFound(CupMiss::Unusable(e)))
     }
 
     fn turn(&mut self, rad: f64) -> Result<(), HardwareError> {
@@ -372,7 +371,7 @@ fn play_tries(
             &cfg.table,
             &cfg.stroke,
         )
-        .map_err(|e| HardwareError::Refused(format!("no safe stroke: {e}")))?;
+        .map_err(|e| HardwareError::Refused(Refusal::NoSafeStroke(e)))?;
         run.stroke(&plan)?;
         let snaps = run.rig.eyes.track_ball();
         // Whatever the cameras saw, the club goes back to address before anything else.
@@ -380,7 +379,7 @@ fn play_tries(
         let snaps = snaps?;
         let stereo = run.rig.stereo;
         let track = track(&snaps, |l, r| stereo.triangulate(l, r), &cfg.tracking)
-            .map_err(|e| HardwareError::BallNeverSeen(format!("could not track the ball: {e}")))?;
+            .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
         let outcome = analyse(
             &track,
             &HoleGeometry {
@@ -458,6 +457,6 @@ pub fn strategy_log_name(s: Strategy) -> &'static str {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "sim"))]
 #[allow(clippy::unwrap_used)]
 mod tests;

@@ -16,15 +16,15 @@ use calibration::{CalibrationFileError, StereoRig};
 use super::eyes::calibrated_finders;
 use super::links::Links;
 use super::parts::{Capture, DriverRig};
+use super::rig_file::{CameraBackend, RigFile};
 use super::RigError;
+use crate::capture::socket::SocketCamera;
 use crate::capture::{
     Camera, CaptureError, CaptureTiming, GreyFrame, Recorder, RecordingCamera, ReplayCamera, Side,
 };
 use crate::clock::{ScaledClock, SystemClock};
 use crate::robot::{RobotError, SerialTransport};
-use crate::session::rig_file::{CameraBackend, RigFile};
-use crate::session::{BallFeeder, HardwareError, Rig};
-use crate::sim_rig::socket::SocketCamera;
+use crate::session::{BallFeeder, CameraFailure, HardwareError, Rig};
 
 /// Why the hardware rig could not be opened.
 #[derive(Debug, thiserror::Error)]
@@ -156,7 +156,7 @@ impl BallFeeder for OperatorFeeder {
     fn place_ball(&mut self) -> Result<(), HardwareError> {
         self.tries += 1;
         let n = self.tries;
-        let console = |e: std::io::Error| HardwareError::Camera(format!("operator console: {e}"));
+        let console = |e: std::io::Error| HardwareError::Camera(CameraFailure::Console(e));
         match &self.mode {
             FeederMode::Announce => {
                 writeln!(self.output, "putt {n}: ball at address expected").map_err(console)
@@ -176,9 +176,12 @@ impl BallFeeder for OperatorFeeder {
                 }
             }
             FeederMode::Socket(path) => {
-                crate::sim_rig::socket::place_ball_at_address(path, Duration::from_secs(5))
-                    .map_err(|e| {
-                        HardwareError::Camera(format!("ball return on {}: {e}", path.display()))
+                crate::capture::socket::place_ball_at_address(path, Duration::from_secs(5))
+                    .map_err(|source| {
+                        HardwareError::Camera(CameraFailure::BallReturn {
+                            path: path.clone(),
+                            source: Box::new(source),
+                        })
                     })?;
                 writeln!(
                     self.output,
@@ -258,7 +261,7 @@ impl HardwareRig {
             left = Box::new(RecordingCamera::new(left, Side::Left, rec.clone()));
             right = Box::new(RecordingCamera::new(right, Side::Right, rec));
         }
-        let serial = |controller, link: &crate::session::rig_file::SerialLink| {
+        let serial = |controller, link: &super::rig_file::SerialLink| {
             SerialTransport::open(&link.port, link.baud).map_err(|source| OpenError::Serial {
                 controller,
                 port: link.port.clone(),

@@ -4,8 +4,8 @@
 use std::sync::atomic::AtomicBool;
 
 use super::report::{self, summary_table};
-use super::sim::{GreenPreset, SimConfig, SimHole};
 use super::*;
+use crate::sim::{GreenPreset, SimConfig, SimHole};
 
 /// The README's headline result: 300 holes at 120–220 in with `--strategy arnie` on the default
 /// simulated green land within 6 points of the seed's 54 % / 76 % / 92 %. `.ci/run` runs it in
@@ -21,7 +21,7 @@ fn seed_rates_on_the_default_green() {
     let mut log: Vec<PuttRecord> = Vec::new();
     let reports: Vec<HoleReport> = (1..=300u32)
         .map(|h| {
-            let seed = crate::cli::sim::hole_seed(1, h as usize - 1);
+            let seed = crate::sim::hole_seed(1, h as usize - 1);
             let mut hole = SimHole::new(&sim, seed).unwrap();
             hole.play(&cfg, h, &mut log, &mut Quiet, &stop).unwrap()
         })

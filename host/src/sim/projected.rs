@@ -1,5 +1,6 @@
-//! The session's simulated rig: the simulator's world behind the session's hardware traits, its
-//! cameras calibrated like real ones, and one seeded hole at a time.
+//! The projected rig: the simulator's world behind the session's hardware traits, without the
+//! firmware, the renderer or the vision; its cameras calibrated like real ones, and one seeded
+//! hole at a time. What `arnie sim` runs by default (`--sim-rig fast`).
 //!
 //! The arm plays each Step on the firmware's own step schedule (`protocol::motion`, through
 //! `firmware_sim::world::scripted`) after the same soft-limit check the firmware makes; the base
@@ -17,165 +18,23 @@
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
-use calibration::{calibrate, Correspondence, Method, StereoRig};
+use calibration::StereoRig;
 use firmware::hal::{ArmHardware, BaseHardware};
-use firmware_sim::world::camera::{PinholeCamera, Side};
-use firmware_sim::world::green::GreenConfig;
-use firmware_sim::world::putter::PutterConfig;
-use firmware_sim::world::robot::RobotConfig;
+use firmware_sim::world::camera::PinholeCamera;
 use firmware_sim::world::survey::gauss;
 use firmware_sim::world::{scripted, World, WorldConfig};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use thiserror::Error;
 
-use super::hardware::{ArmDrive, BallFeeder, BaseDrive, CupSighting, Eyes, HardwareError, Rig};
-use super::{play_hole, HoleReport, SessionConfig, SessionError, SessionObserver};
+use super::{calibrate_cameras, SimConfig, SimError};
 use crate::clock::Clock;
 use crate::putt_log::PuttSink;
+use crate::session::{
+    play_hole, ArmDrive, BallFeeder, BallMiss, BaseDrive, CupMiss, CupSighting, Eyes,
+    HardwareError, HoleReport, Refusal, Rig, SessionConfig, SessionError, SessionObserver,
+};
 use crate::strategy::MM_PER_IN;
 use crate::tracking::{Pixel, Sighting, SnapSeries};
-
-/// A named simulated green.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum GreenPreset {
-    /// The simulator's default world (`WorldConfig::default()`, also what `firmware-sim
-    /// --world` serves): a lab putting surface like the seed's, a 0.15 % tilt with ±4 mm
-    /// undulations, and a putter whose face is off by 0.55° (1 σ) at impact. See
-    /// [`SimConfig::new`] for why.
-    Default,
-    /// A strongly breaking outdoor green (`GreenConfig::outdoor()`: 0.6 % tilt, ±12 mm hills)
-    /// and a rigidly clamped putter (0.25° face error).
-    Rough,
-    /// A flat green, with the standard strike and base errors.
-    Flat,
-    /// Flat and noise-free: perfect strikes, exact turns, noise-free cameras.
-    Ideal,
-}
-
-impl GreenPreset {
-    pub fn name(self) -> &'static str {
-        match self {
-            GreenPreset::Default => "default",
-            GreenPreset::Rough => "rough",
-            GreenPreset::Flat => "flat",
-            GreenPreset::Ideal => "ideal",
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "default" => Some(GreenPreset::Default),
-            "rough" => Some(GreenPreset::Rough),
-            "flat" => Some(GreenPreset::Flat),
-            "ideal" | "flat-ideal" => Some(GreenPreset::Ideal),
-            _ => None,
-        }
-    }
-}
-
-/// How the simulated holes are laid out and seen.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimConfig {
-    pub green: GreenPreset,
-    /// Holes are cut this far from the base centre (seed: 120–220 in).
-    pub min_distance_in: f64,
-    pub max_distance_in: f64,
-    /// And this far off the robot's forward direction, either way.
-    pub max_bearing_rad: f64,
-    /// Noise of the cup and ball centroids, pixels (1 σ).
-    pub centroid_noise_px: f64,
-    /// Noise of the calibration target's pixels, pixels (1 σ).
-    pub calibration_noise_px: f64,
-    /// Time to switch camera and video mask between snaps.
-    pub switch_lag: Duration,
-    /// Wait between the sixth and seventh snap for the ball to stop (seed: 4 s).
-    pub rest_wait: Duration,
-    /// Give up on the trigger after this long.
-    pub trigger_timeout: Duration,
-    /// Base turning rate, mrad/s.
-    pub turn_rate_mrad_s: i32,
-    /// The world template (green, ball, cup, putter, robot, cameras); its seed is replaced
-    /// per hole.
-    pub world: WorldConfig,
-}
-
-impl SimConfig {
-    /// The cup of hole seed `seed`: its distance from the base centre (inches) and bearing
-    /// (radians, left of forward), drawn within this configuration's ranges. Every simulated
-    /// rig draws its holes here, so one seed is the same hole on each of them.
-    pub fn draw_cup(&self, seed: u64) -> (f64, f64) {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x686f_6c65);
-        let distance_in = rng.gen_range(self.min_distance_in..=self.max_distance_in);
-        let bearing = rng.gen_range(-self.max_bearing_rad..=self.max_bearing_rad);
-        (distance_in, bearing)
-    }
-
-    /// The rig for a preset.
-    ///
-    /// The default green is where the seed's results (54 % first try, 76 % within two, 92 %
-    /// within three at 120–220 in) are reproduced. What sets those rates is the balance between
-    /// errors the feedback can learn — the green's break, the same on every try from the same
-    /// spot — and errors it cannot, which differ on every strike. An outdoor green (0.6 % tilt,
-    /// ±12 mm hills) with a rigidly clamped putter (0.25° face error) is mostly break: missed
-    /// first putts pass a mean 205 mm from the cup, feedback brings that to 136 and 113 mm on
-    /// the second and third, and 300 holes make 24 % / 59 % / 80 %. A laboratory green like the
-    /// seed's is flatter — a 0.15 % fall (1.5 mm per metre, a carpet or indoor green laid on a
-    /// floor) with undulations of ±4 mm over half a metre — and the seed's robot holds a
-    /// cut-down putter between two gripper fingers, whose face turns by about half a degree at
-    /// impact (a good amateur's face-angle spread). There missed putts pass a mean 116 mm from
-    /// the cup on every try: what is left after the first is strike scatter, which feedback
-    /// cannot learn. That is the simulator's default world; on it the
-    /// session measures 53 % / 79 % / 90 % over 300 holes (fast rig; 54 / 81 / 92 % rendered).
-    pub fn new(green: GreenPreset) -> Self {
-        let mut world = WorldConfig::default();
-        let (centroid, calib) = match green {
-            GreenPreset::Default => (0.25, 0.2),
-            GreenPreset::Rough => {
-                world.green = GreenConfig::outdoor();
-                world.putter = world.putter.rigid();
-                (0.25, 0.2)
-            }
-            GreenPreset::Flat => {
-                world.green = GreenConfig::flat();
-                (0.25, 0.2)
-            }
-            GreenPreset::Ideal => {
-                world.green = GreenConfig::flat();
-                world.putter = PutterConfig::default().ideal();
-                world.robot = RobotConfig::default().ideal();
-                world.cameras.mount_position_sigma_mm = 0.0;
-                world.cameras.mount_rotation_sigma_rad = 0.0;
-                (0.0, 0.0)
-            }
-        };
-        SimConfig {
-            green,
-            min_distance_in: 120.0,
-            max_distance_in: 220.0,
-            max_bearing_rad: 8f64.to_radians(),
-            centroid_noise_px: centroid,
-            calibration_noise_px: calib,
-            switch_lag: Duration::from_millis(2),
-            rest_wait: Duration::from_secs(4),
-            trigger_timeout: Duration::from_secs(3),
-            turn_rate_mrad_s: 500,
-            world,
-        }
-    }
-}
-
-/// Why a simulated hole could not be set up.
-#[derive(Debug, Error)]
-#[non_exhaustive]
-pub enum SimError {
-    #[error("the simulated world cannot be built: {0}")]
-    World(String),
-    #[error("the simulated cameras cannot be calibrated: {0}")]
-    Calibration(String),
-    #[error(transparent)]
-    Session(#[from] SessionError),
-}
 
 /// The world shared by the rig's parts (one thread; the lock is never contended).
 #[derive(Debug, Clone)]
@@ -207,7 +66,7 @@ impl ArmDrive for SimArm {
         let back = self.position.map(|p| -p);
         if back.iter().any(|&s| s != 0) {
             scripted::play_step(&mut self.world.lock(), 96, back)
-                .map_err(|e| HardwareError::Refused(e.to_string()))?;
+                .map_err(|_| HardwareError::Refused(Refusal::Speed(96)))?;
         }
         self.position = [0; 6];
         Ok(())
@@ -215,9 +74,9 @@ impl ArmDrive for SimArm {
 
     fn step(&mut self, speed: u8, steps: [i32; 6]) -> Result<(), HardwareError> {
         let target = protocol::limits::check_step(&self.position, &steps)
-            .map_err(|e| HardwareError::Refused(e.to_string()))?;
+            .map_err(|e| HardwareError::Refused(Refusal::Limit(e)))?;
         scripted::play_step(&mut self.world.lock(), speed, steps)
-            .map_err(|e| HardwareError::Refused(e.to_string()))?;
+            .map_err(|_| HardwareError::Refused(Refusal::Speed(speed)))?;
         self.position = target;
         Ok(())
     }
@@ -237,7 +96,7 @@ pub struct SimBase {
 impl BaseDrive for SimBase {
     fn rotate(&mut self, turn_rad: f64) -> Result<(), HardwareError> {
         if !turn_rad.is_finite() {
-            return Err(HardwareError::Refused(format!("turn {turn_rad} rad")));
+            return Err(HardwareError::Refused(Refusal::Turn(turn_rad)));
         }
         let rate = self.rate_mrad_s.max(1);
         let us = (turn_rad.abs() / (f64::from(rate) * 1e-3) * 1e6).round() as u64;
@@ -272,11 +131,11 @@ impl BallFeeder for SimFeeder {
 
 /// Virtual time: sleeping advances the world.
 #[derive(Debug)]
-pub struct SimClock {
+pub struct WorldClock {
     world: SharedWorld,
 }
 
-impl Clock for SimClock {
+impl Clock for WorldClock {
     fn now(&self) -> Duration {
         Duration::from_micros(self.world.lock().now_us())
     }
@@ -359,7 +218,9 @@ impl Eyes for SimEyes {
             let w = self.world.lock();
             (w.cup_robot_mm(), w.now_us())
         };
-        let cup = cup.ok_or_else(|| HardwareError::CupNotFound("no cup on the green".into()))?;
+        let cup = cup.ok_or_else(|| {
+            HardwareError::CupNotFound(CupMiss::NotSeen("no cup on the green".into()))
+        })?;
         let tl = self.next_frame_us(0, now);
         let tr = self.next_frame_us(1, tl + self.lag_us);
         self.world.lock().advance_to(tr);
@@ -372,12 +233,12 @@ impl Eyes for SimEyes {
                 threshold_left: 0,
                 threshold_right: 0,
             }),
-            (None, _) => Err(HardwareError::CupNotFound(
+            (None, _) => Err(HardwareError::CupNotFound(CupMiss::NotSeen(
                 "no cup in the left camera's view".into(),
-            )),
-            (_, None) => Err(HardwareError::CupNotFound(
+            ))),
+            (_, None) => Err(HardwareError::CupNotFound(CupMiss::NotSeen(
                 "no cup in the right camera's view".into(),
-            )),
+            ))),
         }
     }
 
@@ -396,10 +257,10 @@ impl Eyes for SimEyes {
         loop {
             t = self.next_frame_us(0, t + 1);
             if t > start + self.trigger_timeout_us {
-                return Err(HardwareError::BallNeverSeen(format!(
+                return Err(HardwareError::BallNeverSeen(BallMiss::NotSeen(format!(
                     "nothing crossed the left camera's bottom row within {:.1} s",
                     self.trigger_timeout_us as f64 * 1e-6
-                )));
+                ))));
             }
             self.world.lock().advance_to(t);
             if let (Some(px), _) = self.ball_seen(0) {
@@ -430,38 +291,6 @@ impl Eyes for SimEyes {
     }
 }
 
-/// Calibrate both simulated cameras from the simulator's surveyed target field
-/// (`firmware_sim::world::survey`): known points in front of the robot, projected through the
-/// true cameras with `noise_px` of pixel noise.
-pub fn calibrate_cameras(
-    cameras: &[PinholeCamera; 2],
-    noise_px: f64,
-    seed: u64,
-) -> Result<StereoRig, SimError> {
-    let survey = firmware_sim::world::survey::survey(cameras, noise_px, seed);
-    let mut solved = Vec::new();
-    for side in [Side::Left, Side::Right] {
-        let points: Vec<Correspondence> = survey
-            .iter()
-            .filter(|p| p.side == side)
-            .map(|p| {
-                let [x, y, z] = p.xyz_mm;
-                Correspondence::new(x, y, z, p.ij_px.0, p.ij_px.1)
-            })
-            .collect();
-        solved.push(
-            calibrate(&points, Method::Lm).map_err(|e| SimError::Calibration(e.to_string()))?,
-        );
-    }
-    let right = solved.pop();
-    let left = solved.pop();
-    match (left, right) {
-        (Some(l), Some(r)) => StereoRig::new(l, r, time::OffsetDateTime::UNIX_EPOCH)
-            .map_err(|e| SimError::Calibration(e.to_string())),
-        _ => Err(SimError::Calibration("two cameras expected".into())),
-    }
-}
-
 /// One simulated hole, ready to play: the world with its cup cut, and the rig's parts.
 #[derive(Debug)]
 pub struct SimHole {
@@ -470,7 +299,7 @@ pub struct SimHole {
     pub base: SimBase,
     pub eyes: SimEyes,
     pub feeder: SimFeeder,
-    pub clock: SimClock,
+    pub clock: WorldClock,
     pub stereo: StereoRig,
     /// Where the cup was cut: distance from the base centre and bearing (left positive).
     pub cup_distance_in: f64,
@@ -530,7 +359,7 @@ impl SimHole {
             feeder: SimFeeder {
                 world: world.clone(),
             },
-            clock: SimClock {
+            clock: WorldClock {
                 world: world.clone(),
             },
             world,

@@ -1,0 +1,96 @@
+//! Reading the rig file that `arnie play --rig rig.toml` drives. Its schema is
+//! [`protocol::rig_file`], the one definition the simulated world writes with; this module adds
+//! what only the reader can do: resolve relative paths against the file's directory and refuse
+//! values outside their ranges, naming the file and the field.
+
+use std::path::{Path, PathBuf};
+
+pub use protocol::rig_file::{CameraBackend, Cameras, Feeder, RigFile, SerialLink, DEFAULT_BAUD};
+
+/// Why a rig file cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RigFileError {
+    #[error("cannot read rig file {}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("malformed rig file {}", path.display())]
+    Malformed {
+        path: PathBuf,
+        #[source]
+        source: protocol::rig_file::ParseError,
+    },
+    #[error(
+        "rig file {}: heartbeat_ms = {ms}: must be 5-100 ms (the controllers' watchdog is \
+         500 ms)", path.display()
+    )]
+    Heartbeat { path: PathBuf, ms: u64 },
+    #[error("rig file {}: time_scale = {scale}: must be a number in (0, 100]", path.display())]
+    TimeScale { path: PathBuf, scale: f64 },
+    #[error("rig file {}: [{link}] port is empty", path.display())]
+    EmptyPort { path: PathBuf, link: &'static str },
+    #[error("rig file {}: [{link}] baud is 0", path.display())]
+    ZeroBaud { path: PathBuf, link: &'static str },
+}
+
+/// Reading a [`RigFile`] from disk (a trait, as the schema lives in `protocol`).
+pub trait LoadRigFile: Sized {
+    /// Read and check a rig file; relative paths are resolved against its directory.
+    fn load(path: &Path) -> Result<Self, RigFileError>;
+}
+
+impl LoadRigFile for RigFile {
+    fn load(path: &Path) -> Result<RigFile, RigFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RigFileError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut rig = RigFile::from_toml(&text).map_err(|source| RigFileError::Malformed {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let fix = |p: &mut PathBuf| {
+            if p.is_relative() {
+                *p = dir.join(&*p);
+            }
+        };
+        fix(&mut rig.calibration);
+        if let Some(t) = rig.putter_table.as_mut() {
+            fix(t);
+        }
+        for cam in [&mut rig.cameras.left, &mut rig.cameras.right] {
+            match cam {
+                CameraBackend::Replay { dir } => fix(dir),
+                CameraBackend::Socket { path } => fix(path),
+                CameraBackend::V4l2 { .. } => {}
+            }
+        }
+        if let Feeder::Socket { path } = &mut rig.feeder {
+            fix(path);
+        }
+        let path = path.to_path_buf();
+        if let Some(ms) = rig.heartbeat_ms {
+            if !(5..=100).contains(&ms) {
+                return Err(RigFileError::Heartbeat { path, ms });
+            }
+        }
+        if let Some(scale) = rig.time_scale {
+            if !(scale.is_finite() && scale > 0.0 && scale <= 100.0) {
+                return Err(RigFileError::TimeScale { path, scale });
+            }
+        }
+        for (link, serial) in [("arm", &rig.arm), ("base", &rig.base)] {
+            if serial.port.trim().is_empty() {
+                return Err(RigFileError::EmptyPort { path, link });
+            }
+            if serial.baud == 0 {
+                return Err(RigFileError::ZeroBaud { path, link });
+            }
+        }
+        Ok(rig)
+    }
+}
