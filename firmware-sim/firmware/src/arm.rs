@@ -19,11 +19,10 @@ use protocol::limits::{check_step, LimitError, MOTION_QUEUE_DEPTH};
 use protocol::link::WATCHDOG_US;
 use protocol::motion::{Profile, HOMING_MAX_TRAVEL_STEPS, HOMING_RATE_STEPS_S};
 use protocol::{
-    decode_payload, ArmCommand, ArmReply, ArmStatus, Crc32, DeviceKind, ErrorCode, Fault, HelloAck,
-    Step, PROTOCOL_VERSION, SCHEMA_FINGERPRINT,
+    decode_payload, ArmCommand, ArmReply, ArmStatus, DeviceKind, ErrorCode, Fault, Step,
 };
 
-use crate::controller::{Controller, Program, ProgramOn};
+use crate::controller::{Controller, Program, ProgramOn, Session};
 use crate::hal::{ArmHardware, Axis, Direction};
 use crate::link::{DeviceLink, Outbox};
 
@@ -67,9 +66,7 @@ pub type ArmController = Controller<ArmState>;
 /// The arm controller's state (everything but the link), and what a tick does with it.
 #[derive(Debug)]
 pub struct ArmState {
-    session_open: bool,
-    executed: u32,
-    crc: Crc32,
+    session: Session,
     fault: Option<Fault>,
     homed: bool,
     /// Where the axes are, from the steps emitted.
@@ -119,7 +116,7 @@ impl<H: ArmHardware> ProgramOn<H> for ArmState {
         }
         link.service(now, &mut |d, out| {
             if d.new_session {
-                st.session_open = false;
+                st.session.open = false;
             }
             st.handle(d.seq, d.payload, out);
         });
@@ -132,13 +129,13 @@ impl<H: ArmHardware> ProgramOn<H> for ArmState {
             st.active = None;
             st.queue.clear();
         }
-        if st.session_open && now.saturating_sub(link.last_rx_us()) > WATCHDOG_US {
+        if st.session.open && now.saturating_sub(link.last_rx_us()) > WATCHDOG_US {
             // The host has gone quiet. Motors in motion are stopped and the fault latched; an
             // idle arm just ends the session (SPEC §5.3).
             if st.active.is_some() || !st.queue.is_empty() {
                 st.latch(Fault::Watchdog);
             }
-            st.session_open = false;
+            st.session.open = false;
         }
         st.run_motion(hw, now, link);
         link.flush(now);
@@ -148,9 +145,7 @@ impl<H: ArmHardware> ProgramOn<H> for ArmState {
 impl ArmState {
     fn new() -> Self {
         ArmState {
-            session_open: false,
-            executed: 0,
-            crc: Crc32::new(),
+            session: Session::new(),
             fault: None,
             homed: false,
             pos: [0; 6],
@@ -167,8 +162,8 @@ impl ArmState {
     fn status(&self) -> ArmStatus {
         ArmStatus {
             positions: self.pos,
-            executed: self.executed,
-            crc: self.crc.value(),
+            executed: self.session.executed,
+            crc: self.session.crc.value(),
             fault: self.fault,
             homed: self.homed,
             moving: self.active.is_some() || !self.queue.is_empty(),
@@ -196,20 +191,10 @@ impl ArmState {
             }
         };
         if let ArmCommand::Hello(h) = cmd {
-            self.session_open = h.compatible();
-            if self.session_open {
-                self.executed = 0;
-                self.crc = Crc32::new();
-            }
-            out.push(&ArmReply::HelloAck(HelloAck {
-                version: PROTOCOL_VERSION,
-                schema: SCHEMA_FINGERPRINT,
-                nonce: h.nonce,
-                device: DeviceKind::Arm,
-            }));
+            out.push(&ArmReply::HelloAck(self.session.hello(&h, DeviceKind::Arm)));
             return;
         }
-        if !self.session_open {
+        if !self.session.open {
             out.push(&ArmReply::Error {
                 cmd: seq,
                 code: ErrorCode::HandshakeRequired,
@@ -282,8 +267,7 @@ impl ArmState {
 
     /// Count an accepted command into the executed tally and acknowledge it.
     fn accept(&mut self, payload: &[u8], seq: u8, out: &mut Outbox<'_>) {
-        self.executed = self.executed.wrapping_add(1);
-        self.crc.update(payload);
+        self.session.accept(payload);
         out.push(&ArmReply::Ack { cmd: seq });
     }
 

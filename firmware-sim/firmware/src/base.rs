@@ -8,12 +8,9 @@
 
 use protocol::limits::{MAX_ROTATE_MRAD_S, MAX_TRANSLATE_MM_S, MOTION_QUEUE_DEPTH};
 use protocol::link::WATCHDOG_US;
-use protocol::{
-    decode_payload, BaseCommand, BaseReply, BaseStatus, Crc32, DeviceKind, ErrorCode, Fault,
-    HelloAck, PROTOCOL_VERSION, SCHEMA_FINGERPRINT,
-};
+use protocol::{decode_payload, BaseCommand, BaseReply, BaseStatus, DeviceKind, ErrorCode, Fault};
 
-use crate::controller::{Controller, Program, ProgramOn};
+use crate::controller::{Controller, Program, ProgramOn, Session};
 use crate::hal::BaseHardware;
 use crate::link::{DeviceLink, Outbox};
 
@@ -57,9 +54,7 @@ pub type BaseController = Controller<BaseState>;
 /// The base controller's state (everything but the link), and what a tick does with it.
 #[derive(Debug)]
 pub struct BaseState {
-    session_open: bool,
-    executed: u32,
-    crc: Crc32,
+    session: Session,
     fault: Option<Fault>,
     heading_urad: i64,
     odometer_um: i64,
@@ -77,9 +72,7 @@ impl BaseController {
 impl Default for BaseState {
     fn default() -> Self {
         BaseState {
-            session_open: false,
-            executed: 0,
-            crc: Crc32::new(),
+            session: Session::new(),
             fault: None,
             heading_urad: 0,
             odometer_um: 0,
@@ -108,7 +101,7 @@ impl<H: BaseHardware> ProgramOn<H> for BaseState {
         st.odometer_um = hw.odometer_um();
         link.service(now, &mut |d, out| {
             if d.new_session {
-                st.session_open = false;
+                st.session.open = false;
             }
             st.handle(d.seq, d.payload, out);
         });
@@ -118,12 +111,12 @@ impl<H: BaseHardware> ProgramOn<H> for BaseState {
             st.queue.clear();
             hw.set_velocity(0, 0);
         }
-        if st.session_open && now.saturating_sub(link.last_rx_us()) > WATCHDOG_US {
+        if st.session.open && now.saturating_sub(link.last_rx_us()) > WATCHDOG_US {
             if st.active.is_some() || !st.queue.is_empty() {
                 st.latch(Fault::Watchdog);
                 hw.set_velocity(0, 0);
             }
-            st.session_open = false;
+            st.session.open = false;
         }
         st.run_motion(hw, link);
         link.flush(now);
@@ -135,8 +128,8 @@ impl BaseState {
         BaseStatus {
             heading_urad: self.heading_urad,
             odometer_um: self.odometer_um,
-            executed: self.executed,
-            crc: self.crc.value(),
+            executed: self.session.executed,
+            crc: self.session.crc.value(),
             fault: self.fault,
             moving: self.active.is_some() || !self.queue.is_empty(),
             queued: self.queue.len() as u8,
@@ -150,8 +143,7 @@ impl BaseState {
     }
 
     fn accept(&mut self, payload: &[u8], seq: u8, out: &mut Outbox<'_>) {
-        self.executed = self.executed.wrapping_add(1);
-        self.crc.update(payload);
+        self.session.accept(payload);
         out.push(&BaseReply::Ack { cmd: seq });
     }
 
@@ -162,20 +154,12 @@ impl BaseState {
             Err(_) => return refuse(out, ErrorCode::Malformed),
         };
         if let BaseCommand::Hello(h) = cmd {
-            self.session_open = h.compatible();
-            if self.session_open {
-                self.executed = 0;
-                self.crc = Crc32::new();
-            }
-            out.push(&BaseReply::HelloAck(HelloAck {
-                version: PROTOCOL_VERSION,
-                schema: SCHEMA_FINGERPRINT,
-                nonce: h.nonce,
-                device: DeviceKind::Base,
-            }));
+            out.push(&BaseReply::HelloAck(
+                self.session.hello(&h, DeviceKind::Base),
+            ));
             return;
         }
-        if !self.session_open {
+        if !self.session.open {
             return refuse(out, ErrorCode::HandshakeRequired);
         }
         let motion = match cmd {

@@ -2,6 +2,8 @@
 //! state, and [`Firmware`] drives either the same way (bytes in, tick, bytes out), so serving
 //! loops and simulated rigs need not know which controller they run.
 
+use protocol::{Crc32, DeviceKind, Hello, HelloAck, PROTOCOL_VERSION, SCHEMA_FINGERPRINT};
+
 use crate::link::DeviceLink;
 
 /// A controller firmware running on hardware `H`.
@@ -26,6 +28,47 @@ pub trait Program {
 pub trait ProgramOn<H>: Program {
     /// Handle received commands, advance motion, check the watchdog and queue replies.
     fn tick(&mut self, link: &mut DeviceLink, hw: &mut H);
+}
+
+/// A controller's session with the host: whether one is open, and the count and CRC of the
+/// commands accepted in it (SPEC §5.5, §6.2).
+#[derive(Debug)]
+pub(crate) struct Session {
+    pub(crate) open: bool,
+    pub(crate) executed: u32,
+    pub(crate) crc: Crc32,
+}
+
+impl Session {
+    pub(crate) fn new() -> Self {
+        Session {
+            open: false,
+            executed: 0,
+            crc: Crc32::new(),
+        }
+    }
+
+    /// Answer a Hello: a compatible one opens a session, which starts the count and CRC afresh;
+    /// an incompatible one closes any session. The answer is the same either way.
+    pub(crate) fn hello(&mut self, h: &Hello, device: DeviceKind) -> HelloAck {
+        self.open = h.compatible();
+        if self.open {
+            self.executed = 0;
+            self.crc = Crc32::new();
+        }
+        HelloAck {
+            version: PROTOCOL_VERSION,
+            schema: SCHEMA_FINGERPRINT,
+            nonce: h.nonce,
+            device,
+        }
+    }
+
+    /// Count an accepted command, in acceptance order.
+    pub(crate) fn accept(&mut self, payload: &[u8]) {
+        self.executed = self.executed.wrapping_add(1);
+        self.crc.update(payload);
+    }
 }
 
 /// A controller: its serial link and its program state `P`. The arm and base controllers are
