@@ -28,7 +28,7 @@ impl Method {
     /// Every method, in the order they are usually compared.
     pub const ALL: [Method; 3] = [Method::Yc, Method::Dlt, Method::Lm];
 
-    /// The name used on the command line and in rig files.
+    /// The name used on the command line and in calibration files.
     pub fn as_str(self) -> &'static str {
         match self {
             Method::Yc => "yc",

@@ -52,16 +52,16 @@ pub const CALIBRATION_FORMAT_VERSION: u32 = 1;
 #[non_exhaustive]
 pub enum CalibrationContentsError {
     /// Not TOML, or missing/unknown/mistyped fields.
-    #[error("not a valid rig file: {0}")]
+    #[error("not a valid calibration file: {0}")]
     Toml(String),
     /// The `format` field names something else.
-    #[error("not a rig file: format is {0:?}, expected \"arnie-stereo-rig\"")]
+    #[error("not a calibration file: format is {0:?}, expected \"arnie-stereo-rig\"")]
     WrongFormat(String),
     /// A `format_version` this build does not know.
-    #[error("rig file format_version {0} is not supported (this build reads version 1)")]
+    #[error("calibration file format_version {0} is not supported (this build reads version 1)")]
     UnsupportedVersion(u32),
     /// A field has a value no real rig can have.
-    #[error("rig file field `{field}`: {reason}")]
+    #[error("calibration file field `{field}`: {reason}")]
     Invalid { field: String, reason: String },
     /// The two cameras were calibrated with different methods.
     #[error("left camera was calibrated with {left}, right with {right}: a rig needs one method")]

@@ -1,4 +1,4 @@
-//! The rig file: round trip, clear errors on malformed contents, and a save that never
+//! The calibration file: round trip, clear errors on malformed contents, and a save that never
 //! destroys the file it replaces.
 #![allow(clippy::unwrap_used)]
 

@@ -1,5 +1,5 @@
 //! `arnie calibrate cameras` and `arnie triangulate` as an operator runs them: files in,
-//! rig file and CSV out, exit code 2 with the line named for bad input.
+//! calibration file and CSV out, exit code 2 with the line named for bad input.
 #![allow(clippy::unwrap_used)]
 
 use std::fmt::Write as _;
