@@ -5,49 +5,10 @@
 
 #![allow(clippy::unwrap_used)]
 
-use host::vision::synth::{Ellipse, Lighting, Scene};
-use host::vision::{CameraGeometry, CupFinder, ExpectedCup};
+use host::vision::synth::{row_at_distance, Ellipse, Lighting, Scene};
+use host::vision::{CameraGeometry, CupFinder};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-const LIGHTS: [(&str, Lighting); 3] = [
-    ("morning", Lighting::MORNING),
-    ("afternoon", Lighting::AFTERNOON),
-    ("overcast", Lighting::OVERCAST),
-];
-
-/// The row whose green lies at ground distance `d_mm`, and the cup expected there.
-fn row_at_distance(g: &CameraGeometry, d_mm: f64) -> (f64, ExpectedCup) {
-    let mut lo = 0.0;
-    let mut hi = 479.0;
-    // Distance falls with the row index: bisect.
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        match g.expected_at_row(mid, 640, 480) {
-            Some(e) if e.distance_mm > d_mm => lo = mid,
-            Some(_) => hi = mid,
-            None => lo = mid,
-        }
-    }
-    let j = 0.5 * (lo + hi);
-    (j, g.expected_at_row(j, 640, 480).unwrap())
-}
-
-/// A scene with a cup at distance `d_mm`, a random sub-pixel centre and lateral position.
-fn cup_scene(rng: &mut ChaCha8Rng, seed: u64, light: Lighting, d_mm: f64) -> (Scene, Ellipse) {
-    let g = CameraGeometry::default();
-    let (j, e) = row_at_distance(&g, d_mm);
-    let margin = e.width_px + 10.0;
-    let cup = Ellipse {
-        ci: rng.gen_range(margin..640.0 - margin),
-        cj: j + rng.gen_range(-0.5..0.5),
-        a: 0.5 * e.width_px,
-        b: 0.5 * e.height_px,
-    };
-    let mut s = Scene::green(seed, light);
-    s.cup = Some(cup);
-    (s, cup)
-}
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -60,11 +21,18 @@ fn median(v: &mut [f64]) -> f64 {
 fn cup_centroid_within_a_quarter_pixel_from_one_to_six_metres() {
     let finder = CupFinder::default();
     let mut rng = ChaCha8Rng::seed_from_u64(42);
-    for (name, light) in LIGHTS {
+    for (name, light) in Lighting::NAMED {
         let mut errs = Vec::new();
         for k in 0..12 {
             let d = 1000.0 + 5000.0 * k as f64 / 11.0;
-            let (scene, truth) = cup_scene(&mut rng, 100 + k, light, d);
+            let (scene, truth) = Scene::with_cup_at_distance(
+                &mut rng,
+                &CameraGeometry::default(),
+                100 + k,
+                light,
+                d,
+            )
+            .unwrap();
             let frame = scene.render();
             let found = finder.search(&frame);
             let cup = found
@@ -86,7 +54,7 @@ fn cup_centroid_within_a_quarter_pixel_from_one_to_six_metres() {
 #[test]
 fn no_cup_on_a_bare_green() {
     let finder = CupFinder::default();
-    for (name, light) in LIGHTS {
+    for (name, light) in Lighting::NAMED {
         for seed in 0..4 {
             let frame = Scene::green(500 + seed, light).render();
             let s = finder.search(&frame);
@@ -102,14 +70,21 @@ fn small_dark_distractors_are_rejected() {
     let finder = CupFinder::default();
     let g = CameraGeometry::default();
     let mut rng = ChaCha8Rng::seed_from_u64(9);
-    for (name, light) in LIGHTS {
+    for (name, light) in Lighting::NAMED {
         for k in 0..4 {
-            let (mut scene, truth) = cup_scene(&mut rng, 700 + k, light, 4500.0);
+            let (mut scene, truth) = Scene::with_cup_at_distance(
+                &mut rng,
+                &CameraGeometry::default(),
+                700 + k,
+                light,
+                4500.0,
+            )
+            .unwrap();
             let mut without_cup = scene.clone();
             without_cup.cup = None;
             for _ in 0..6 {
                 let d = rng.gen_range(1200.0..4000.0);
-                let (j, e) = row_at_distance(&g, d);
+                let (j, e) = row_at_distance(&g, d, 640, 480).unwrap();
                 let scale = rng.gen_range(0.25..0.5);
                 let stretch = rng.gen_range(0.6..1.6);
                 let blob = Ellipse {

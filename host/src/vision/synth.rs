@@ -8,6 +8,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::geometry::{CameraGeometry, ExpectedCup};
 use crate::frame::GreyFrame;
 
 /// An axis-aligned ellipse: centre (ci, cj) and semi-axes (a along i, b along j), in pixels.
@@ -39,6 +40,13 @@ pub struct Lighting {
 }
 
 impl Lighting {
+    /// The three lighting levels the finder is tested under, with their names.
+    pub const NAMED: [(&'static str, Lighting); 3] = [
+        ("morning", Lighting::MORNING),
+        ("afternoon", Lighting::AFTERNOON),
+        ("overcast", Lighting::OVERCAST),
+    ];
+
     /// Bright low sun: high level, strong shading.
     pub const MORNING: Lighting = Lighting {
         green_level: 150.0,
@@ -78,6 +86,29 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// A green with a cup `d_mm` along the ground from a camera of geometry `g` in a 640×480
+    /// frame: of the size `g` expects there, at a random lateral place and a random sub-pixel
+    /// row offset drawn from `rng`; `None` if no row of the frame sees the green that far.
+    pub fn with_cup_at_distance(
+        rng: &mut impl Rng,
+        g: &CameraGeometry,
+        seed: u64,
+        lighting: Lighting,
+        d_mm: f64,
+    ) -> Option<(Scene, Ellipse)> {
+        let (j, e) = row_at_distance(g, d_mm, 640, 480)?;
+        let margin = e.width_px + 10.0;
+        let cup = Ellipse {
+            ci: rng.gen_range(margin..640.0 - margin),
+            cj: j + rng.gen_range(-0.5..0.5),
+            a: 0.5 * e.width_px,
+            b: 0.5 * e.height_px,
+        };
+        let mut s = Scene::green(seed, lighting);
+        s.cup = Some(cup);
+        Some((s, cup))
+    }
+
     /// A 640×480 scene with the given seed and lighting, nothing on the green yet.
     pub fn green(seed: u64, lighting: Lighting) -> Self {
         Scene {
@@ -207,6 +238,29 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
     let u2: f64 = rng.gen_range(0.0..1.0);
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The row (fractional) of a `width`×`height` frame whose green lies `d_mm` along the ground
+/// from a camera of geometry `g`, and the cup expected there; `None` if no row sees that far.
+pub fn row_at_distance(
+    g: &CameraGeometry,
+    d_mm: f64,
+    width: u32,
+    height: u32,
+) -> Option<(f64, ExpectedCup)> {
+    let mut lo = 0.0;
+    let mut hi = f64::from(height) - 1.0;
+    // Distance falls with the row index: bisect.
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        match g.expected_at_row(mid, width, height) {
+            Some(e) if e.distance_mm > d_mm => lo = mid,
+            Some(_) => hi = mid,
+            None => lo = mid,
+        }
+    }
+    let j = 0.5 * (lo + hi);
+    Some((j, g.expected_at_row(j, width, height)?))
 }
 
 #[cfg(test)]
