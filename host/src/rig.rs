@@ -35,8 +35,9 @@ mod tests;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum RigError {
+    /// The simulated rig could not be built (its world, calibration or finders).
     #[error("simulated rig: {0}")]
-    Sim(String),
+    Sim(#[source] Box<dyn std::error::Error + Send + Sync>),
     #[error("opening the rig: {0}")]
     Open(#[from] OpenError),
     #[error("controllers: {0}")]

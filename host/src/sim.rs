@@ -284,9 +284,11 @@ where
 #[non_exhaustive]
 pub enum SimError {
     #[error("the simulated world cannot be built: {0}")]
-    World(String),
+    World(#[from] firmware_sim::world::WorldError),
     #[error("the simulated cameras cannot be calibrated: {0}")]
-    Calibration(String),
+    Calibration(#[from] calibration::CalibrationError),
+    #[error("the simulated cameras cannot be paired: {0}")]
+    Pairing(#[from] calibration::CalibrationContentsError),
     #[error(transparent)]
     Session(#[from] SessionError),
 }
@@ -300,8 +302,7 @@ pub fn calibrate_cameras(
     seed: u64,
 ) -> Result<StereoRig, SimError> {
     let survey = firmware_sim::world::survey::survey(cameras, noise_px, seed);
-    let mut solved = Vec::new();
-    for side in Side::BOTH {
+    let solve = |side: Side| {
         let points: Vec<Correspondence> = survey
             .iter()
             .filter(|p| p.side == side)
@@ -310,17 +311,14 @@ pub fn calibrate_cameras(
                 Correspondence::new(x, y, z, p.ij_px.0, p.ij_px.1)
             })
             .collect();
-        solved.push(
-            calibrate(&points, Method::Lm).map_err(|e| SimError::Calibration(e.to_string()))?,
-        );
-    }
-    let right = solved.pop();
-    let left = solved.pop();
-    match (left, right) {
-        (Some(l), Some(r)) => StereoRig::new(l, r, time::OffsetDateTime::UNIX_EPOCH)
-            .map_err(|e| SimError::Calibration(e.to_string())),
-        _ => Err(SimError::Calibration("two cameras expected".into())),
-    }
+        calibrate(&points, Method::Lm)
+    };
+    let (left, right) = (solve(Side::Left)?, solve(Side::Right)?);
+    Ok(StereoRig::new(
+        left,
+        right,
+        time::OffsetDateTime::UNIX_EPOCH,
+    )?)
 }
 
 #[cfg(test)]

@@ -53,7 +53,9 @@ pub fn hardware_error(controller: &'static str, e: RobotError) -> HardwareError 
         | RobotError::LinkLost(_)
         | RobotError::SchemaMismatch { .. }
         | RobotError::WrongDevice { .. }
-        | RobotError::Protocol(_) => |c| HardwareError::LinkLost(LinkLoss::Driver(c)),
+        | RobotError::Protocol(_)
+        | RobotError::Payload(_)
+        | RobotError::Link(_) => |c| HardwareError::LinkLost(LinkLoss::Driver(c)),
     };
     kind(ControllerError {
         controller,

@@ -188,8 +188,7 @@ impl<T: Transport, R: Reply> ControllerLink<T, R> {
         let mut p = [0u8; MAX_PAYLOAD];
         // Variant 0 of both command enums is Hello (SPEC §4.1).
         p[0] = 0;
-        let n =
-            encode_payload(&hello, &mut p[1..]).map_err(|e| RobotError::Protocol(e.to_string()))?;
+        let n = encode_payload(&hello, &mut p[1..])?;
         let seq = self.send_payload(&p[..n + 1])?;
         let r = self.wait_immediate(seq, "HelloAck", REPLY_TIMEOUT)?;
         let Some(ack) = r.hello_ack() else {
@@ -226,7 +225,7 @@ impl<T: Transport, R: Reply> ControllerLink<T, R> {
     /// Encode and send a command; waits (servicing the link) for window room.
     pub(crate) fn send_cmd<C: Serialize>(&mut self, cmd: &C) -> Result<u8, RobotError> {
         let mut p = [0u8; MAX_PAYLOAD];
-        let n = encode_payload(cmd, &mut p).map_err(|e| RobotError::Protocol(e.to_string()))?;
+        let n = encode_payload(cmd, &mut p)?;
         self.send_payload(&p[..n])
     }
 
@@ -246,8 +245,7 @@ impl<T: Transport, R: Reply> ControllerLink<T, R> {
         let mut out = Vec::with_capacity(64);
         let seq = self
             .link
-            .send(payload, now, &mut |b| out.extend_from_slice(b))
-            .map_err(|e| RobotError::Protocol(e.to_string()))?;
+            .send(payload, now, &mut |b| out.extend_from_slice(b))?;
         self.immediate.remove(&seq);
         self.done.remove(&seq);
         self.sent.push_back((seq, payload.to_vec()));

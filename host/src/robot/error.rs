@@ -50,4 +50,10 @@ pub enum RobotError {
     Interrupted,
     #[error("protocol violation: {0}")]
     Protocol(String),
+    /// A message that does not encode (or decode) as its wire type.
+    #[error("protocol violation: {0}")]
+    Payload(#[from] protocol::PayloadError),
+    /// The link layer refused a frame (window full, oversize payload).
+    #[error("protocol violation: {0}")]
+    Link(#[from] protocol::LinkError),
 }

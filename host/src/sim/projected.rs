@@ -325,10 +325,8 @@ impl SimHole {
             seed,
             ..sim.world.clone()
         };
-        let mut world = World::new(cfg).map_err(|e| SimError::World(e.to_string()))?;
-        world
-            .set_cup_from_robot(distance_in * MM_PER_IN, bearing_rad)
-            .map_err(|e| SimError::World(e.to_string()))?;
+        let mut world = World::new(cfg)?;
+        world.set_cup_from_robot(distance_in * MM_PER_IN, bearing_rad)?;
         let cameras = *world.cameras();
         let fps = sim.world.cameras.fps;
         let right_phase = sim.world.cameras.right_phase_frames;

@@ -73,10 +73,10 @@ impl RenderedSimRig {
             world.cameras.intrinsics.width,
             world.cameras.intrinsics.height,
         );
-        let sim = SimRig::new(world).map_err(|e| RigError::Sim(e.to_string()))?;
+        let sim = SimRig::new(world).map_err(|e| RigError::Sim(e.into()))?;
         let cameras = [sim.true_camera(Side::Left), sim.true_camera(Side::Right)];
         let stereo = calibrate_cameras(&cameras, calibration_noise_px, seed)
-            .map_err(|e| RigError::Sim(e.to_string()))?;
+            .map_err(|e| RigError::Sim(e.into()))?;
         let links = Links::connect(
             Box::new(sim.arm_transport()),
             Box::new(sim.base_transport()),
@@ -92,7 +92,8 @@ impl RenderedSimRig {
             cameras: [camera(Side::Left), camera(Side::Right)],
             frame_size: (width, height),
             timing,
-            finders: calibrated_finders(&stereo, (width, height)).map_err(RigError::Sim)?,
+            finders: calibrated_finders(&stereo, (width, height))
+                .map_err(|e| RigError::Sim(e.into()))?,
         };
         let feeder = SimBallFeeder { sim: sim.clone() };
         let parts = DriverRig::assemble(links, capture, sim.clock(), stereo, feeder);
@@ -134,7 +135,7 @@ impl RenderedSimRig {
         let rig = Self::recording(world, sim.calibration_noise_px, timing_for(sim), recorder)?;
         rig.sim
             .set_cup_from_robot(distance_in * MM_PER_IN, bearing_rad)
-            .map_err(|e| RigError::Sim(e.to_string()))?;
+            .map_err(|e| RigError::Sim(e.into()))?;
         Ok(rig)
     }
 
