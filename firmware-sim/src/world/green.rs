@@ -169,6 +169,24 @@ pub struct Green {
     /// Tilt gradient (dz/dx, dz/dy).
     tilt_grad: [f64; 2],
     rolling_mm_s2: f64,
+    /// Steepest gradient anywhere (hills at a node plus the tilt): interpolation between nodes
+    /// cannot exceed it.
+    max_slope: f64,
+}
+
+/// The slope under the ball two ways, from one grid lookup: the interpolated analytic gradient
+/// (what [`Green::gradient`] returns), with its derivative across the cell, and the exact
+/// gradient of the bilinear height field (what differences of [`Green::height`] see). The two
+/// differ by up to a few 1e-4 inside a cell; the reference integrator feels both (its force from
+/// the first, its energy balance from the second), so the fast one in `roll` needs both.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SlopeSample {
+    /// (dz/dx, dz/dy), interpolated.
+    pub gradient: [f64; 2],
+    /// (dz/dx, dz/dy) of the bilinear height.
+    pub height_gradient: [f64; 2],
+    /// `jacobian[k][l]`: d(gradient[k]) / d(x, y)[l], per mm.
+    pub jacobian: [[f64; 2]; 2],
 }
 
 /// A green configuration that cannot be built.
@@ -231,7 +249,12 @@ impl Green {
                 }
             }
         }
+        let max_hill_slope = nodes
+            .iter()
+            .map(|n| (f64::from(n[1]) * f64::from(n[1]) + f64::from(n[2]) * f64::from(n[2])).sqrt())
+            .fold(0.0, f64::max);
         Ok(Green {
+            max_slope: max_hill_slope + config.tilt.abs(),
             rolling_mm_s2: config.rolling_resistance_mm_s2(),
             config: config.clone(),
             hills,
@@ -254,6 +277,11 @@ impl Green {
     /// Deceleration of a rolling ball on the flat from the Stimpmeter reading, mm/s².
     pub fn rolling_resistance_mm_s2(&self) -> f64 {
         self.rolling_mm_s2
+    }
+
+    /// An upper bound on the gradient's magnitude anywhere on the green.
+    pub(crate) fn max_slope(&self) -> f64 {
+        self.max_slope
     }
 
     /// The tilt as a gradient (dz/dx, dz/dy).
@@ -342,6 +370,52 @@ impl Green {
             let bot = c[k] + (d[k] - c[k]) * tx;
             top + (bot - top) * ty
         })
+    }
+
+    /// The slope at (x, y) for the fast ball physics, in one lookup (see [`SlopeSample`]).
+    #[inline]
+    pub(crate) fn slope_sample(&self, x: f64, y: f64) -> SlopeSample {
+        let t = self.tilt_grad;
+        let flat = SlopeSample {
+            gradient: t,
+            height_gradient: t,
+            jacobian: [[0.0; 2]; 2],
+        };
+        let [x0, _, y0, _] = self.config.extent_mm;
+        let fx = (x - x0) * self.inv_grid_mm;
+        let fy = (y - y0) * self.inv_grid_mm;
+        if !(fx >= 0.0 && fy >= 0.0) {
+            return flat;
+        }
+        let i = fx as usize;
+        let j = fy as usize;
+        if i + 1 >= self.nx || j + 1 >= self.ny {
+            return flat;
+        }
+        let tx = (fx - i as f64) as f32;
+        let ty = (fy - j as f64) as f32;
+        let row = j * self.nx + i;
+        let (a, b) = (self.nodes[row], self.nodes[row + 1]);
+        let (c, d) = (self.nodes[row + self.nx], self.nodes[row + self.nx + 1]);
+        let k = self.inv_grid_mm;
+        // Channel `ch` of the cell: its bilinear value and that value's d/dx, d/dy.
+        let cell = |ch: usize| {
+            let top = a[ch] + (b[ch] - a[ch]) * tx;
+            let bot = c[ch] + (d[ch] - c[ch]) * tx;
+            let ddx = (b[ch] - a[ch]) + ((d[ch] - c[ch]) - (b[ch] - a[ch])) * ty;
+            (
+                (top + (bot - top) * ty) as f64,
+                [ddx as f64 * k, (bot - top) as f64 * k],
+            )
+        };
+        let (_, dh) = cell(0);
+        let (gx, jx) = cell(1);
+        let (gy, jy) = cell(2);
+        SlopeSample {
+            gradient: [gx + t[0], gy + t[1]],
+            height_gradient: [dh[0] + t[0], dh[1] + t[1]],
+            jacobian: [jx, jy],
+        }
     }
 
     /// Surface height at (x, y), mm.
