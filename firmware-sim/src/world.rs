@@ -12,6 +12,7 @@
 //! origin at the base centre on the green). Ground truth is available in both frames.
 
 pub mod ball;
+pub mod batch;
 pub mod camera;
 pub mod cup;
 pub mod green;
@@ -19,6 +20,7 @@ pub mod plant;
 pub mod putter;
 pub mod render;
 pub mod robot;
+pub mod roll;
 pub mod scripted;
 pub mod serving;
 pub mod socket;
