@@ -1,0 +1,165 @@
+//! The fast putt integrator (`world::roll`) against the reference (`BallState::step` at its
+//! 0.5 ms step): random putts on each green preset must come to rest within 1 mm of the
+//! reference's and be holed or missed alike, on at least 99.5 % of putts.
+//!
+//! The normal suite rolls 1,000 putts per preset; the full 10,000 (the issue's figure) run with
+//! `cargo test --release -p firmware-sim --test physics_agreement -- --ignored --nocapture`.
+
+use firmware_sim::world::ball::{BallConfig, Hole};
+use firmware_sim::world::cup::CupConfig;
+use firmware_sim::world::green::{Green, GreenConfig, G_MM_S2};
+use firmware_sim::world::roll::PuttRoller;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// How the two integrators compared over a set of putts.
+#[derive(Debug)]
+struct Agreement {
+    putts: usize,
+    /// Holed by the reference, and lipped out at least once by it.
+    holed: usize,
+    lipped: usize,
+    /// Holed or missed alike.
+    same_outcome: usize,
+    /// Same outcome and, when missed, at rest within 1 mm of the reference.
+    agree: usize,
+    /// Rest-point differences of the putts both missed, mm, ascending.
+    rest_mm: Vec<f64>,
+    /// Closest-approach differences of the putts both missed, mm, ascending.
+    closest_mm: Vec<f64>,
+}
+
+impl Agreement {
+    fn quantile(v: &[f64], q: f64) -> f64 {
+        if v.is_empty() {
+            return 0.0;
+        }
+        v[((v.len() - 1) as f64 * q).round() as usize]
+    }
+
+    fn report(&self, name: &str) {
+        let pct = |k: usize| 100.0 * k as f64 / self.putts as f64;
+        eprintln!(
+            "{name}: {} putts ({} holed, {} lipped out by the reference); same outcome {:.2} %; \
+             rest within 1 mm and same outcome {:.2} %; rest difference max {:.4} mm, \
+             p99 {:.4} mm, median {:.5} mm; closest-approach difference max {:.4} mm",
+            self.putts,
+            self.holed,
+            self.lipped,
+            pct(self.same_outcome),
+            pct(self.agree),
+            Self::quantile(&self.rest_mm, 1.0),
+            Self::quantile(&self.rest_mm, 0.99),
+            Self::quantile(&self.rest_mm, 0.5),
+            Self::quantile(&self.closest_mm, 1.0),
+        );
+    }
+}
+
+/// Launch speed that rolls `d_mm` on the flat: skid at μ·g to 5/7 of the launch speed, then
+/// roll at a_r, so the distance is v²·(24/49 / 2μg + 25/49 / 2a_r).
+fn speed_for(d_mm: f64, green: &Green, cfg: &BallConfig) -> f64 {
+    let mu_g = cfg.skid_friction * G_MM_S2;
+    let a_r = green.rolling_resistance_mm_s2();
+    let per_v2 = (24.0 / 49.0) / (2.0 * mu_g) + (25.0 / 49.0) / (2.0 * a_r);
+    (d_mm / per_v2).sqrt()
+}
+
+/// `n` putts on `preset` (green seed 1, the worlds' default): from an address in the middle of
+/// the green, a cup 1–6 m away roughly up the green, aimed within ±20 cm of it at speeds that
+/// would roll from half the distance to 1.5 m past on the flat. The whole path stays on the
+/// green's hills grid.
+fn compare(preset: &GreenConfig, seed: u64, n: usize) -> Agreement {
+    let green = Green::generate(preset, 1).expect("preset green");
+    let cfg = BallConfig::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut a = Agreement {
+        putts: n,
+        holed: 0,
+        lipped: 0,
+        same_outcome: 0,
+        agree: 0,
+        rest_mm: Vec::new(),
+        closest_mm: Vec::new(),
+    };
+    for _ in 0..n {
+        let from = [
+            rng.gen_range(-1_000.0..1_000.0),
+            rng.gen_range(-2_000.0..2_000.0),
+        ];
+        let d = rng.gen_range(1_000.0..6_000.0);
+        let bearing = rng.gen_range(std::f64::consts::FRAC_PI_3..2.0 * std::f64::consts::FRAC_PI_3);
+        let cup = [from[0] + d * bearing.cos(), from[1] + d * bearing.sin()];
+        let hole = Hole {
+            centre_mm: cup,
+            config: CupConfig::default(),
+        };
+        let dir = bearing + rng.gen_range(-1.0..1.0) * 200.0 / d;
+        let speed = speed_for(rng.gen_range(0.5 * d..d + 1_500.0), &green, &cfg);
+        let roller = PuttRoller::new(&green, Some(hole), cfg).expect("default ball and cup");
+        let r = roller.roll_reference(from, speed, dir);
+        let f = roller.roll(from, speed, dir);
+        assert!(r.settled && f.settled, "{r:?} {f:?}");
+        a.holed += usize::from(r.holed);
+        a.lipped += usize::from(r.lipped_out);
+        if r.holed != f.holed {
+            continue;
+        }
+        a.same_outcome += 1;
+        if r.holed {
+            a.agree += 1;
+            continue;
+        }
+        let e = (r.rest_mm[0] - f.rest_mm[0]).hypot(r.rest_mm[1] - f.rest_mm[1]);
+        a.agree += usize::from(e <= 1.0);
+        a.rest_mm.push(e);
+        a.closest_mm.push((r.closest_mm - f.closest_mm).abs());
+    }
+    a.rest_mm.sort_by(f64::total_cmp);
+    a.closest_mm.sort_by(f64::total_cmp);
+    a
+}
+
+fn check(name: &str, preset: &GreenConfig, seed: u64, n: usize) {
+    let a = compare(preset, seed, n);
+    a.report(name);
+    // The sample must exercise the cup, or agreement on outcomes means nothing.
+    assert!(a.holed >= n / 50 && a.lipped >= n / 50, "{name}: {a:?}");
+    assert!(
+        a.same_outcome * 1000 >= n * 995,
+        "{name}: outcome agreement"
+    );
+    assert!(a.agree * 1000 >= n * 995, "{name}: rest within 1 mm");
+}
+
+#[test]
+fn fast_putts_agree_with_the_reference_on_the_default_green() {
+    check("default", &GreenConfig::default(), 7, 1_000);
+}
+
+#[test]
+fn fast_putts_agree_with_the_reference_on_the_rough_green() {
+    check("rough", &GreenConfig::outdoor(), 8, 1_000);
+}
+
+#[test]
+fn fast_putts_match_the_reference_to_micrometres_without_hills() {
+    // Flat and uniformly tilted, the modified equation is the whole difference: what is left
+    // is the Runge–Kutta steps' own error.
+    for (name, preset) in [
+        ("flat", GreenConfig::flat()),
+        ("plane", GreenConfig::plane(0.02, 0.3)),
+    ] {
+        let a = compare(&preset, 9, 200);
+        a.report(name);
+        assert_eq!(a.same_outcome, a.putts, "{name}");
+        assert!(Agreement::quantile(&a.rest_mm, 1.0) < 0.05, "{name}: {a:?}");
+    }
+}
+
+#[test]
+#[ignore = "10,000 putts per preset take minutes at the test profile's opt-level 1; cargo test --release -p firmware-sim --test physics_agreement -- --ignored --nocapture"]
+fn ten_thousand_putts_per_preset_agree_with_the_reference() {
+    check("default", &GreenConfig::default(), 11, 10_000);
+    check("rough", &GreenConfig::outdoor(), 12, 10_000);
+}
