@@ -158,7 +158,7 @@ fn fast_putts_match_the_reference_to_micrometres_without_hills() {
 }
 
 #[test]
-#[ignore = "10,000 putts per preset take minutes at the test profile's opt-level 1; cargo test --release -p firmware-sim --test physics_agreement -- --ignored --nocapture"]
+#[ignore = "20,000 reference putts take a minute or more at the test profile's opt-level 1; cargo test --release -p firmware-sim --test physics_agreement -- --ignored --nocapture"]
 fn ten_thousand_putts_per_preset_agree_with_the_reference() {
     check("default", &GreenConfig::default(), 11, 10_000);
     check("rough", &GreenConfig::outdoor(), 12, 10_000);

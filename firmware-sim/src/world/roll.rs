@@ -496,9 +496,10 @@ impl<'a> Modified<'a> {
         }
     }
 
-    /// The reference's slope force at `p` half a step back along `v` (see the module
-    /// documentation): the interpolated gradient moved across its cell, the bilinear height's
-    /// gradient, and the rolling share of gravity along the former, mm/s², over 5/7.
+    /// The slope as the reference's step feels it at `p` moving at `v` (see the module
+    /// documentation): the interpolated gradient half a step back along the path (moved there
+    /// by its derivative across the cell), the bilinear height's gradient at `p`, and
+    /// 1/n = 1/√(1 + |∇h|²) of the former.
     #[inline]
     fn slope(&self, p: [f64; 2], v: [f64; 2]) -> ([f64; 2], [f64; 2], f64) {
         let slope = self.green.slope_sample(p[0], p[1]);
@@ -509,9 +510,9 @@ impl<'a> Modified<'a> {
             g[1] + j[1][0] * back[0] + j[1][1] * back[1],
         ];
         let g2 = gi[0] * gi[0] + gi[1] * gi[1];
-        // 1/√(1 + g²) by its series where the slope is a putting green's (the first omitted
-        // term, 5/16·g⁶, is below 1e-8 there), exactly where it is steeper.
-        let inv_n = if g2 < 0.01 {
+        // 1/√(1 + g²) by its series up to 5 % slope (the first omitted term, 5/16·g⁶, is below
+        // 5e-9 there), exactly where it is steeper.
+        let inv_n = if g2 < 0.0025 {
             1.0 - g2 * (0.5 - 0.375 * g2)
         } else {
             1.0 / (1.0 + g2).sqrt()
