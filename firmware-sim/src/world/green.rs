@@ -174,17 +174,17 @@ pub struct Green {
     max_slope: f64,
 }
 
-/// The slope under the ball two ways, from one grid lookup: the interpolated analytic gradient
-/// (what [`Green::gradient`] returns), with its derivative across the cell, and the exact
-/// gradient of the bilinear height field (what differences of [`Green::height`] see). The two
-/// differ by up to a few 1e-4 inside a cell; the reference integrator feels both (its force from
-/// the first, its energy balance from the second), so the fast one in `roll` needs both.
+/// The slope under the ball for the fast ball physics in `roll`: the interpolated analytic
+/// gradient (what [`Green::gradient`] returns) with its derivative across the cell, and the
+/// rise of the bilinear height (what [`Green::height`] returns) across a short span. The two
+/// slopes differ by up to a few 1e-4 inside a cell; the reference integrator feels both (its
+/// force from the first, its energy balance from the second).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct SlopeSample {
     /// (dz/dx, dz/dy), interpolated.
     pub gradient: [f64; 2],
-    /// (dz/dx, dz/dy) of the bilinear height.
-    pub height_gradient: [f64; 2],
+    /// height(p + half) − height(p − half), mm.
+    pub rise: f64,
     /// `jacobian[k][l]`: d(gradient[k]) / d(x, y)[l], per mm.
     pub jacobian: [[f64; 2]; 2],
 }
@@ -372,28 +372,30 @@ impl Green {
         })
     }
 
-    /// The slope at (x, y) for the fast ball physics, in one lookup (see [`SlopeSample`]).
+    /// The slope at (x, y) for the fast ball physics, in one lookup where it can (see
+    /// [`SlopeSample`]); `half` is half the span its `rise` is taken over, mm.
     #[inline]
-    pub(crate) fn slope_sample(&self, x: f64, y: f64) -> SlopeSample {
+    pub(crate) fn slope_sample(&self, x: f64, y: f64, half: [f64; 2]) -> SlopeSample {
         let t = self.tilt_grad;
-        let flat = SlopeSample {
-            gradient: t,
-            height_gradient: t,
+        let across_cells = |g: [f64; 2]| SlopeSample {
+            gradient: g,
             jacobian: [[0.0; 2]; 2],
+            rise: self.height(x + half[0], y + half[1]) - self.height(x - half[0], y - half[1]),
         };
         let [x0, _, y0, _] = self.config.extent_mm;
         let fx = (x - x0) * self.inv_grid_mm;
         let fy = (y - y0) * self.inv_grid_mm;
         if !(fx >= 0.0 && fy >= 0.0) {
-            return flat;
+            return across_cells(t);
         }
         let i = fx as usize;
         let j = fy as usize;
         if i + 1 >= self.nx || j + 1 >= self.ny {
-            return flat;
+            return across_cells(t);
         }
-        let tx = (fx - i as f64) as f32;
-        let ty = (fy - j as f64) as f32;
+        let (txf, tyf) = (fx - i as f64, fy - j as f64);
+        let tx = txf as f32;
+        let ty = tyf as f32;
         let row = j * self.nx + i;
         let (a, b) = (self.nodes[row], self.nodes[row + 1]);
         let (c, d) = (self.nodes[row + self.nx], self.nodes[row + self.nx + 1]);
@@ -408,13 +410,24 @@ impl Green {
                 [ddx as f64 * k, (bot - top) as f64 * k],
             )
         };
-        let (_, dh) = cell(0);
         let (gx, jx) = cell(1);
         let (gy, jy) = cell(2);
+        let gradient = [gx + t[0], gy + t[1]];
+        let (hx, hy) = (half[0] * k, half[1] * k);
+        let inside = |f: f64, h: f64| f - h.abs() >= 0.0 && f + h.abs() <= 1.0;
+        if !(inside(txf, hx) && inside(tyf, hy)) {
+            return SlopeSample {
+                jacobian: [jx, jy],
+                ..across_cells(gradient)
+            };
+        }
+        // Within one cell the bilinear height's central difference is exactly its gradient at
+        // the centre times the span (the cross term cancels too).
+        let (_, dh) = cell(0);
         SlopeSample {
-            gradient: [gx + t[0], gy + t[1]],
-            height_gradient: [dh[0] + t[0], dh[1] + t[1]],
+            gradient,
             jacobian: [jx, jy],
+            rise: 2.0 * ((dh[0] + t[0]) * half[0] + (dh[1] + t[1]) * half[1]),
         }
     }
 

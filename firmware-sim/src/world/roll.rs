@@ -498,16 +498,20 @@ impl<'a> Modified<'a> {
 
     /// The slope as the reference's step feels it at `p` moving at `v` (see the module
     /// documentation): the interpolated gradient half a step back along the path (moved there
-    /// by its derivative across the cell), the bilinear height's gradient at `p`, and
-    /// 1/n = 1/√(1 + |∇h|²) of the former.
+    /// by its derivative across the cell), 1/n = 1/√(1 + |∇h|²) of it, and the rate the ball
+    /// climbs as the energy balance sees it, dh/dt in mm/s: the bilinear height's difference
+    /// across one step of travel centred on `p`. (Inside a cell that is the bilinear height's
+    /// gradient; a step that straddles a cell edge blends the two cells' slopes, and since the
+    /// balance only ever lowers the speed, the blend does not average out: on the rough green it
+    /// moves rest points by some 0.1 mm.)
     #[inline]
-    fn slope(&self, p: [f64; 2], v: [f64; 2]) -> ([f64; 2], [f64; 2], f64) {
-        let slope = self.green.slope_sample(p[0], p[1]);
-        let back = [-v[0] * self.lag, -v[1] * self.lag];
+    fn slope(&self, p: [f64; 2], v: [f64; 2]) -> ([f64; 2], f64, f64) {
+        let half = [v[0] * self.lag, v[1] * self.lag];
+        let slope = self.green.slope_sample(p[0], p[1], half);
         let (g, j) = (slope.gradient, slope.jacobian);
         let gi = [
-            g[0] + j[0][0] * back[0] + j[0][1] * back[1],
-            g[1] + j[1][0] * back[0] + j[1][1] * back[1],
+            g[0] - j[0][0] * half[0] - j[0][1] * half[1],
+            g[1] - j[1][0] * half[0] - j[1][1] * half[1],
         ];
         let g2 = gi[0] * gi[0] + gi[1] * gi[1];
         // 1/√(1 + g²) by its series up to 5 % slope (the first omitted term, 5/16·g⁶, is below
@@ -517,20 +521,20 @@ impl<'a> Modified<'a> {
         } else {
             1.0 / (1.0 + g2).sqrt()
         };
-        (gi, slope.height_gradient, inv_n)
+        (gi, inv_n, slope.rise / (2.0 * self.lag))
     }
 
     /// Time derivative of a rolling ball's (x, y, vx, vy), `v` non-zero.
     #[inline]
     fn roll_rate(&self, y: &[f64; 4]) -> [f64; 4] {
         let (p, v) = ([y[0], y[1]], [y[2], y[3]]);
-        let (gi, gb, inv_n) = self.slope(p, v);
+        let (gi, inv_n, climb) = self.slope(p, v);
         let k = -ROLL_SHARE * G_MM_S2 * inv_n;
         let a_s = [k * gi[0], k * gi[1]];
         let inv_sp = 1.0 / (v[0] * v[0] + v[1] * v[1]).sqrt();
         let d = [v[0] * inv_sp, v[1] * inv_sp];
         let along_force = a_s[0] * d[0] + a_s[1] * d[1];
-        let along_energy = -ROLL_SHARE * G_MM_S2 * (gb[0] * d[0] + gb[1] * d[1]);
+        let along_energy = -ROLL_SHARE * G_MM_S2 * climb * inv_sp;
         // The reference keeps the lower of the two speeds each step, after it has moved the
         // ball with the force's: the correction reaches the position half a step late.
         let corr = (along_energy - along_force).min(0.0);
@@ -561,7 +565,7 @@ impl<'a> Modified<'a> {
     #[inline]
     fn skid_rate(&self, y: &[f64; 6]) -> [f64; 6] {
         let (p, v, u) = ([y[0], y[1]], [y[2], y[3]], [y[4], y[5]]);
-        let (gi, gb, inv_n) = self.slope(p, v);
+        let (gi, inv_n, climb) = self.slope(p, v);
         let a_g = [-G_MM_S2 * gi[0] * inv_n, -G_MM_S2 * gi[1] * inv_n];
         let mu_g = self.mu_g;
         let slip = [v[0] - u[0], v[1] - u[1]];
@@ -578,8 +582,7 @@ impl<'a> Modified<'a> {
         let a = [a_g[0] - mu_g * sb[0], a_g[1] - mu_g * sb[1]];
         let b = [2.5 * mu_g * sb[0], 2.5 * mu_g * sb[1]];
         // Energy target less the force update's kinetic energy, per second.
-        let slope_diff =
-            G_MM_S2 * (v[0] * (gi[0] * inv_n - gb[0]) + v[1] * (gi[1] * inv_n - gb[1]));
+        let slope_diff = G_MM_S2 * ((v[0] * gi[0] + v[1] * gi[1]) * inv_n - climb);
         let charged = mu_g * (3.5 * mu_g - (a_g[0] * sb[0] + a_g[1] * sb[1])) * self.lag;
         let q = (slope_diff - charged).min(0.0);
         let lambda = q / (v[0] * v[0] + v[1] * v[1] + 0.4 * (u[0] * u[0] + u[1] * u[1]));
