@@ -169,6 +169,24 @@ pub struct Green {
     /// Tilt gradient (dz/dx, dz/dy).
     tilt_grad: [f64; 2],
     rolling_mm_s2: f64,
+    /// Steepest gradient anywhere (hills at a node plus the tilt): interpolation between nodes
+    /// cannot exceed it.
+    max_slope: f64,
+}
+
+/// The slope under the ball for the fast ball physics in `roll`: the interpolated analytic
+/// gradient (what [`Green::gradient`] returns) with its derivative across the cell, and the
+/// rise of the bilinear height (what [`Green::height`] returns) across a short span. The two
+/// slopes differ by up to a few 1e-4 inside a cell; the reference integrator feels both (its
+/// force from the first, its energy balance from the second).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SlopeSample {
+    /// (dz/dx, dz/dy), interpolated.
+    pub gradient: [f64; 2],
+    /// height(p + half) − height(p − half), mm.
+    pub rise: f64,
+    /// `jacobian[k][l]`: d(gradient[k]) / d(x, y)[l], per mm.
+    pub jacobian: [[f64; 2]; 2],
 }
 
 /// A green configuration that cannot be built.
@@ -231,7 +249,12 @@ impl Green {
                 }
             }
         }
+        let max_hill_slope = nodes
+            .iter()
+            .map(|n| (f64::from(n[1]) * f64::from(n[1]) + f64::from(n[2]) * f64::from(n[2])).sqrt())
+            .fold(0.0, f64::max);
         Ok(Green {
+            max_slope: max_hill_slope + config.tilt.abs(),
             rolling_mm_s2: config.rolling_resistance_mm_s2(),
             config: config.clone(),
             hills,
@@ -254,6 +277,11 @@ impl Green {
     /// Deceleration of a rolling ball on the flat from the Stimpmeter reading, mm/s².
     pub fn rolling_resistance_mm_s2(&self) -> f64 {
         self.rolling_mm_s2
+    }
+
+    /// An upper bound on the gradient's magnitude anywhere on the green.
+    pub(crate) fn max_slope(&self) -> f64 {
+        self.max_slope
     }
 
     /// The tilt as a gradient (dz/dx, dz/dy).
@@ -342,6 +370,65 @@ impl Green {
             let bot = c[k] + (d[k] - c[k]) * tx;
             top + (bot - top) * ty
         })
+    }
+
+    /// The slope at (x, y) for the fast ball physics, in one lookup where it can (see
+    /// [`SlopeSample`]); `half` is half the span its `rise` is taken over, mm.
+    #[inline]
+    pub(crate) fn slope_sample(&self, x: f64, y: f64, half: [f64; 2]) -> SlopeSample {
+        let t = self.tilt_grad;
+        let across_cells = |g: [f64; 2]| SlopeSample {
+            gradient: g,
+            jacobian: [[0.0; 2]; 2],
+            rise: self.height(x + half[0], y + half[1]) - self.height(x - half[0], y - half[1]),
+        };
+        let [x0, _, y0, _] = self.config.extent_mm;
+        let fx = (x - x0) * self.inv_grid_mm;
+        let fy = (y - y0) * self.inv_grid_mm;
+        if !(fx >= 0.0 && fy >= 0.0) {
+            return across_cells(t);
+        }
+        let i = fx as usize;
+        let j = fy as usize;
+        if i + 1 >= self.nx || j + 1 >= self.ny {
+            return across_cells(t);
+        }
+        let (txf, tyf) = (fx - i as f64, fy - j as f64);
+        let tx = txf as f32;
+        let ty = tyf as f32;
+        let row = j * self.nx + i;
+        let (a, b) = (self.nodes[row], self.nodes[row + 1]);
+        let (c, d) = (self.nodes[row + self.nx], self.nodes[row + self.nx + 1]);
+        let k = self.inv_grid_mm;
+        // Channel `ch` of the cell: its bilinear value and that value's d/dx, d/dy.
+        let cell = |ch: usize| {
+            let top = a[ch] + (b[ch] - a[ch]) * tx;
+            let bot = c[ch] + (d[ch] - c[ch]) * tx;
+            let ddx = (b[ch] - a[ch]) + ((d[ch] - c[ch]) - (b[ch] - a[ch])) * ty;
+            (
+                (top + (bot - top) * ty) as f64,
+                [ddx as f64 * k, (bot - top) as f64 * k],
+            )
+        };
+        let (gx, jx) = cell(1);
+        let (gy, jy) = cell(2);
+        let gradient = [gx + t[0], gy + t[1]];
+        let (hx, hy) = (half[0] * k, half[1] * k);
+        let inside = |f: f64, h: f64| f - h.abs() >= 0.0 && f + h.abs() <= 1.0;
+        if !(inside(txf, hx) && inside(tyf, hy)) {
+            return SlopeSample {
+                jacobian: [jx, jy],
+                ..across_cells(gradient)
+            };
+        }
+        // Within one cell the bilinear height's central difference is exactly its gradient at
+        // the centre times the span (the cross term cancels too).
+        let (_, dh) = cell(0);
+        SlopeSample {
+            gradient,
+            jacobian: [jx, jy],
+            rise: 2.0 * ((dh[0] + t[0]) * half[0] + (dh[1] + t[1]) * half[1]),
+        }
     }
 
     /// Surface height at (x, y), mm.
