@@ -121,3 +121,65 @@ fn frame_times_follow_the_frame_rate_and_phase() {
     assert_eq!(cfg.frame_time_after(Side::Left, 33_333), 66_667);
     assert_eq!(cfg.frame_time_after(Side::Right, 16_666), 16_667);
 }
+
+/// The renderer's caches (the background for a pose, the ball drawn over it) must not change a
+/// single pixel: its frames equal the reference renderer's, which ray-casts everything, for a
+/// run of poses, ball positions (on the green, at the cup's edge, in the hole), lighting
+/// presets and seeds, frame after frame as the cached state changes under it.
+#[test]
+fn frames_are_bit_identical_to_the_reference_renderer() {
+    use firmware_sim::world::render::reference::ReferenceRenderer;
+    let mut compared = 0;
+    for (seed, preset) in [
+        (3, LightingPreset::Afternoon),
+        (17, LightingPreset::Morning),
+        (40, LightingPreset::Overcast),
+    ] {
+        let mut w = world(seed);
+        let cup = w.cup_world_mm().unwrap();
+        let mut fast = Renderer::new(&w);
+        let mut slow = ReferenceRenderer::new(&w);
+        fast.set_lighting(preset.lighting());
+        slow.set_lighting(preset.lighting());
+        let poses = [
+            ([0.0, 0.0], 0.0),
+            ([0.0, 0.0], 0.0),
+            ([35.0, -20.0], 0.07),
+            ([35.0, -20.0], 0.07),
+        ];
+        let balls = [
+            (80.0, 1_600.0),
+            (-150.0, 1_800.0),
+            (cup[0] + 40.0, cup[1] - 30.0),
+            (10.0, 700.0),
+        ];
+        for (n, ((pos, heading), ball)) in poses.iter().zip(balls).enumerate() {
+            w.set_robot_pose(*pos, *heading);
+            w.place_ball(ball.0, ball.1).unwrap();
+            w.advance_by(33_333);
+            for side in Side::BOTH {
+                let a = fast.render(&w, side);
+                let b = slow.render(&w, side);
+                assert!(a == b, "seed {seed} {preset:?} frame {n} {side:?} differs");
+                compared += 1;
+            }
+        }
+        // A ball dropping into the hole, and resting in it.
+        w.set_robot_pose([0.0, 0.0], 0.0);
+        w.place_ball(cup[0], cup[1] - 300.0).unwrap();
+        w.roll_ball(900.0, std::f64::consts::FRAC_PI_2);
+        for _ in 0..12 {
+            w.advance_by(40_000);
+            for side in Side::BOTH {
+                let a = fast.render(&w, side);
+                let b = slow.render(&w, side);
+                assert!(
+                    a == b,
+                    "seed {seed} {preset:?} ball at the cup {side:?} differs"
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 3 * (4 + 12) * 2);
+}

@@ -17,6 +17,8 @@
 //! from a table indexed by a hash of (seed, camera, time), so rendering order does not matter.
 //! Not modelled: shadows, motion blur, lens vignetting.
 
+pub mod reference;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -531,9 +533,19 @@ impl Renderer {
         }
         let mask = (1usize << NOISE_BITS) - 1;
         let off = mix(self.seed ^ mix(t_us ^ ((side.index() as u64 + 1) << 56))) as usize;
-        for (n, p) in pixels.iter_mut().enumerate() {
-            let v = *p as i16 + self.noise[off.wrapping_add(n) & mask] as i16;
-            *p = v.clamp(0, 255) as u8;
+        // Pixel n takes noise entry (off + n) mod the table: contiguous runs of the table, so
+        // the saturating adds vectorise.
+        let mut n = 0;
+        while n < pixels.len() {
+            let start = off.wrapping_add(n) & mask;
+            let run = (mask + 1 - start).min(pixels.len() - n);
+            for (p, &z) in pixels[n..n + run]
+                .iter_mut()
+                .zip(&self.noise[start..start + run])
+            {
+                *p = p.saturating_add_signed(z);
+            }
+            n += run;
         }
     }
 
@@ -616,7 +628,13 @@ impl Renderer {
             return None;
         }
         let t0 = (tg[0] * c[0] + tg[1] * c[1] - c[2]) / slope;
-        if t0 > 60_000.0 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().recip() {
+        let n = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        // Nearer than 59.9 m by far more than rounding, without the root: only hits close to
+        // the 60 m limit take the exact test.
+        if t0 * t0 * n < 3.588e9 {
+            return Some((t0, slope));
+        }
+        if t0 > 60_000.0 * n.sqrt().recip() {
             return None;
         }
         Some((t0, slope))
@@ -791,10 +809,16 @@ impl Renderer {
         (i0 <= i1 && j0 <= j1).then_some([i0, j0, i1, j1])
     }
 
-    fn sub_ray(&self, world: &Scene, side: Side, i: f64, j: f64) -> [f64; 3] {
-        world
-            .robot()
-            .dir_to_world(self.cams[side.index()].ray(i, j))
+    fn sub_rays(&self, world: &Scene, side: Side) -> SubRays {
+        let cam = &self.cams[side.index()];
+        let (sin, cos) = world.heading_rad().sin_cos();
+        SubRays {
+            cam: *cam,
+            fx: cam.intrinsics.fx(),
+            fy: cam.intrinsics.fy(),
+            sin,
+            cos,
+        }
     }
 
     fn draw_cup(&self, world: &Scene, side: Side, cup: [f64; 3], out: &mut [u8]) {
@@ -816,6 +840,7 @@ impl Renderer {
         let width = cam.intrinsics.width as i64;
         let cup_grey = self.cfg.lighting.cup_grey as f32;
         let mut tex = Texture::new(self.seed);
+        let rays = self.sub_rays(world, side);
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let mut sum = 0f32;
@@ -824,7 +849,7 @@ impl Renderer {
                     for si in 0..s {
                         let u = i as f64 - 0.5 + (si as f64 + 0.5) * inv;
                         let v = j as f64 - 0.5 + (sj as f64 + 0.5) * inv;
-                        let d = self.sub_ray(world, side, u, v);
+                        let d = rays.at(u, v);
                         // The rim's tangent plane: z = z_c + g·(p − c).
                         let denom = d[2] - g[0] * d[0] - g[1] * d[1];
                         if denom >= -1e-9 {
@@ -906,15 +931,34 @@ impl Renderer {
         let s = self.cfg.supersample.max(1);
         let inv = 1.0 / s as f64;
         let width = cam.intrinsics.width as i64;
+        // Pixels whose centre ray passes the ball by more than it can miss by and still have
+        // a sub-sample hit (every sub-sample lies within 0.71 pixel of the centre, and a pixel
+        // spans at most 1/f radians) are left as they are without tracing their samples: what
+        // the full trace would do to them too. Through a distorting lens every pixel is traced.
+        let rays = self.sub_rays(world, side);
+        let cull = cam.intrinsics.distortion.is_zero().then(|| {
+            let e = [b[0] - c[0], b[1] - c[1], b[2] - c[2]];
+            let dist = dot(e, e).sqrt();
+            let f = cam.intrinsics.fx().min(cam.intrinsics.fy());
+            let reach = (r / dist).asin() + 2.0 / f;
+            let e = [e[0] / dist, e[1] / dist, e[2] / dist];
+            (e, reach.min(std::f64::consts::PI).cos())
+        });
         for j in j0..=j1 {
             for i in i0..=i1 {
+                if let Some((e, cos_reach)) = cull {
+                    let d = rays.at(i as f64, j as f64);
+                    if dot(d, e) < cos_reach * dot(d, d).sqrt() {
+                        continue;
+                    }
+                }
                 let mut sum = 0f64;
                 let mut hits = 0u32;
                 for sj in 0..s {
                     for si in 0..s {
                         let u = i as f64 - 0.5 + (si as f64 + 0.5) * inv;
                         let v = j as f64 - 0.5 + (sj as f64 + 0.5) * inv;
-                        let d = self.sub_ray(world, side, u, v);
+                        let d = rays.at(u, v);
                         let Some(t_b) = sphere_hit(c, d, b, r) else {
                             continue;
                         };
@@ -964,6 +1008,36 @@ impl Renderer {
     /// The true projection of a world point through `side`'s camera at the robot's pose.
     pub fn project_world(&self, world: &World, side: Side, p: [f64; 3]) -> Option<(f64, f64)> {
         self.cams[side.index()].project(world.world_to_robot(p))
+    }
+}
+
+/// World-frame viewing rays through any point of one camera's image at one heading: what
+/// `robot.dir_to_world(cam.ray(i, j))` gives, to the bit, with the heading's sine and cosine and
+/// the focal lengths worked out once instead of at every sub-sample.
+#[derive(Debug, Clone, Copy)]
+struct SubRays {
+    cam: PinholeCamera,
+    fx: f64,
+    fy: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl SubRays {
+    #[inline(always)]
+    fn at(&self, i: f64, j: f64) -> [f64; 3] {
+        let k = &self.cam.intrinsics;
+        let xd = (i - k.i0) / self.fx;
+        let yd = (j - k.j0) / self.fy;
+        let (x, y) = k.distortion.remove(xd, yd);
+        let p = &self.cam.pose;
+        let d = [
+            p.h[0] * x + p.v[0] * y + p.a[0],
+            p.h[1] * x + p.v[1] * y + p.a[1],
+            p.h[2] * x + p.v[2] * y + p.a[2],
+        ];
+        let (s, c) = (self.sin, self.cos);
+        [c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]]
     }
 }
 
