@@ -1,7 +1,9 @@
 //! Frames per second per core of the renderer against the reference renderer, in one run:
 //! a still robot (the ball moving between frames) and the first frame after the base moved.
 //!
-//! `cargo bench -p firmware-sim --bench render` (release; single thread: figures are per core).
+//! `cargo bench -p firmware-sim --bench render` (release; one thread, so the figures are per
+//! core). The two renderers draw the same frames in turn, one frame each, so load from other
+//! processes falls on both alike; the table gives the median and the mean frame time.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -18,88 +20,90 @@ fn scene(green: GreenConfig) -> World {
         ..WorldConfig::default()
     })
     .expect("world");
-    if std::env::var_os("NOCUP").is_none() {
-        w.set_cup_from_robot(4_300.0, 0.1).expect("cup");
-    }
+    w.set_cup_from_robot(4_300.0, 0.1).expect("cup");
     w.place_ball(80.0, 1_600.0).expect("ball");
     w
 }
 
-/// Mean time of `f` over repeated calls for at least `budget` (after one warm-up call).
-fn time(budget: Duration, mut f: impl FnMut(u64)) -> Duration {
-    f(0);
-    let start = Instant::now();
-    let mut n = 0u64;
-    while start.elapsed() < budget {
-        n += 1;
-        f(n);
+/// Frame times of one renderer: median and mean.
+#[derive(Default)]
+struct Times(Vec<Duration>);
+
+impl Times {
+    fn median(&self) -> f64 {
+        let mut v: Vec<f64> = self.0.iter().map(Duration::as_secs_f64).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
     }
-    start.elapsed() / n.max(1) as u32
+
+    fn mean(&self) -> f64 {
+        self.0.iter().map(Duration::as_secs_f64).sum::<f64>() / self.0.len().max(1) as f64
+    }
 }
 
-/// Frames of a still robot, the ball a little further along each frame, and frames each
-/// after a small heading change: the mean time of each, both renderers.
-struct Figures {
-    still: Duration,
-    moved: Duration,
+fn timed(times: &mut Times, f: impl FnOnce() -> usize) {
+    let t = Instant::now();
+    black_box(f());
+    times.0.push(t.elapsed());
 }
 
-fn measure<R>(
-    green: GreenConfig,
-    mut new: impl FnMut(&World) -> R,
-    mut render: impl FnMut(&mut R, &World) -> usize,
-) -> Figures {
+/// `frames` frames from each renderer in turn, `step(n)` changing the world before frame n.
+fn race(green: &GreenConfig, frames: u64, mut step: impl FnMut(&mut World, u64)) -> (Times, Times) {
     let mut w = scene(green.clone());
-    let mut r = new(&w);
-    let still = time(Duration::from_millis(1_500), |n| {
-        w.place_ball(
-            80.0 + (n % 32) as f64 * 3.0,
-            1_600.0 + (n % 32) as f64 * 20.0,
-        )
-        .expect("ball");
-        black_box(render(&mut r, &w));
-    });
-    let mut w = scene(green);
-    let mut r = new(&w);
-    let moved = time(Duration::from_millis(3_000), |n| {
-        w.set_robot_pose([0.0, 0.0], n as f64 * 1e-4);
-        black_box(render(&mut r, &w));
-    });
-    Figures { still, moved }
+    let mut new = Renderer::new(&w);
+    let mut old = ReferenceRenderer::new(&w);
+    // Both caches warm for the first pose.
+    new.render(&w, Side::Left);
+    old.render(&w, Side::Left);
+    let (mut tn, mut to) = (Times::default(), Times::default());
+    for n in 1..=frames {
+        step(&mut w, n);
+        timed(&mut tn, || new.render(&w, Side::Left).pixels.len());
+        timed(&mut to, || old.render(&w, Side::Left).pixels.len());
+    }
+    (tn, to)
 }
 
 fn main() {
-    // `cargo bench` passes `--bench`; a filter argument is not used.
-    println!("render 640x480, one thread, left camera");
+    // `cargo bench` passes `--bench`; no argument is used.
+    println!("render 640x480, one thread, left camera; median (mean) of interleaved frames");
     println!(
-        "{:<8} {:<10} {:>16} {:>18}",
-        "green", "renderer", "still frames/s", "moved frame ms"
+        "{:<8} {:<10} {:>22} {:>24}",
+        "green", "renderer", "still-robot frames/s", "moved-pose frame ms"
     );
     for (name, green) in [
         ("default", GreenConfig::default()),
         ("outdoor", GreenConfig::outdoor()),
     ] {
-        let new = measure(green.clone(), Renderer::new, |r, w| {
-            r.render(w, Side::Left).pixels.len()
+        // A still robot, the ball somewhere else each frame (as while it rolls).
+        let (sn, so) = race(&green, 2_000, |w, n| {
+            let k = (n % 32) as f64;
+            w.place_ball(80.0 + k * 3.0, 1_600.0 + k * 20.0)
+                .expect("ball");
         });
-        let old = measure(green, ReferenceRenderer::new, |r, w| {
-            r.render(w, Side::Left).pixels.len()
+        // The base turned a little before every frame: each is the first after a move.
+        let (mn, mo) = race(&green, 40, |w, n| {
+            w.set_robot_pose([0.0, 0.0], n as f64 * 1e-4);
         });
-        for (label, f) in [("new", &new), ("reference", &old)] {
+        for (label, s, m) in [("new", &sn, &mn), ("reference", &so, &mo)] {
             println!(
-                "{:<8} {:<10} {:>16.0} {:>18.3}",
+                "{:<8} {:<10} {:>11.0} ({:>8.0}) {:>12.3} ({:>8.3})",
                 name,
                 label,
-                1.0 / f.still.as_secs_f64(),
-                f.moved.as_secs_f64() * 1e3
+                1.0 / s.median(),
+                1.0 / s.mean(),
+                m.median() * 1e3,
+                m.mean() * 1e3
             );
         }
         println!(
-            "{:<8} {:<10} {:>15.1}x {:>17.1}x",
+            "{:<8} {:<10} {:>10.2}x ({:>7.2}x) {:>11.2}x ({:>7.2}x)",
             name,
             "ratio",
-            old.still.as_secs_f64() / new.still.as_secs_f64(),
-            old.moved.as_secs_f64() / new.moved.as_secs_f64()
+            so.median() / sn.median(),
+            so.mean() / sn.mean(),
+            mo.median() / mn.median(),
+            mo.mean() / mn.mean()
         );
     }
 }

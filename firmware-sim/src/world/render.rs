@@ -745,49 +745,55 @@ impl Renderer {
             ]
         };
         let grey = |v: f32| v.clamp(0.0, 255.0) as u8;
+        // Each row in two passes with the same arithmetic per pixel: first the worked-out
+        // samples, whose Newton steps are independent of each other and so overlap in the
+        // processor instead of waiting on one another's divisions, then the pixels between.
+        // The texture octaves give the same value whatever was read before, so each pass
+        // keeps its own corner cache.
+        let mut samples: Vec<(usize, Option<GroundSample>)> = Vec::with_capacity(w / SPAN + 2);
+        let mut tex_between = Texture::new(self.seed);
         for (rays, row) in rays.chunks_exact(w).zip(out.chunks_exact_mut(w)) {
-            let mut prev: Option<(usize, Option<GroundSample>)> = None;
+            samples.clear();
             let mut a = 0;
             loop {
                 let here = self.ground_pixel(world, &mut tex, c, dir(rays[a]));
                 if let Some((_, g)) = here {
                     row[a] = grey(g);
                 }
-                let here = here.map(|h| h.0);
-                if let Some((pa, before)) = prev {
-                    match (before, here) {
-                        (Some(p), Some(q)) if p.ground == q.ground => {
-                            let inv = 1.0 / (a - pa) as f64;
-                            for i in pa + 1..a {
-                                let d = dir(rays[i]);
-                                let Some((t0, _)) = Self::tilt_hit(tg, c, d) else {
-                                    continue;
-                                };
-                                let f = (i - pa) as f64 * inv;
-                                let t = t0 * (p.ratio + (q.ratio - p.ratio) * f);
-                                let (x, y) = (c[0] + t * d[0], c[1] + t * d[1]);
-                                let f = f as f32;
-                                let base = p.base + (q.base - p.base) * f;
-                                let gain = p.gain + (q.gain - p.gain) * f;
-                                row[i] = grey(base + gain * Self::detail(&mut tex, p.ground, x, y));
-                            }
-                        }
-                        _ => {
-                            for i in pa + 1..a {
-                                if let Some((_, g)) =
-                                    self.ground_pixel(world, &mut tex, c, dir(rays[i]))
-                                {
-                                    row[i] = grey(g);
-                                }
-                            }
-                        }
-                    }
-                }
-                prev = Some((a, here));
+                samples.push((a, here.map(|h| h.0)));
                 if a + 1 >= w {
                     break;
                 }
                 a = (a + SPAN).min(w - 1);
+            }
+            let tex = &mut tex_between;
+            for pair in samples.windows(2) {
+                let [(pa, before), (a, here)] = [pair[0], pair[1]];
+                match (before, here) {
+                    (Some(p), Some(q)) if p.ground == q.ground => {
+                        let inv = 1.0 / (a - pa) as f64;
+                        for i in pa + 1..a {
+                            let d = dir(rays[i]);
+                            let Some((t0, _)) = Self::tilt_hit(tg, c, d) else {
+                                continue;
+                            };
+                            let f = (i - pa) as f64 * inv;
+                            let t = t0 * (p.ratio + (q.ratio - p.ratio) * f);
+                            let (x, y) = (c[0] + t * d[0], c[1] + t * d[1]);
+                            let f = f as f32;
+                            let base = p.base + (q.base - p.base) * f;
+                            let gain = p.gain + (q.gain - p.gain) * f;
+                            row[i] = grey(base + gain * Self::detail(tex, p.ground, x, y));
+                        }
+                    }
+                    _ => {
+                        for i in pa + 1..a {
+                            if let Some((_, g)) = self.ground_pixel(world, tex, c, dir(rays[i])) {
+                                row[i] = grey(g);
+                            }
+                        }
+                    }
+                }
             }
         }
     }
