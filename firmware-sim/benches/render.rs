@@ -3,7 +3,9 @@
 //!
 //! `cargo bench -p firmware-sim --bench render` (release; one thread, so the figures are per
 //! core). The two renderers draw the same frames in turn, one frame each, so load from other
-//! processes falls on both alike; the table gives the median and the mean frame time.
+//! processes falls on both alike. Each frame is timed twice: on the wall clock (the table gives
+//! the median) and in the thread's CPU time (the mean), which leaves out the time the thread
+//! waited for a core on a busy machine.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -25,9 +27,21 @@ fn scene(green: GreenConfig) -> World {
     w
 }
 
-/// Frame times of one renderer: median and mean.
+/// CPU time this thread has run (Linux: the first field of /proc/thread-self/schedstat, ns).
+fn thread_cpu() -> Duration {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat")
+        .expect("/proc/thread-self/schedstat (the bench needs Linux)");
+    let ns = stat
+        .split_whitespace()
+        .next()
+        .and_then(|f| f.parse().ok())
+        .expect("schedstat starts with the CPU time in ns");
+    Duration::from_nanos(ns)
+}
+
+/// Frame times of one renderer: wall clock per frame, and CPU time in all.
 #[derive(Default)]
-struct Times(Vec<Duration>);
+struct Times(Vec<Duration>, Duration);
 
 impl Times {
     fn median(&self) -> f64 {
@@ -36,15 +50,18 @@ impl Times {
         v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
     }
 
-    fn mean(&self) -> f64 {
-        self.0.iter().map(Duration::as_secs_f64).sum::<f64>() / self.0.len().max(1) as f64
+    /// Mean CPU time per frame.
+    fn cpu(&self) -> f64 {
+        self.1.as_secs_f64() / self.0.len().max(1) as f64
     }
 }
 
 fn timed(times: &mut Times, f: impl FnOnce() -> usize) {
+    let cpu = thread_cpu();
     let t = Instant::now();
     black_box(f());
     times.0.push(t.elapsed());
+    times.1 += thread_cpu().saturating_sub(cpu);
 }
 
 /// `frames` frames from each renderer in turn, `step(n)` changing the world before frame n.
@@ -66,7 +83,9 @@ fn race(green: &GreenConfig, frames: u64, mut step: impl FnMut(&mut World, u64))
 
 fn main() {
     // `cargo bench` passes `--bench`; no argument is used.
-    println!("render 640x480, one thread, left camera; median (mean) of interleaved frames");
+    println!(
+        "render 640x480, one thread, left camera; wall median (CPU mean) of interleaved frames"
+    );
     println!(
         "{:<8} {:<10} {:>22} {:>24}",
         "green", "renderer", "still-robot frames/s", "moved-pose frame ms"
@@ -91,9 +110,9 @@ fn main() {
                 name,
                 label,
                 1.0 / s.median(),
-                1.0 / s.mean(),
+                1.0 / s.cpu(),
                 m.median() * 1e3,
-                m.mean() * 1e3
+                m.cpu() * 1e3
             );
         }
         println!(
@@ -101,9 +120,9 @@ fn main() {
             name,
             "ratio",
             so.median() / sn.median(),
-            so.mean() / sn.mean(),
+            so.cpu() / sn.cpu(),
             mo.median() / mn.median(),
-            mo.mean() / mn.mean()
+            mo.cpu() / mn.cpu()
         );
     }
 }
