@@ -92,7 +92,7 @@ fn main() {
     );
     for (name, green) in [
         ("default", GreenConfig::default()),
-        ("outdoor", GreenConfig::outdoor()),
+        ("rough", GreenConfig::outdoor()),
     ] {
         // A still robot, the ball somewhere else each frame (as while it rolls).
         let (sn, so) = race(&green, 2_000, |w, n| {

@@ -425,15 +425,6 @@ impl ReferenceRenderer {
         (t, grad)
     }
 
-    /// Where a world ray from `c` along `d` meets the green, and the surface gradient there.
-    /// `None` if it runs off towards the horizon (or beyond 60 m).
-    #[cfg(test)]
-    fn hit_ground(green: &Green, c: [f64; 3], d: [f64; 3]) -> Option<([f64; 2], [f64; 2])> {
-        let (t0, slope) = Self::tilt_hit(green.tilt_gradient(), c, d)?;
-        let (t, grad) = Self::newton(green, c, d, t0, slope);
-        Some(([c[0] + t * d[0], c[1] + t * d[1]], grad))
-    }
-
     /// One pixel of ground worked out in full: its grey and its slowly varying terms.
     #[inline(always)]
     fn ground_pixel(
