@@ -17,6 +17,7 @@ pub mod report;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
+use protocol::limits::check_stroke;
 use thiserror::Error;
 
 use crate::putt_log::{AbortReason, HoleAborted, LogError, PuttRecord, PuttSink};
@@ -218,12 +219,20 @@ impl HoleRun<'_, '_> {
     }
 
     /// Seed §7: the stroke. Backswing `@STEP(96, 0,0,0, P, P)`, hold, `@STEP(S, 0,0,0, −2P, −2P)`.
+    /// The whole stroke is checked from the putter-set position before the backswing, so a
+    /// stroke that could not finish never starts.
     fn stroke(&mut self, plan: &StrokePlan) -> Result<(), HardwareError> {
-        let p = plan.pitch_steps;
-        self.arm_step(self.cfg.backswing_speed, [0, 0, 0, p, p, 0])?;
+        let steps = check_stroke(
+            &[0; 6],
+            self.cfg.backswing_speed,
+            plan.pitch_steps,
+            plan.speed,
+        )
+        .map_err(|e| HardwareError::Refused(Refusal::Limit(e)))?;
+        self.arm_step(self.cfg.backswing_speed, steps.backswing)?;
         self.check_stop()?;
         self.rig.clock.sleep(self.cfg.hold);
-        self.arm_step(plan.speed, [0, 0, 0, -2 * p, -2 * p, 0])
+        self.arm_step(plan.speed, steps.swing)
     }
 
     /// Bring the club from the follow-through (−P) back to the putter-set pitch.

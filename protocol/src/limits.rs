@@ -10,12 +10,20 @@
 //! `Step(96, 0,0,0, P, P)` takes pitch to +P and the swing `Step(S, 0,0,0, -2P, -2P)` to −P;
 //! beyond ±[`WRIST_PITCH_LIMIT_STEPS`] the club strikes the base, so the firmware refuses any
 //! Step whose end point leaves that range. The host additionally refuses a planned stroke whose
-//! backswing P is outside [`BACKSWING_MIN_STEPS`]..=[`BACKSWING_MAX_STEPS`].
+//! backswing P is outside [`BACKSWING_MIN_STEPS`]..=[`BACKSWING_MAX_STEPS`], or whose swing is
+//! no faster than the backswing (speed code below [`MIN_SWING_SPEED`]), and checks a whole stroke
+//! ([`check_stroke`]) before its first Step is sent: a stroke refused half way leaves the putter
+//! raised.
 
 /// Shortest backswing that still makes a stroke, in wrist-pitch steps.
 pub const BACKSWING_MIN_STEPS: i32 = 20;
 /// Longest backswing before the club would hit the robot's base, in wrist-pitch steps.
 pub const BACKSWING_MAX_STEPS: i32 = 280;
+/// The seed's backswing speed code (≈ 280 steps/s).
+pub const BACKSWING_SPEED: u8 = 96;
+/// Slowest swing speed code: a swing no faster than the backswing is not a stroke (the ball
+/// barely leaves the putter), so tables and strokes with slower swings are refused.
+pub const MIN_SWING_SPEED: u8 = BACKSWING_SPEED + 1;
 /// The wrist pitch may never leave `-LIMIT..=LIMIT` steps from the putter-set pitch.
 pub const WRIST_PITCH_LIMIT_STEPS: i32 = BACKSWING_MAX_STEPS;
 /// The wrist roll may never leave `-LIMIT..=LIMIT` steps.
@@ -61,6 +69,10 @@ pub enum LimitError {
     TooLarge { axis: usize, steps: i32, max: i32 },
     #[error("backswing of {p} steps is outside {min}..={max}")]
     Backswing { p: i32, min: i32, max: i32 },
+    #[error("speed code 0 is not a speed")]
+    ZeroSpeed,
+    #[error("swing speed code {speed} is no faster than the backswing: a swing needs {min}..=255")]
+    SwingSpeed { speed: u8, min: u8 },
 }
 
 /// Wrist pitch of a position, in steps (doubled, to stay exact: `lw + rw`).
@@ -129,6 +141,56 @@ pub fn check_backswing(p: i32) -> Result<(), LimitError> {
     }
 }
 
+/// Check a swing speed code (host side): at least [`MIN_SWING_SPEED`].
+pub fn check_swing_speed(speed: u8) -> Result<(), LimitError> {
+    if speed >= MIN_SWING_SPEED {
+        Ok(())
+    } else {
+        Err(LimitError::SwingSpeed {
+            speed,
+            min: MIN_SWING_SPEED,
+        })
+    }
+}
+
+/// The two Steps of a putting stroke from `from` (seed §7): the backswing
+/// `Step(backswing_speed, 0,0,0, P, P)` and the swing `Step(swing_speed, 0,0,0, −2P, −2P)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StrokeSteps {
+    pub backswing: [i32; 6],
+    /// Position at the top of the backswing.
+    pub top: [i32; 6],
+    pub swing: [i32; 6],
+    /// Position after the follow-through.
+    pub end: [i32; 6],
+}
+
+/// Check a whole stroke before anything moves: the backswing P, both speed codes, and both
+/// Steps' end points from `from`. Every argument is checked, so either the whole stroke can run
+/// or none of it is sent.
+pub fn check_stroke(
+    from: &[i32; 6],
+    backswing_speed: u8,
+    p: i32,
+    swing_speed: u8,
+) -> Result<StrokeSteps, LimitError> {
+    check_backswing(p)?;
+    if backswing_speed == 0 {
+        return Err(LimitError::ZeroSpeed);
+    }
+    check_swing_speed(swing_speed)?;
+    let backswing = [0, 0, 0, p, p, 0];
+    let swing = [0, 0, 0, -2 * p, -2 * p, 0];
+    let top = check_step(from, &backswing)?;
+    let end = check_step(&top, &swing)?;
+    Ok(StrokeSteps {
+        backswing,
+        top,
+        swing,
+        end,
+    })
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -168,5 +230,34 @@ mod tests {
         assert!(check_backswing(280).is_ok());
         assert!(check_backswing(19).is_err());
         assert!(check_backswing(281).is_err());
+    }
+
+    #[test]
+    fn a_stroke_is_checked_whole() {
+        let home = [0; 6];
+        let s = check_stroke(&home, 96, 60, 252).unwrap();
+        assert_eq!(s.top, [0, 0, 0, 60, 60, 0]);
+        assert_eq!(s.end, [0, 0, 0, -60, -60, 0]);
+        assert_eq!(
+            check_stroke(&home, 96, 60, 0),
+            Err(LimitError::SwingSpeed { speed: 0, min: 97 })
+        );
+        assert!(check_stroke(&home, 96, 60, 96).is_err());
+        assert!(check_stroke(&home, 96, 60, 97).is_ok());
+        assert_eq!(check_stroke(&home, 0, 60, 252), Err(LimitError::ZeroSpeed));
+        assert!(matches!(
+            check_stroke(&home, 96, 19, 252),
+            Err(LimitError::Backswing { p: 19, .. })
+        ));
+        // Legal P, but from a raised putter the backswing passes the limit.
+        assert!(matches!(
+            check_stroke(&[0, 0, 0, 100, 100, 0], 96, 200, 252),
+            Err(LimitError::WristPitch { .. })
+        ));
+        // The backswing is legal but the follow-through from there is not.
+        assert!(matches!(
+            check_stroke(&[0, 0, 0, -100, -100, 0], 96, 200, 252),
+            Err(LimitError::WristPitch { .. })
+        ));
     }
 }

@@ -3,8 +3,7 @@
 
 use std::time::Duration;
 
-use anyhow::Context;
-use protocol::limits::check_backswing;
+use protocol::limits::BACKSWING_SPEED;
 use protocol::ArmStatus;
 
 use super::serial::{failure, SerialArgs};
@@ -34,12 +33,12 @@ pub enum Action {
         steps: Vec<i32>,
     },
     /// A putting stroke from the putter-set position: backswing Step(96, 0,0,0, P,P), hold,
-    /// swing Step(S, 0,0,0, −2P,−2P).
+    /// swing Step(S, 0,0,0, −2P,−2P). The whole stroke is checked before the backswing.
     Stroke {
         /// Backswing P in wrist steps (20..=280).
         #[arg(long)]
         pitch: i32,
-        /// Swing speed code.
+        /// Swing speed code, 97..=255 (faster than the backswing's 96).
         #[arg(long, default_value_t = 252)]
         speed: u8,
         /// Hold at the top of the backswing, milliseconds.
@@ -86,15 +85,15 @@ pub fn run(args: Args) -> JobResult {
             speed,
             hold_ms,
         } => {
-            check_backswing(pitch)
-                .context("stroke refused")
-                .map_err(Failure::Job)?;
-            let top = arm.step(96, [0, 0, 0, pitch, pitch, 0]).map_err(failure)?;
-            arm.idle(Duration::from_millis(hold_ms)).map_err(failure)?;
-            let end = arm
-                .step(speed, [0, 0, 0, -2 * pitch, -2 * pitch, 0])
+            let s = arm
+                .stroke(
+                    BACKSWING_SPEED,
+                    pitch,
+                    speed,
+                    Duration::from_millis(hold_ms),
+                )
                 .map_err(failure)?;
-            serde_json::json!({ "top": top, "positions": end })
+            serde_json::json!({ "top": s.top, "positions": s.end })
         }
         Action::Stop => serde_json::json!({ "positions": arm.stop().map_err(failure)? }),
         Action::Reset => {

@@ -7,7 +7,7 @@
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use protocol::limits::{check_step, MOTION_QUEUE_DEPTH};
+use protocol::limits::{check_step, check_stroke, StrokeSteps, MOTION_QUEUE_DEPTH};
 use protocol::link::LinkConfig;
 use protocol::motion::{Profile, HOMING_MAX_TRAVEL_STEPS, HOMING_RATE_STEPS_S};
 use protocol::{ArmCommand, ArmReply, ArmStatus, DeviceKind, ErrorCode, Fault, HelloAck, Step};
@@ -168,6 +168,26 @@ impl<T: Transport> Arm<T> {
     pub fn step(&mut self, speed: u8, steps: [i32; 6]) -> Result<[i32; 6], RobotError> {
         self.submit_step(speed, steps)?;
         self.wait_idle()
+    }
+
+    /// A putting stroke from the present position (seed §7): backswing
+    /// `Step(backswing_speed, 0,0,0, P, P)`, hold, swing `Step(swing_speed, 0,0,0, −2P, −2P)`.
+    /// The whole stroke is checked ([`check_stroke`]) before the backswing is sent, so a stroke
+    /// that could not finish never starts and leaves the putter raised. Returns the Steps with
+    /// the positions the controller reported at the top and at the end.
+    pub fn stroke(
+        &mut self,
+        backswing_speed: u8,
+        pitch: i32,
+        swing_speed: u8,
+        hold: Duration,
+    ) -> Result<StrokeSteps, RobotError> {
+        let from = self.planned.ok_or(RobotError::NotHomed)?;
+        let plan = check_stroke(&from, backswing_speed, pitch, swing_speed)?;
+        let top = self.step(backswing_speed, plan.backswing)?;
+        self.idle(hold)?;
+        let end = self.step(swing_speed, plan.swing)?;
+        Ok(StrokeSteps { top, end, ..plan })
     }
 
     /// Queue a Step without waiting for it to finish (at most the controller's queue depth

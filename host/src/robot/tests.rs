@@ -231,3 +231,42 @@ fn memory_transport_pipes_bytes_both_ways() {
     assert_eq!(&buf[..3], b"abc");
     assert_eq!(a.recv(&mut buf, Duration::ZERO).unwrap(), 0);
 }
+
+/// Issue 18: `arm stroke --speed 0` ran the backswing, then had its swing refused, leaving the
+/// putter raised. The whole stroke is checked first: nothing is sent and nothing moves.
+#[test]
+fn a_stroke_that_cannot_finish_never_starts() {
+    let mut a = arm();
+    a.home().unwrap();
+    let before = a.link().tally();
+    for (back, p, swing) in [
+        (96, 60, 0),
+        (96, 60, 1),
+        (96, 60, 96),
+        (96, 10, 252),
+        (0, 60, 252),
+    ] {
+        let e = a
+            .stroke(back, p, swing, Duration::from_millis(10))
+            .unwrap_err();
+        assert!(matches!(e, RobotError::Limit(_)), "{back} {p} {swing}: {e}");
+        assert_eq!(a.link().tally(), before, "{back} {p} {swing}: {e}");
+        let s = a.status().unwrap();
+        assert_eq!(s.positions, [0; 6], "{back} {p} {swing}: the arm moved");
+        assert_eq!(s.executed, before.0);
+    }
+    // From a raised putter a legal P would overswing on the backswing: refused whole too.
+    a.step(96, [0, 0, 0, 100, 100, 0]).unwrap();
+    let before = a.link().tally();
+    assert!(matches!(
+        a.stroke(96, 200, 252, Duration::ZERO),
+        Err(RobotError::Limit(_))
+    ));
+    assert_eq!(a.link().tally(), before);
+    assert_eq!(a.status().unwrap().positions, [0, 0, 0, 100, 100, 0]);
+    // A good stroke runs both Steps.
+    a.step(96, [0, 0, 0, -100, -100, 0]).unwrap();
+    let s = a.stroke(96, 60, 252, Duration::from_millis(100)).unwrap();
+    assert_eq!(s.top, [0, 0, 0, 60, 60, 0]);
+    assert_eq!(s.end, [0, 0, 0, -60, -60, 0]);
+}

@@ -7,6 +7,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use nalgebra::{DMatrix, DVector};
+use protocol::limits::{check_stroke, LimitError};
 use thiserror::Error;
 
 use super::hardware::{HardwareError, Rig};
@@ -72,6 +73,13 @@ pub enum PutterCalibrationError {
     TooFewPitches { speed: u8, kept: usize },
     #[error("speed {speed}: the fitted table is unusable: {why}")]
     BadFit { speed: u8, why: String },
+    #[error("speed {speed}, pitch {pitch_steps}: no safe stroke: {source}")]
+    BadStroke {
+        speed: u8,
+        pitch_steps: i32,
+        #[source]
+        source: LimitError,
+    },
 }
 
 /// Mark the pitches to keep: seen, and rolling further than every smaller kept pitch. Once
@@ -140,6 +148,19 @@ pub fn calibrate_putter(
     stop: &AtomicBool,
     mut observe: impl FnMut(&PitchStops),
 ) -> Result<PutterCalibration, PutterCalibrationError> {
+    // Every stroke of the run is checked before the arm first moves: a run refused at its
+    // last speed would have cost the whole calibration.
+    for &speed in &cfg.speeds {
+        for &p in &cfg.pitches {
+            check_stroke(&[0; 6], cfg.backswing_speed, p, speed).map_err(|source| {
+                PutterCalibrationError::BadStroke {
+                    speed,
+                    pitch_steps: p,
+                    source,
+                }
+            })?;
+        }
+    }
     rig.arm.home()?;
     let mut all = Vec::new();
     let mut curves = Vec::new();
@@ -201,6 +222,13 @@ pub fn calibrate_putter(
             min_distance_in: 0.95 * means.iter().copied().fold(f64::INFINITY, f64::min),
             max_distance_in: 1.05 * means.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         };
+        // The widening may reach pitches the arm cannot swing, which the table refuses.
+        let curve = curve
+            .within_backswing_range()
+            .ok_or(PutterCalibrationError::BadFit {
+                speed,
+                why: "no measured distance needs a backswing inside the arm's safe range".into(),
+            })?;
         for s in &stops {
             observe(s);
         }

@@ -7,6 +7,7 @@
 
 use std::path::Path;
 
+use protocol::limits::{BACKSWING_MAX_STEPS, BACKSWING_MIN_STEPS, MIN_SWING_SPEED};
 use thiserror::Error;
 
 /// The shipped table (the seed's speed-252 equation).
@@ -33,6 +34,23 @@ pub enum PutterTableError {
     BadRange { speed: u8, min_in: f64, max_in: f64 },
     #[error("speed {speed}: pitch does not increase with distance over {min_in}..{max_in} in")]
     NotIncreasing { speed: u8, min_in: f64, max_in: f64 },
+    #[error(
+        "speed {speed} is no swing: the stroke planner and the arm need a swing faster than the \
+         backswing, speed code {min}..=255"
+    )]
+    SwingSpeed { speed: u8, min: u8 },
+    #[error(
+        "speed {speed}: at {distance_in} in the table asks for a backswing of {pitch_steps:.1} \
+         steps, outside the arm's safe {min}..={max}; narrow min_distance_in..max_distance_in \
+         to where the pitch is inside it"
+    )]
+    PitchOutOfRange {
+        speed: u8,
+        distance_in: f64,
+        pitch_steps: f64,
+        min: i32,
+        max: i32,
+    },
 }
 
 /// One speed's quadratic: pitch_steps = c0 + c1·D + c2·D².
@@ -120,7 +138,44 @@ impl SpeedCurve {
                 max_in,
             });
         }
+        if speed < MIN_SWING_SPEED {
+            return Err(PutterTableError::SwingSpeed {
+                speed,
+                min: MIN_SWING_SPEED,
+            });
+        }
+        // Increasing, so the pitch is inside the backswing range over the whole range iff at
+        // both ends; rounded as the stroke planner rounds it.
+        for distance_in in [min_in, max_in] {
+            let pitch_steps = self.pitch_steps(distance_in);
+            let p = pitch_steps.round();
+            if p < f64::from(BACKSWING_MIN_STEPS) || p > f64::from(BACKSWING_MAX_STEPS) {
+                return Err(PutterTableError::PitchOutOfRange {
+                    speed,
+                    distance_in,
+                    pitch_steps,
+                    min: BACKSWING_MIN_STEPS,
+                    max: BACKSWING_MAX_STEPS,
+                });
+            }
+        }
         Ok(())
+    }
+
+    /// This curve with its range narrowed to the distances whose pitch is a safe backswing
+    /// (the planner's rounding included), or `None` when no distance in the range is.
+    pub fn within_backswing_range(&self) -> Option<SpeedCurve> {
+        let lo = f64::from(BACKSWING_MIN_STEPS) - 0.5;
+        let hi = f64::from(BACKSWING_MAX_STEPS) + 0.5;
+        let mut c = *self;
+        if self.pitch_steps(self.min_distance_in) < lo {
+            // Just inside, so the rounded pitch is the minimum.
+            c.min_distance_in = self.distance_in(lo + 1e-6)?;
+        }
+        if self.pitch_steps(self.max_distance_in) > hi {
+            c.max_distance_in = self.distance_in(hi - 1e-6)?;
+        }
+        (c.max_distance_in > c.min_distance_in).then_some(c)
     }
 }
 
@@ -263,5 +318,59 @@ mod tests {
             PutterTable::from_toml("[[speed]]\nspeed = 300\n"),
             Err(PutterTableError::Toml(_))
         ));
+    }
+
+    /// Issue 18: tables with speed 0, 1 or 96, or pitches outside 20..280, loaded and then
+    /// failed every hole with "no safe stroke". They are refused on load, with the reason.
+    #[test]
+    fn tables_the_arm_cannot_swing_are_refused_on_load() {
+        let base = "[[speed]]\nspeed = 252\nc0_steps = 21.865\nc1_steps_per_in = 0.116\n\
+                    c2_steps_per_in2 = 0.001\nmin_distance_in = 0.0\nmax_distance_in = 339.0\n";
+        for speed in [0, 1, 96] {
+            let e = PutterTable::from_toml(&base.replace("252", &speed.to_string())).unwrap_err();
+            assert!(
+                matches!(e, PutterTableError::SwingSpeed { speed: s, min: 97 } if s == speed),
+                "{e}"
+            );
+            assert!(e.to_string().contains("97..=255"), "{e}");
+        }
+        assert!(PutterTable::from_toml(&base.replace("252", "97")).is_ok());
+        // 339 in → 176 steps; 500 in → 330 steps, past the base.
+        let e = PutterTable::from_toml(&base.replace("339.0", "500.0")).unwrap_err();
+        assert!(
+            matches!(e, PutterTableError::PitchOutOfRange { distance_in, max: 280, .. }
+                if distance_in == 500.0),
+            "{e}"
+        );
+        assert!(e.to_string().contains("20..=280"), "{e}");
+        // Pitch 10 at the short end.
+        let e = PutterTable::from_toml(&base.replace("21.865", "10.0")).unwrap_err();
+        assert!(
+            matches!(e, PutterTableError::PitchOutOfRange { distance_in, min: 20, .. }
+                if distance_in == 0.0),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_curve_is_narrowed_to_its_safe_backswings() {
+        let wide = SpeedCurve {
+            min_distance_in: 0.0,
+            max_distance_in: 500.0,
+            c0_steps: 10.0,
+            ..PutterTable::shipped().speeds[0]
+        };
+        assert!(wide.check().is_err());
+        let c = wide.within_backswing_range().unwrap();
+        assert!(c.check().is_ok(), "{c:?}");
+        assert_eq!(c.pitch_steps(c.min_distance_in).round(), 20.0);
+        assert_eq!(c.pitch_steps(c.max_distance_in).round(), 280.0);
+        let shipped = PutterTable::shipped().speeds[0];
+        assert_eq!(shipped.within_backswing_range(), Some(shipped));
+        let hopeless = SpeedCurve {
+            c0_steps: 400.0,
+            ..shipped
+        };
+        assert_eq!(hopeless.within_backswing_range(), None);
     }
 }
