@@ -6,6 +6,7 @@
 
 use std::path::PathBuf;
 
+pub mod bounds;
 pub mod export;
 pub mod holes;
 pub mod plot;

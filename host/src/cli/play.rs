@@ -144,8 +144,22 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
     if a.tries == 0 {
         return Err(Failure::Config(anyhow!("--tries must be at least 1")));
     }
+    if a.tries > crate::putt_log::bounds::MAX_TRIES {
+        return Err(Failure::Config(anyhow!(
+            "--tries {} is more than {} (a putt log refuses more tries per hole)",
+            a.tries,
+            crate::putt_log::bounds::MAX_TRIES
+        )));
+    }
     if a.holes == 0 {
         return Err(Failure::Config(anyhow!("--holes must be at least 1")));
+    }
+    if a.holes > crate::putt_log::bounds::MAX_HOLES {
+        return Err(Failure::Config(anyhow!(
+            "--holes {} is more than {} (a putt log refuses more holes per session)",
+            a.holes,
+            crate::putt_log::bounds::MAX_HOLES
+        )));
     }
     let table = match &a.table {
         Some(p) => PutterTable::load(p)

@@ -89,8 +89,22 @@ pub fn run(a: Args) -> JobResult {
     if a.holes == 0 {
         return Err(Failure::Config(anyhow!("--holes must be at least 1")));
     }
+    if a.holes > crate::putt_log::bounds::MAX_HOLES as usize {
+        return Err(Failure::Config(anyhow!(
+            "--holes {} is more than {} (a putt log refuses more holes per session)",
+            a.holes,
+            crate::putt_log::bounds::MAX_HOLES
+        )));
+    }
     if a.tries == 0 {
         return Err(Failure::Config(anyhow!("--tries must be at least 1")));
+    }
+    if a.tries > crate::putt_log::bounds::MAX_TRIES {
+        return Err(Failure::Config(anyhow!(
+            "--tries {} is more than {} (a putt log refuses more tries per hole)",
+            a.tries,
+            crate::putt_log::bounds::MAX_TRIES
+        )));
     }
     let jobs = a
         .jobs

@@ -152,25 +152,7 @@ fn parse_line(body: &[u8]) -> Result<PuttRecord, LineError> {
 
 /// Checks serde cannot express: values a real session never writes.
 fn validate(r: &PuttRecord) -> Result<(), String> {
-    if r.hole == 0 {
-        return Err("hole numbers start at 1".into());
-    }
-    match &r.event {
-        super::PuttEvent::Putt(p) => {
-            if p.try_number == 0 {
-                return Err("try numbers start at 1".into());
-            }
-            if !p.distance_in.is_finite() || p.distance_in < 0.0 {
-                return Err(format!("distance_in {} is not a distance", p.distance_in));
-            }
-        }
-        super::PuttEvent::HoleAborted(a) => {
-            if a.try_number == 0 {
-                return Err("try numbers start at 1".into());
-            }
-        }
-    }
-    Ok(())
+    super::bounds::check_record(r)
 }
 
 fn trim_ascii(b: &[u8]) -> &[u8] {
