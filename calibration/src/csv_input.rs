@@ -39,6 +39,14 @@ pub enum CsvInputError {
         column: &'static str,
         value: String,
     },
+    /// A number far outside what a survey or a camera can give.
+    #[error("line {line}: column {column}: {value} is implausible: {why}")]
+    OutOfRange {
+        line: u64,
+        column: &'static str,
+        value: f64,
+        why: String,
+    },
     /// The camera column names neither `left` nor `right`.
     #[error("line {line}: unknown camera {name:?} (expected left or right)")]
     UnknownCamera { line: u64, name: String },
@@ -216,6 +224,28 @@ fn number(line: u64, column: &'static str, value: &str) -> Result<f64, CsvInputE
     Ok(x)
 }
 
+/// Largest |x|, |y| or |z| of a surveyed calibration point, mm: 100 m from the robot, the
+/// farthest the stereo pair ranges ([`crate::MAX_RANGE_MM`]).
+pub const MAX_SURVEY_MM: f64 = crate::stereo::MAX_RANGE_MM;
+
+/// Refuse a coordinate (mm) or pixel (px) beyond `max`.
+fn bounded(line: u64, column: &'static str, value: f64, max: f64) -> Result<f64, CsvInputError> {
+    if value.abs() > max {
+        let why = if column.ends_with("_mm") {
+            format!("a surveyed point must be within ±{max} mm (100 m) of the robot")
+        } else {
+            format!("a pixel must be within ±{max} px")
+        };
+        return Err(CsvInputError::OutOfRange {
+            line,
+            column,
+            value,
+            why,
+        });
+    }
+    Ok(value)
+}
+
 /// Read calibration points (`camera,x_mm,y_mm,z_mm,i_px,j_px`; camera `left` or `right`).
 pub fn read_points_csv(input: impl Read) -> Result<CameraPoints, CsvInputError> {
     const NAMES: [&str; 6] = ["camera", "x_mm", "y_mm", "z_mm", "i_px", "j_px"];
@@ -235,7 +265,13 @@ pub fn read_points_csv(input: impl Read) -> Result<CameraPoints, CsvInputError> 
         };
         let mut v = [0.0; 5];
         for k in 0..5 {
-            v[k] = number(line, NAMES[k + 1], &f[k + 1])?;
+            let max = if k < 3 {
+                MAX_SURVEY_MM
+            } else {
+                crate::stereo::MAX_PIXEL
+            };
+            let column = NAMES[k + 1];
+            v[k] = bounded(line, column, number(line, column, &f[k + 1])?, max)?;
         }
         let c = Correspondence::new(v[0], v[1], v[2], v[3], v[4]);
         match side {

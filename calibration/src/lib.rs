@@ -37,7 +37,10 @@ pub use camera::{CameraModelError, Extrinsics, Intrinsics, KakCamera};
 pub use lens::{CalibratedCamera, Distortion, UndistortError};
 pub use lm::MIN_POINTS_FOR_DISTORTION;
 pub use points::{check_correspondences, Correspondence, DUPLICATE_TOLERANCE_MM, FLATNESS_RATIO};
-pub use stereo::{Side, StereoRig, Triangulation, TriangulationError, TriangulationMethod};
+pub use stereo::{
+    Side, StereoRig, Triangulation, TriangulationError, TriangulationMethod, MAX_PIXEL,
+    MAX_RANGE_MM,
+};
 
 pub use nalgebra;
 pub use time;

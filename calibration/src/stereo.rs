@@ -57,6 +57,15 @@ pub struct Triangulation {
     pub epipolar_px: f64,
 }
 
+/// Farthest point a pair may be triangulated at, mm (100 m from the midpoint of the focal
+/// centres). With a 6 in baseline a point that far is a disparity of a few pixels; beyond
+/// it, or at zero disparity (rays parallel, the point "at" thousands of km), the pair almost
+/// surely does not match and a number would only mislead.
+pub const MAX_RANGE_MM: f64 = 100_000.0;
+/// Largest |i| or |j| accepted as an observed pixel: far outside any sensor, so a pixel
+/// beyond it is a typo or garbage rather than a measurement.
+pub const MAX_PIXEL: f64 = 100_000.0;
+
 /// Why a pixel pair could not be triangulated.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -73,6 +82,23 @@ pub enum TriangulationError {
     /// The solved point is not in front of a camera: the pixels cannot be the same point.
     #[error("triangulated point lies behind the {camera} camera: the pixels do not match")]
     BehindCamera { camera: Side },
+    /// A pixel far outside any image.
+    #[error("{camera} pixel ({i}, {j}) is outside any image (|i|, |j| at most {max} px)")]
+    PixelOutOfRange {
+        camera: Side,
+        i: f64,
+        j: f64,
+        max: f64,
+    },
+    /// The point is farther than a stereo pair can range: zero or near-zero disparity.
+    #[error(
+        "triangulated point is {distance_mm:.0} mm away, farther than the {max_mm:.0} mm a \
+         stereo pair can range (zero disparity, or pixels that do not match)"
+    )]
+    TooFar { distance_mm: f64, max_mm: f64 },
+    /// The point's reprojection is not a number: the pair is degenerate.
+    #[error("the pair's reprojection error is not a finite number: the pixels are degenerate")]
+    NonFiniteResidual,
 }
 
 /// Two calibrated cameras in one world frame, and where they came from.
@@ -129,6 +155,18 @@ impl StereoRig {
         right_px: (f64, f64),
         method: TriangulationMethod,
     ) -> Result<Triangulation, TriangulationError> {
+        for (camera, (i, j)) in [(Side::Left, left_px), (Side::Right, right_px)] {
+            // Non-finite pixels are the undistortion's to refuse, below.
+            let out = |x: f64| x.is_finite() && x.abs() > MAX_PIXEL;
+            if out(i) || out(j) {
+                return Err(TriangulationError::PixelOutOfRange {
+                    camera,
+                    i,
+                    j,
+                    max: MAX_PIXEL,
+                });
+            }
+        }
         let il =
             self.left
                 .undistort_pixel(left_px)
@@ -150,6 +188,13 @@ impl StereoRig {
         if !point.iter().all(|c| c.is_finite()) {
             return Err(TriangulationError::Singular);
         }
+        let distance_mm = (point.coords - (l.c + r.c) / 2.0).norm();
+        if distance_mm > MAX_RANGE_MM {
+            return Err(TriangulationError::TooFar {
+                distance_mm,
+                max_mm: MAX_RANGE_MM,
+            });
+        }
         let pl = self
             .left
             .project(&point)
@@ -162,9 +207,13 @@ impl StereoRig {
             })?;
         let el2 = (pl.0 - left_px.0).powi(2) + (pl.1 - left_px.1).powi(2);
         let er2 = (pr.0 - right_px.0).powi(2) + (pr.1 - right_px.1).powi(2);
+        let residual_px = ((el2 + er2) / 2.0).sqrt();
+        if !residual_px.is_finite() {
+            return Err(TriangulationError::NonFiniteResidual);
+        }
         Ok(Triangulation {
             point_mm: point,
-            residual_px: ((el2 + er2) / 2.0).sqrt(),
+            residual_px,
             epipolar_px: epipolar_distance(l, r, il, ir).unwrap_or(f64::NAN),
         })
     }

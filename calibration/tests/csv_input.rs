@@ -149,3 +149,27 @@ fn pairs_parse_and_bad_ones_name_the_line() {
     let err = read_pairs_csv("il,jl,ir\n1,2,3\n".as_bytes()).unwrap_err();
     assert!(matches!(err, CsvInputError::Header { .. }));
 }
+
+/// Issue 18: `calibrate cameras` accepted points 10¹² mm away. A point beyond 100 m, or a
+/// pixel beyond any sensor, is refused naming the line and column.
+#[test]
+fn implausibly_far_points_and_pixels_are_refused() {
+    let header = "camera,x_mm,y_mm,z_mm,i_px,j_px\n";
+    let ok = "left,1,2000,0,320,240\n";
+    assert!(read_points_csv(format!("{header}{ok}left,100000,0,0,1,1\n").as_bytes()).is_ok());
+    for (row, column) in [
+        ("left,1,1e12,0,320,240", "y_mm"),
+        ("right,-100001,2000,0,320,240", "x_mm"),
+        ("left,1,2000,1e300,320,240", "z_mm"),
+        ("left,1,2000,0,1e300,240", "i_px"),
+        ("right,1,2000,0,320,-2e5", "j_px"),
+    ] {
+        let err = read_points_csv(format!("{header}{ok}{row}\n").as_bytes()).unwrap_err();
+        assert!(
+            matches!(err, CsvInputError::OutOfRange { line: 3, column: c, .. } if c == column),
+            "{row}: {err:?}"
+        );
+        let msg = err.to_string();
+        assert!(msg.contains("line 3") && msg.contains(column), "{msg}");
+    }
+}

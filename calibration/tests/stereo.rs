@@ -95,3 +95,48 @@ fn points_behind_and_non_finite_pixels_are_refused() {
         ));
     }
 }
+
+/// Issue 18: `triangulate` printed inf/NaN for a pixel of 1e300 and a point 4,300 km away for
+/// zero disparity, both with exit 0. Such pairs are refused with the reason.
+#[test]
+fn absurd_pixels_and_zero_disparity_are_refused() {
+    let (truth, rig) = rig();
+    let p = nalgebra::Point3::new(0.0, 3000.0, 0.0);
+    let pl = truth.left.observe(&p, 0.0).unwrap();
+    let pr = truth.right.observe(&p, 0.0).unwrap();
+    for method in [TriangulationMethod::Kak, TriangulationMethod::Lsq] {
+        let err = rig.triangulate((1e300, pl.1), pr, method).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                TriangulationError::PixelOutOfRange {
+                    camera: calibration::Side::Left,
+                    ..
+                }
+            ),
+            "{method}: {err:?}"
+        );
+        let err = rig.triangulate(pl, (pr.0, -1e300), method).unwrap_err();
+        assert!(matches!(err, TriangulationError::PixelOutOfRange { .. }));
+    }
+    // A point far down the left ray: its right pixel has (nearly) the left one's disparity
+    // at infinity. 10 km is past the range; 50 m is inside it.
+    let c = truth.left.model.c;
+    let dir = (p.coords - c).normalize();
+    for (d, ok) in [(1.0e7, false), (5.0e4, true)] {
+        let q = nalgebra::Point3::from(c + dir * d);
+        let ql = truth.left.observe(&q, 0.0).unwrap();
+        let qr = truth.right.observe(&q, 0.0).unwrap();
+        for method in [TriangulationMethod::Kak, TriangulationMethod::Lsq] {
+            let t = rig.triangulate(ql, qr, method);
+            if ok {
+                assert!(t.is_ok(), "{method} at {d} mm: {t:?}");
+            } else {
+                assert!(
+                    matches!(t, Err(TriangulationError::TooFar { .. })),
+                    "{method} at {d} mm: {t:?}"
+                );
+            }
+        }
+    }
+}

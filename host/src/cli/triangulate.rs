@@ -68,6 +68,13 @@ pub fn run(args: Args) -> JobResult {
                 Failure::Job(anyhow!("{}: line {}: {e}", args.pairs.display(), pair.line))
             })?;
         let p = t.point_mm;
+        if args.epipolar && !t.epipolar_px.is_finite() {
+            return Err(Failure::Job(anyhow!(
+                "{}: line {}: the pair has no epipolar distance (degenerate pixels)",
+                args.pairs.display(),
+                pair.line
+            )));
+        }
         if args.epipolar {
             writeln!(
                 out,
