@@ -199,6 +199,7 @@ impl CameraToml {
                 format!("method {method} has no lens model, but coefficients are not zero"),
             ));
         }
+        check_physical(side, &model)?;
         Ok(CalibratedCamera {
             model,
             distortion,
@@ -207,6 +208,48 @@ impl CameraToml {
             points: self.points,
         })
     }
+}
+
+/// Farthest a focal centre may be from the robot-base origin, mm: the cameras ride on the
+/// robot.
+pub const MAX_CAMERA_OFFSET_MM: f64 = 10_000.0;
+/// Shortest and longest plausible stereo baseline, mm.
+pub const MIN_BASELINE_MM: f64 = 10.0;
+pub const MAX_BASELINE_MM: f64 = 2_000.0;
+/// Plausible focal lengths in pixels (the seed's 12.5 mm lens on a 640 px, 8.8 mm sensor is
+/// about 909 px).
+pub const MIN_FOCAL_PX: f64 = 10.0;
+pub const MAX_FOCAL_PX: f64 = 100_000.0;
+
+/// Refuse a camera no robot could carry: a focal centre far from the robot, or a focal length
+/// no lens and sensor give.
+fn check_physical(side: &str, model: &KakCamera) -> Result<(), CalibrationContentsError> {
+    let c = model.c;
+    if c.iter().any(|v| v.abs() > MAX_CAMERA_OFFSET_MM) {
+        return Err(invalid(
+            format!("{side}.c_mm"),
+            format!(
+                "focal centre [{:.1}, {:.1}, {:.1}] mm is not on the robot (each coordinate \
+                 within ±{MAX_CAMERA_OFFSET_MM} mm of the base centre)",
+                c.x, c.y, c.z
+            ),
+        ));
+    }
+    let k = model
+        .intrinsics()
+        .map_err(|e| invalid(side, e.to_string()))?;
+    for (name, f) in [("fx", k.fx_px), ("fy", k.fy_px)] {
+        if !(MIN_FOCAL_PX..=MAX_FOCAL_PX).contains(&f.abs()) {
+            return Err(invalid(
+                format!("{side}.h_px/v_px"),
+                format!(
+                    "focal length {name} = {f:.1} px is not a lens's \
+                     ({MIN_FOCAL_PX}..={MAX_FOCAL_PX} px)"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl StereoRig {
@@ -263,10 +306,21 @@ impl StereoRig {
         }
         let left = doc.left.to_camera("left", method)?;
         let right = doc.right.to_camera("right", method)?;
-        if (left.model.c - right.model.c).norm() < 1e-6 {
+        let baseline_mm = (left.model.c - right.model.c).norm();
+        if baseline_mm < 1e-6 {
             return Err(invalid(
                 "right.c_mm",
                 "both cameras have the same focal centre: no baseline to triangulate with",
+            ));
+        }
+        if !(MIN_BASELINE_MM..=MAX_BASELINE_MM).contains(&baseline_mm) {
+            return Err(invalid(
+                "right.c_mm",
+                format!(
+                    "the focal centres are {baseline_mm:.1} mm apart; a stereo pair on the robot \
+                     has a baseline of {MIN_BASELINE_MM}..={MAX_BASELINE_MM} mm (the seed's: \
+                     152.4 mm)"
+                ),
             ));
         }
         Ok(StereoRig {

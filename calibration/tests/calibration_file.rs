@@ -225,3 +225,63 @@ fn a_failed_save_leaves_the_old_file_intact() {
         .collect();
     assert!(leftovers.is_empty());
 }
+
+/// Issue 18: a calibration no robot could carry loaded fine. A focal centre far from the
+/// robot, a baseline of metres or of nothing much, or a focal length no lens gives is refused
+/// on load with the field and the reason.
+#[test]
+fn physically_implausible_cameras_are_refused() {
+    let good = good_text();
+    let get = |section: &str, key: &str| -> [f64; 3] {
+        let mut current = String::new();
+        for line in good.lines() {
+            if line.starts_with('[') {
+                current = line.trim_matches(|c| c == '[' || c == ']').to_owned();
+            }
+            if current == section && line.starts_with(&format!("{key} =")) {
+                let v: Vec<f64> = line[key.len() + 3..]
+                    .trim_matches(|c| c == '[' || c == ']' || c == ' ')
+                    .split(',')
+                    .map(|x| x.trim().parse().unwrap())
+                    .collect();
+                return [v[0], v[1], v[2]];
+            }
+        }
+        panic!("{section}.{key} not found")
+    };
+    let fmt = |v: [f64; 3]| format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2]);
+    let lc = get("left", "c_mm");
+    let h = get("left", "h_px");
+    let cases = [
+        (
+            set_in(&good, "left", "c_mm", &fmt([lc[0], 1e12, lc[2]])),
+            "left.c_mm",
+            "not on the robot",
+        ),
+        (
+            set_in(&good, "right", "c_mm", &fmt([lc[0] + 5000.0, lc[1], lc[2]])),
+            "right.c_mm",
+            "baseline",
+        ),
+        (
+            set_in(&good, "right", "c_mm", &fmt([lc[0] + 1.0, lc[1], lc[2]])),
+            "right.c_mm",
+            "baseline",
+        ),
+        (
+            set_in(&good, "left", "h_px", &fmt(h.map(|x| x * 1e4))),
+            "left.h_px/v_px",
+            "focal length fx",
+        ),
+    ];
+    for (text, field, why) in cases {
+        assert_ne!(text, good);
+        match parse_err(&text) {
+            CalibrationContentsError::Invalid { field: f, reason } => {
+                assert_eq!(f, field, "{reason}");
+                assert!(reason.contains(why), "{field}: {reason}");
+            }
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+}
