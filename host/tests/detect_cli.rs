@@ -126,3 +126,23 @@ fn detect_bench_reports_a_median() {
     let out = arnie(&["detect", "bench", empty.path().to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Issue 18: `detect bench --passes 4294967295` aborted allocating the timings. The count is
+/// bounded by clap: usage error, exit 2, naming the range.
+#[test]
+fn detect_bench_passes_are_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    write_scene(dir.path(), "a.png", Some(cup()), None);
+    for passes in ["4294967295", "10001", "0"] {
+        let out = arnie(&[
+            "detect",
+            "bench",
+            dir.path().to_str().unwrap(),
+            "--passes",
+            passes,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "--passes {passes}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("1..=10000"), "--passes {passes}: {err}");
+    }
+}

@@ -11,7 +11,7 @@
 //! calibration = "rig-calibration.toml"   # written by `arnie calibrate cameras`
 //! putter_table = "putter_table.toml"     # optional; default: the shipped seed table
 //! heartbeat_ms = 100                      # optional; idle-link ping, 5–100 ms (default 100)
-//! time_scale = 1                          # optional; a simulator's world runs this much faster
+//! time_scale = 1                          # optional; a simulator's world runs this much faster (≤ 20)
 //!
 //! [arm]
 //! port = "/dev/ttyUSB0"
@@ -91,6 +91,14 @@ pub enum Feeder {
     /// The `firmware-sim` world's ball return, asked over its camera socket.
     Socket { path: PathBuf },
 }
+
+/// Fastest idle-link heartbeat a rig file may ask for, ms.
+pub const HEARTBEAT_MS_MIN: u64 = 5;
+/// Slowest idle-link heartbeat, ms (the protocol's, well inside the 500 ms watchdog).
+pub const HEARTBEAT_MS_MAX: u64 = 100;
+/// Largest `time_scale`: a world k times faster than real time needs a heartbeat every
+/// 100/k ms, and the fastest allowed is [`HEARTBEAT_MS_MIN`], so k ≤ 100/5 = 20.
+pub const MAX_TIME_SCALE: f64 = (HEARTBEAT_MS_MAX / HEARTBEAT_MS_MIN) as f64;
 
 /// The whole rig file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

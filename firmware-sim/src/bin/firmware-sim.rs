@@ -46,13 +46,14 @@ struct Args {
     /// A flat, noise-free green, perfect strikes and an exact base.
     #[arg(long)]
     flat: bool,
-    /// World time runs this many times faster than wall time (the firmware's timers too).
+    /// World time runs this many times faster than wall time (the firmware's timers too),
+    /// at most 20 (the fastest heartbeat a rig file may ask for is 5 ms).
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
     /// Camera socket path (default: a file in the temporary directory).
     #[arg(long)]
     cameras: Option<std::path::PathBuf>,
-    /// Cup distance from the base centre, inches.
+    /// Cup distance from the base centre, inches (12..=600).
     #[arg(long, default_value_t = 170.0)]
     cup_distance_in: f64,
     /// Cup bearing, degrees left of straight ahead.

@@ -13,6 +13,14 @@ use super::robot::RobotConfig;
 use super::socket::{CameraServer, SharedWorldCameras};
 use super::{World, WorldConfig, WorldError};
 
+/// Shortest cup distance the served world accepts, inches (a foot: the ball at address is
+/// in front of the base, and a shorter putt is a tap-in the cameras cannot frame).
+pub const MIN_CUP_DISTANCE_IN: f64 = 12.0;
+/// Longest, inches (50 ft, past what the putter table's strokes reach).
+pub const MAX_CUP_DISTANCE_IN: f64 = 600.0;
+/// Largest |cup bearing|, degrees: the cup must be in front of the robot.
+pub const MAX_CUP_BEARING_DEG: f64 = 90.0;
+
 /// What the binary's world options say.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
@@ -30,8 +38,20 @@ pub struct Options {
 pub enum ServingError {
     #[error(transparent)]
     World(#[from] WorldError),
-    #[error("--time-scale must be a positive number, got {0}")]
+    #[error(
+        "--time-scale must be a number in (0, {max}], got {0}: a faster world would need a \
+         heartbeat under the rig file's {min_ms} ms minimum, and arnie would refuse its rig file",
+        max = protocol::rig_file::MAX_TIME_SCALE,
+        min_ms = protocol::rig_file::HEARTBEAT_MS_MIN
+    )]
     TimeScale(f64),
+    #[error(
+        "--cup-distance-in must be {MIN_CUP_DISTANCE_IN}..={MAX_CUP_DISTANCE_IN} in (a putt \
+         from a foot to 50 ft), got {0}"
+    )]
+    CupDistance(f64),
+    #[error("--cup-bearing-deg must be within ±{MAX_CUP_BEARING_DEG}° (in front of the cameras), got {0}")]
+    CupBearing(f64),
     #[error("cannot write {path}: {source}")]
     RigDir {
         path: PathBuf,
@@ -159,10 +179,26 @@ pub fn write_rig_dir(
     Ok(out)
 }
 
-pub fn start(o: &Options) -> Result<ServedWorld, ServingError> {
-    if !(o.time_scale.is_finite() && o.time_scale > 0.0) {
-        return Err(ServingError::TimeScale(o.time_scale));
+/// Refuse options the world, or the rig file written for it, could not honour, before
+/// anything is bound or written.
+pub fn check(o: &Options) -> Result<(), ServingError> {
+    let t = o.time_scale;
+    if !(t.is_finite() && t > 0.0 && t <= protocol::rig_file::MAX_TIME_SCALE) {
+        return Err(ServingError::TimeScale(t));
     }
+    let d = o.cup_distance_in;
+    if !(MIN_CUP_DISTANCE_IN..=MAX_CUP_DISTANCE_IN).contains(&d) {
+        return Err(ServingError::CupDistance(d));
+    }
+    let b = o.cup_bearing_deg;
+    if !(b.is_finite() && b.abs() <= MAX_CUP_BEARING_DEG) {
+        return Err(ServingError::CupBearing(b));
+    }
+    Ok(())
+}
+
+pub fn start(o: &Options) -> Result<ServedWorld, ServingError> {
+    check(o)?;
     let cfg = if o.flat {
         WorldConfig {
             green: GreenConfig::flat(),

@@ -46,11 +46,14 @@ pub enum What {
     /// Load every PNG/PGM frame in DIR, then print the median time per frame of cup detection.
     Bench {
         dir: PathBuf,
-        /// Passes over the frames.
-        #[arg(long, default_value_t = 50)]
+        /// Passes over the frames, 1..=10000 (the timings of every pass are kept).
+        #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..=MAX_PASSES as i64))]
         passes: u32,
     },
 }
+
+/// Most `bench --passes`: every frame's time of every pass is kept for the median.
+const MAX_PASSES: u32 = 10_000;
 
 pub fn run(args: Args) -> JobResult {
     match args.what {

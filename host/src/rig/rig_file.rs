@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 pub use protocol::rig_file::{CameraBackend, Cameras, Feeder, RigFile, SerialLink, DEFAULT_BAUD};
+use protocol::rig_file::{HEARTBEAT_MS_MAX, HEARTBEAT_MS_MIN, MAX_TIME_SCALE};
 
 /// Why a rig file cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -28,7 +29,13 @@ pub enum RigFileError {
          500 ms)", path.display()
     )]
     Heartbeat { path: PathBuf, ms: u64 },
-    #[error("rig file {}: time_scale = {scale}: must be a number in (0, 100]", path.display())]
+    #[error(
+        "rig file {}: time_scale = {scale}: must be a number in (0, {max}] (a faster world \
+         needs a heartbeat under {min_ms} ms)",
+        path.display(),
+        max = protocol::rig_file::MAX_TIME_SCALE,
+        min_ms = protocol::rig_file::HEARTBEAT_MS_MIN
+    )]
     TimeScale { path: PathBuf, scale: f64 },
     #[error("rig file {}: [{link}] port is empty", path.display())]
     EmptyPort { path: PathBuf, link: &'static str },
@@ -74,12 +81,12 @@ impl LoadRigFile for RigFile {
         }
         let path = path.to_path_buf();
         if let Some(ms) = rig.heartbeat_ms {
-            if !(5..=100).contains(&ms) {
+            if !(HEARTBEAT_MS_MIN..=HEARTBEAT_MS_MAX).contains(&ms) {
                 return Err(RigFileError::Heartbeat { path, ms });
             }
         }
         if let Some(scale) = rig.time_scale {
-            if !(scale.is_finite() && scale > 0.0 && scale <= 100.0) {
+            if !(scale.is_finite() && scale > 0.0 && scale <= MAX_TIME_SCALE) {
                 return Err(RigFileError::TimeScale { path, scale });
             }
         }
