@@ -24,7 +24,9 @@ pub enum HardwareError {
     Fault(#[source] ControllerError),
     #[error("link lost: {0}")]
     LinkLost(#[source] LinkLoss),
-    #[error("the controller refused the command: {0}")]
+    /// Refused by a controller, its driver, or the host's own checks: the inner error says
+    /// which (only a [`Refusal::Driver`] comes from the controller).
+    #[error("refused: {0}")]
     Refused(#[source] Refusal),
     #[error("cup not found: {0}")]
     CupNotFound(#[source] CupMiss),
@@ -72,7 +74,8 @@ pub enum Refusal {
     /// A turn that is not a number of radians.
     #[error("turn {0} rad")]
     Turn(f64),
-    #[error("no safe stroke: {0}")]
+    /// The host's stroke planner found no stroke; nothing reached a controller.
+    #[error("no safe stroke (the host's stroke planner): {0}")]
     NoSafeStroke(#[source] StrokeError),
 }
 

@@ -40,3 +40,17 @@ fn seed_rates_on_the_default_green() {
         );
     }
 }
+
+/// Issue 18: "no safe stroke" read as the controller's refusal, but it is the host's own
+/// check; only a driver refusal names the controller.
+#[test]
+fn a_host_refusal_is_not_blamed_on_the_controller() {
+    let e = HardwareError::Refused(Refusal::NoSafeStroke(
+        crate::strategy::StrokeError::OutOfTable { target_in: 500.0 },
+    ));
+    let m = e.to_string();
+    assert!(!m.contains("controller"), "{m}");
+    assert!(m.contains("host's stroke planner"), "{m}");
+    let e = HardwareError::Refused(Refusal::Limit(protocol::limits::LimitError::ZeroSpeed));
+    assert!(!e.to_string().contains("controller"), "{e}");
+}
