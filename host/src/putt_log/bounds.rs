@@ -47,20 +47,31 @@ fn check_try(try_number: u32) -> Result<(), String> {
 
 fn check_distance_in(field: &str, d: f64) -> Result<(), String> {
     if !d.is_finite() || d < 0.0 {
-        return Err(format!("{field} {d} is not a distance"));
+        return Err(format!("{field} {} is not a distance", num(d)));
     }
     if d > MAX_DISTANCE_IN {
         return Err(format!(
-            "{field} {d} is farther than a green (at most {MAX_DISTANCE_IN:.0} in, 100 m)"
+            "{field} {} is farther than a green (at most {MAX_DISTANCE_IN:.0} in, 100 m)",
+            num(d)
         ));
     }
     Ok(())
 }
 
+/// A number as an operator can read it: 1e308, not 309 digits.
+fn num(v: f64) -> String {
+    if v.is_finite() && v.abs() >= 1e7 {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 fn check_mm(field: &str, v: f64) -> Result<(), String> {
     if !v.is_finite() || v.abs() > MAX_COORDINATE_MM {
         return Err(format!(
-            "{field} {v} is not on a green (finite, within ±{MAX_COORDINATE_MM} mm)"
+            "{field} {} is not on a green (finite, within ±{MAX_COORDINATE_MM} mm)",
+            num(v)
         ));
     }
     Ok(())
