@@ -54,6 +54,12 @@ pub enum CalibrationContentsError {
     /// Not TOML, or missing/unknown/mistyped fields.
     #[error("not a valid calibration file: {0}")]
     Toml(String),
+    /// A rig file (what `arnie play --rig` reads) given where a calibration file belongs.
+    #[error(
+        "this is a rig file, not a calibration file (the rig file names its calibration file in \
+         `calibration = \"...\"`)"
+    )]
+    RigFile,
     /// The `format` field names something else.
     #[error("not a calibration file: format is {0:?}, expected \"arnie-stereo-rig\"")]
     WrongFormat(String),
@@ -234,8 +240,17 @@ impl StereoRig {
 
     /// Parse and check TOML text.
     pub fn from_toml_str(text: &str) -> Result<Self, CalibrationContentsError> {
-        let doc: RigToml =
-            toml::from_str(text).map_err(|e| CalibrationContentsError::Toml(e.to_string()))?;
+        let doc: RigToml = toml::from_str(text).map_err(|e| {
+            // A rig file has [arm] and [base] serial links and no `format`.
+            let rig_file = text.parse::<toml::Table>().is_ok_and(|t| {
+                t.contains_key("arm") && t.contains_key("base") && !t.contains_key("format")
+            });
+            if rig_file {
+                CalibrationContentsError::RigFile
+            } else {
+                CalibrationContentsError::Toml(e.to_string())
+            }
+        })?;
         if doc.format != CALIBRATION_FORMAT {
             return Err(CalibrationContentsError::WrongFormat(doc.format));
         }

@@ -16,11 +16,12 @@ pub enum FrameError {
         len: usize,
         why: &'static str,
     },
-    #[error("cannot read image {path}: {source}")]
+    /// The decoder's error is kept in `error` rather than as the source: its own message ends
+    /// in a Debug dump of the PNG chunk type, and the operator gets one line instead.
+    #[error("cannot read image {path}: {}", image_reason(error))]
     ImageRead {
         path: PathBuf,
-        #[source]
-        source: image::ImageError,
+        error: image::ImageError,
     },
     #[error("cannot write image {path}: {source}")]
     ImageWrite {
@@ -34,6 +35,18 @@ pub enum FrameError {
         #[source]
         source: std::io::Error,
     },
+}
+
+/// A decoder error on one line: the png crate names a chunk as `ChunkType { type: IHDR, ... }`;
+/// keep only the chunk's name.
+fn image_reason(e: &image::ImageError) -> String {
+    let text = e.to_string();
+    let Some(at) = text.find(" while decoding ChunkType { type: ") else {
+        return text.trim_end_matches('.').to_string();
+    };
+    let rest = &text[at + " while decoding ChunkType { type: ".len()..];
+    let chunk = rest.split([',', ' ', '}']).next().unwrap_or("?");
+    format!("{} (in the {chunk} chunk)", &text[..at])
 }
 
 impl FrameError {
@@ -153,9 +166,9 @@ impl GreyFrame {
             .with_guessed_format()
             .map_err(|e| FrameError::io(path, e))?
             .decode()
-            .map_err(|source| FrameError::ImageRead {
+            .map_err(|error| FrameError::ImageRead {
                 path: path.to_path_buf(),
-                source,
+                error,
             })?;
         let grey = img.into_luma8();
         let (w, h) = grey.dimensions();
@@ -164,9 +177,9 @@ impl GreyFrame {
 
     /// Decode an image held in memory (PNG or PGM).
     pub fn decode(bytes: &[u8], name: &Path) -> Result<Self, FrameError> {
-        let img = image::load_from_memory(bytes).map_err(|source| FrameError::ImageRead {
+        let img = image::load_from_memory(bytes).map_err(|error| FrameError::ImageRead {
             path: name.to_path_buf(),
-            source,
+            error,
         })?;
         let grey = img.into_luma8();
         let (w, h) = grey.dimensions();

@@ -101,7 +101,7 @@ fn a_record_from_a_newer_schema_is_refused() {
         .args(["log", "stats", path.to_str().unwrap()])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("schema version 7"), "{stderr}");
     assert!(stderr.contains("line 2"), "{stderr}");
@@ -113,7 +113,7 @@ fn a_missing_log_is_a_clear_error() {
         .args(["log", "stats", "/nonexistent/putts.jsonl"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("/nonexistent/putts.jsonl"), "{stderr}");
 }

@@ -8,6 +8,7 @@
 //! closed. Any number of clients may connect; each connection has its own thread.
 
 use std::io::{Read, Write};
+use std::os::unix::fs::FileTypeExt;
 use std::os::unix::fs::MetadataExt;
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
@@ -106,8 +107,20 @@ pub struct CameraServer {
 impl CameraServer {
     /// Bind `path` (replacing a stale socket file) and serve `source` on it.
     pub fn bind(path: &Path, source: Arc<dyn FrameSource>) -> std::io::Result<CameraServer> {
-        if path.exists() {
-            std::fs::remove_file(path)?;
+        // Only a socket is replaced: anything else at the path is not ours to delete.
+        match std::fs::symlink_metadata(path) {
+            Ok(m) if m.file_type().is_socket() => std::fs::remove_file(path)?,
+            Ok(_) => {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    format!(
+                        "{} exists and is not a socket; refusing to replace it",
+                        path.display()
+                    ),
+                ))
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(e),
         }
         let listener = UnixListener::bind(path)?;
         let file_id = std::fs::symlink_metadata(path)
@@ -246,5 +259,17 @@ mod tests {
         UnixStream::connect(&path).unwrap();
         drop(new);
         assert!(!path.exists());
+    }
+
+    #[test]
+    fn a_regular_file_at_the_socket_path_is_refused_and_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("notes.txt");
+        std::fs::write(&path, "keep me").unwrap();
+        let w = World::new(WorldConfig::default()).unwrap();
+        let source = Arc::new(SharedWorldCameras::new(Arc::new(Mutex::new(w))));
+        let err = CameraServer::bind(&path, source).err().unwrap();
+        assert!(err.to_string().contains("not a socket"), "{err}");
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "keep me");
     }
 }

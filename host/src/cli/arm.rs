@@ -70,9 +70,8 @@ pub fn run(args: Args) -> JobResult {
     let t = args.serial.open("arm")?;
     let mut arm = Arm::connect(t).map_err(failure)?;
     let stop = arm.link().stop_handle();
-    // Ctrl-C sends Stop at the driver's next wait. Only one handler per process can be set;
-    // if one already is, the driver's own error paths still stop the arm.
-    let _ = ctrlc::set_handler(move || stop.trigger());
+    // Ctrl-C, SIGTERM and SIGHUP send Stop at the driver's next wait; the job then exits 130.
+    super::output::on_interrupt(move || stop.trigger());
     let out = match args.action {
         Action::Home => serde_json::json!({ "positions": arm.home().map_err(failure)? }),
         Action::Step { speed, steps } => {
@@ -103,6 +102,9 @@ pub fn run(args: Args) -> JobResult {
         }
         Action::Status => status_json(&arm.status().map_err(failure)?),
     };
-    println!("{out}");
+    super::output::line(out).map_err(|e| super::Failure::Job(super::output::write_failed(e)))?;
+    if super::output::interrupted() {
+        return Err(super::Failure::Interrupted);
+    }
     Ok(())
 }

@@ -7,7 +7,7 @@ use anyhow::anyhow;
 use calibration::csv_input::{read_points_csv, CameraPoints};
 use calibration::{calibrate, CalibrationError, Method, Side, StereoRig};
 
-use super::{Failure, JobResult};
+use super::{output, Failure, JobResult};
 
 /// Calibration method, as named on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -46,6 +46,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> JobResult {
     let method = Method::from(args.method);
+    super::guard::check_output("--out", &args.out, &[("--points", &args.points)])?;
     let file = std::fs::File::open(&args.points)
         .map_err(|e| Failure::Config(anyhow!("{}: {e}", args.points.display())))?;
     let points = read_points_csv(std::io::BufReader::new(file))
@@ -54,17 +55,24 @@ pub fn run(args: Args) -> JobResult {
     let right = calibrate_side(&points, Side::Right, method, &args)?;
     let rig = StereoRig::new(left, right, time::OffsetDateTime::now_utc())
         .map_err(|e| Failure::Job(anyhow!(e)))?;
+    // Save first: a reader that has gone (`| head -0`) must not cost the calibration.
+    rig.save(&args.out)
+        .map_err(|e| Failure::Config(anyhow!(e)))?;
+    let mut report = String::new();
     for side in [Side::Left, Side::Right] {
         let cam = rig.camera(side);
         let c = cam.model.c;
-        println!(
-            "{side} camera: {} points, RMS {:.4} px ({method}), focal centre C = ({:.2}, {:.2}, {:.2}) mm",
+        report.push_str(&format!(
+            "{side} camera: {} points, RMS {:.4} px ({method}), focal centre C = ({:.2}, {:.2}, {:.2}) mm\n",
             cam.points, cam.rms_px, c.x, c.y, c.z
-        );
+        ));
     }
-    rig.save(&args.out)
-        .map_err(|e| Failure::Config(anyhow!(e)))?;
-    println!("wrote {} (calibration id {})", args.out.display(), rig.id);
+    report.push_str(&format!(
+        "wrote {} (calibration id {})\n",
+        args.out.display(),
+        rig.id
+    ));
+    output::text(&report).map_err(|e| Failure::Job(output::write_failed(e)))?;
     Ok(())
 }
 

@@ -78,13 +78,45 @@ pub fn run(args: Args) -> JobResult {
     }
 }
 
-/// Read every log, printing skipped-line warnings to stderr.
+/// Read every log, printing skipped-line warnings to stderr. The same file given twice (by
+/// the same or another path) is refused: its putts would count twice. A session found in more
+/// than one file is warned about: its holes are merged.
 pub fn load_logs(paths: &[PathBuf]) -> Result<Vec<LoadedLog>, Failure> {
+    for (i, a) in paths.iter().enumerate() {
+        for b in &paths[..i] {
+            if a == b || super::guard::same_file(a, b) {
+                return Err(Failure::Config(anyhow::anyhow!(
+                    "{} and {} are the same file; give each log once",
+                    b.display(),
+                    a.display()
+                )));
+            }
+        }
+    }
     let mut logs = Vec::with_capacity(paths.len());
-    for p in paths {
-        let log = read_log(p).map_err(|e| Failure::Job(anyhow::Error::new(e)))?;
+    let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
+    for (i, p) in paths.iter().enumerate() {
+        // A log that cannot be opened or read is a bad input: configuration (exit 2).
+        let log = read_log(p).map_err(|e| Failure::Config(anyhow::Error::new(e)))?;
         for w in &log.warnings {
             eprintln!("arnie: warning: {w}");
+        }
+        let sessions: std::collections::BTreeSet<&str> = log
+            .records
+            .iter()
+            .map(|r| r.record.session_id.as_str())
+            .collect();
+        for s in sessions {
+            match seen.get(s) {
+                Some(&first) => eprintln!(
+                    "arnie: warning: session {s} is in both {} and {}; its holes are merged",
+                    paths[first].display(),
+                    p.display()
+                ),
+                None => {
+                    seen.insert(s.to_string(), i);
+                }
+            }
         }
         logs.push(log);
     }
@@ -111,7 +143,7 @@ fn run_stats(a: StatsArgs) -> JobResult {
     };
     std::io::stdout()
         .write_all(out.as_bytes())
-        .context("writing to stdout")?;
+        .map_err(|e| Failure::Job(super::output::write_failed(e)))?;
     Ok(())
 }
 
@@ -125,10 +157,13 @@ fn run_plot(a: PlotArgs) -> JobResult {
     } else {
         ImageFormat::Png
     };
+    super::guard::check_output_dir("--out", &a.out)?;
     let written = plot::plot_all(&holes, &table, &a.out, format).map_err(anyhow::Error::new)?;
+    let mut list = String::new();
     for p in &written {
-        println!("{}", p.display());
+        list.push_str(&format!("{}\n", p.display()));
     }
+    super::output::text(&list).map_err(|e| Failure::Job(super::output::write_failed(e)))?;
     Ok(())
 }
 

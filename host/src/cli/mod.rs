@@ -1,5 +1,7 @@
 //! The command line: one subcommand per operator job. Each job's arguments and its runner live
-//! in a module of their own; this file only dispatches and maps errors to exit codes.
+//! in a module of their own; this file only dispatches and maps errors to exit codes:
+//! 0 ok, 1 the job ran and ended early or failed (including output that cannot be written),
+//! 2 usage or configuration, 130 interrupted by SIGINT, SIGTERM or SIGHUP.
 
 use std::process::ExitCode;
 
@@ -11,7 +13,9 @@ pub mod calibrate_cameras;
 pub mod calibrate_putter;
 pub mod choice;
 pub mod detect;
+pub mod guard;
 pub mod log;
+pub mod output;
 pub mod play;
 pub mod serial;
 pub mod sim;
@@ -24,6 +28,8 @@ pub enum Failure {
     Job(anyhow::Error),
     /// Bad usage or configuration (exit 2), e.g. a malformed rig file.
     Config(anyhow::Error),
+    /// Stopped by SIGINT (Ctrl-C), SIGTERM or SIGHUP (exit 130) after Stop was sent.
+    Interrupted,
 }
 
 impl From<anyhow::Error> for Failure {
@@ -84,9 +90,32 @@ pub enum Calibrate {
     Putter(calibrate_putter::Args),
 }
 
+/// Parse the process arguments. Every option that takes a value accepts a negative number
+/// (`--angle-deg -10`), so a value out of range gets the option's own message, not clap's
+/// "unexpected argument '-1' found".
+fn parse() -> Result<Cli, clap::Error> {
+    use clap::{CommandFactory, FromArgMatches};
+    let matches = negative_numbers(Cli::command()).try_get_matches()?;
+    Cli::from_arg_matches(&matches)
+}
+
+fn negative_numbers(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(|a| {
+        if a.get_action().takes_values() {
+            a.allow_negative_numbers(true)
+        } else {
+            a
+        }
+    })
+    .mut_subcommands(negative_numbers)
+}
+
+/// Exit code of a job stopped by SIGINT, SIGTERM or SIGHUP (128 + SIGINT, as shells report).
+pub const EXIT_INTERRUPTED: u8 = 130;
+
 /// Parse the process arguments, run the job, and return the exit code.
 pub fn run() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let cli = match parse() {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
@@ -108,8 +137,17 @@ pub fn run() -> ExitCode {
         Command::Log(a) => log::run(a),
         Command::Sim(a) => sim::run(a),
     };
+    // A job that noticed the signal only as a failed motion still ended by the signal.
+    let result = match result {
+        Err(Failure::Job(_)) if output::interrupted() => Err(Failure::Interrupted),
+        r => r,
+    };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Interrupted) => {
+            eprintln!("arnie: interrupted (SIGINT, SIGTERM or SIGHUP); Stop was sent");
+            ExitCode::from(EXIT_INTERRUPTED)
+        }
         Err(Failure::Job(e)) => {
             eprintln!("arnie: {}", describe(&e));
             ExitCode::from(1)

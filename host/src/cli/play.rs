@@ -9,7 +9,7 @@ use std::sync::Arc;
 use anyhow::{anyhow, Context};
 
 use super::choice::{Green, SimRig, Strategy};
-use super::{Failure, JobResult};
+use super::{guard, output, Failure, JobResult};
 use crate::putt_log::{AbortReason, PuttLog};
 use crate::rig::rig_file::{self, LoadRigFile, RigFile};
 use crate::session::report::{putt_line, summary_table};
@@ -62,21 +62,36 @@ pub struct Args {
     pub rig: Option<PathBuf>,
 }
 
-/// Prints each putt, and speaks it when asked.
+/// Prints each putt, and speaks it when asked. A line that cannot be written (a closed pipe,
+/// a full disk) stops the session as Ctrl-C does, and the job then fails with that error.
 struct Operator {
     speaker: Option<Speaker>,
+    stop: Arc<AtomicBool>,
+    write_error: Option<std::io::Error>,
+}
+
+impl Operator {
+    fn say_line(&mut self, text: impl std::fmt::Display) {
+        if self.write_error.is_some() {
+            return;
+        }
+        if let Err(e) = output::line(text) {
+            self.write_error = Some(e);
+            self.stop.store(true, Ordering::SeqCst);
+        }
+    }
 }
 
 impl SessionObserver for Operator {
     fn putt(&mut self, r: &PuttReport) {
-        println!("{}", putt_line(r));
+        self.say_line(putt_line(r));
         if let Some(s) = &self.speaker {
             s.say(&spoken(r));
         }
     }
 
     fn aborted(&mut self, hole: u32, reason: AbortReason, message: &str) {
-        println!("hole {hole:3} ended early ({reason}): {message}");
+        self.say_line(format!("hole {hole:3} ended early ({reason}): {message}"));
         if let Some(s) = &self.speaker {
             s.say(&format!("Hole {hole} stopped. {message}"));
         }
@@ -134,10 +149,16 @@ impl Speaker {
     }
 }
 
-/// Session id: the start time and the seed.
+/// Session id: the start time to the nanosecond, the process id and the seed, so two sessions
+/// started in the same second (even with the same seed) never share an id in a log.
 fn session_id(seed: u64) -> String {
     let now = time::OffsetDateTime::now_utc();
-    format!("play-{}-seed{seed}", now.unix_timestamp())
+    format!(
+        "play-{}.{:09}-p{}-seed{seed}",
+        now.unix_timestamp(),
+        now.nanosecond(),
+        std::process::id()
+    )
 }
 
 pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConfig, Failure> {
@@ -171,14 +192,46 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
     Ok(cfg)
 }
 
-/// Stop on Ctrl-C: the flag is checked before every motion.
+/// Stop on Ctrl-C, SIGTERM or SIGHUP: the flag is checked before every motion.
 fn install_stop() -> Arc<AtomicBool> {
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
-    if let Err(e) = ctrlc::set_handler(move || s.store(true, Ordering::SeqCst)) {
-        eprintln!("arnie: cannot catch Ctrl-C ({e}); the session cannot be stopped cleanly");
-    }
+    output::on_interrupt(move || s.store(true, Ordering::SeqCst));
     stop
+}
+
+/// Check every output before the first hole: the log, and each hole's recording directory.
+fn check_outputs(a: &Args) -> Result<(), Failure> {
+    let mut inputs: Vec<guard::Input<'_>> = Vec::new();
+    if let Some(t) = &a.table {
+        inputs.push(("--table", t));
+    }
+    if let Some(r) = &a.rig {
+        inputs.push(("--rig", r));
+    }
+    guard::check_log("--log", &a.log, &inputs)?;
+    if let Some(dir) = &a.record {
+        guard::check_output_dir("--record", dir)?;
+        // With --rig the whole session is one recording; on the simulated rig, one per hole.
+        let dirs: Vec<PathBuf> = if a.rig.is_some() {
+            vec![dir.clone()]
+        } else {
+            (1..=a.holes)
+                .map(|h| dir.join(format!("hole-{h:03}")))
+                .collect()
+        };
+        for d in dirs {
+            guard::check_output_dir("--record", &d)?;
+            if d.join(crate::capture::replay::INDEX_FILE).exists() {
+                return Err(Failure::Config(anyhow!(
+                    "--record {}: {} already holds a recording",
+                    dir.display(),
+                    d.display()
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 pub fn run(a: Args) -> JobResult {
@@ -193,10 +246,15 @@ pub fn run(a: Args) -> JobResult {
     } else {
         None
     };
-    let stop = install_stop();
-    let mut observer = Operator { speaker };
     let id = session_id(a.seed);
     let cfg = session_config(&a, id)?;
+    check_outputs(&a)?;
+    let stop = install_stop();
+    let mut observer = Operator {
+        speaker,
+        stop: stop.clone(),
+        write_error: None,
+    };
     let mut log = open_log(&a.log)?;
     let reports = match &a.rig {
         Some(rig) => play_on_rig(rig, &a, &cfg, &mut log, &mut observer, &stop)?,
@@ -210,7 +268,10 @@ pub fn run(a: Args) -> JobResult {
             play_simulated(&a, &cfg, &mut log, &mut observer, &stop)?
         }
     };
-    finish(&reports, &a.log, stop.load(Ordering::SeqCst))
+    if let Some(e) = observer.write_error.take() {
+        return Err(Failure::Job(output::write_failed(e)));
+    }
+    finish(&reports, &a.log, output::interrupted())
 }
 
 pub(crate) fn open_log(path: &Path) -> Result<PuttLog, Failure> {
@@ -229,7 +290,7 @@ fn play_simulated(
 ) -> Result<Vec<HoleReport>, Failure> {
     let sim = SimConfig::new(a.green.into());
     let sim_rig = SimRigKind::from(a.sim_rig);
-    println!(
+    output::line(format_args!(
         "simulated rig ({}): {} green, holes {:.0}-{:.0} in, seed {}, {} tries, strategy {}",
         sim_rig.name(),
         sim.green.name(),
@@ -238,7 +299,8 @@ fn play_simulated(
         a.seed,
         cfg.tries,
         cfg.policy.name()
-    );
+    ))
+    .map_err(|e| Failure::Job(output::write_failed(e)))?;
     let mut reports = Vec::new();
     for hole in 1..=a.holes {
         if stop.load(Ordering::SeqCst) {
@@ -282,11 +344,12 @@ fn play_simulated(
 }
 
 fn finish(reports: &[HoleReport], log: &Path, stopped: bool) -> JobResult {
-    println!();
-    print!("{}", summary_table(reports));
-    println!("putt log: {}", log.display());
+    let summary = format!("\n{}putt log: {}", summary_table(reports), log.display());
+    output::line(summary).map_err(|e| Failure::Job(output::write_failed(e)))?;
     if stopped {
-        println!("stopped by the operator: both controllers were sent Stop");
+        output::line("stopped by the operator: both controllers were sent Stop")
+            .map_err(|e| Failure::Job(output::write_failed(e)))?;
+        return Err(Failure::Interrupted);
     }
     let ended_early = reports.iter().filter(|r| r.aborted.is_some()).count();
     if ended_early > 0 && !stopped {
@@ -351,13 +414,14 @@ fn play_on_rig(
             ))
         }
     };
-    println!(
+    output::line(format_args!(
         "rig {}: arm {}, base {}, calibration {}",
         path.display(),
         rig.arm.port,
         rig.base.port,
         hw.stereo().id
-    );
+    ))
+    .map_err(|e| Failure::Job(output::write_failed(e)))?;
     // Ctrl-C must stop a motion in progress, not only the next one: the drivers send Stop at
     // their next wait when their stop handle is triggered.
     let handles = (

@@ -101,8 +101,10 @@ pub fn run(a: Args) -> JobResult {
     let player = hole_player(&a).map_err(Failure::Config)?;
     let log_path = a.log.clone().unwrap_or_else(|| default_log_path(&a));
     let session = session_id(&a);
+    super::guard::check_log("--log", &log_path, &[])?;
     refuse_duplicate_session(&log_path, &session)?;
-    let mut log = PuttLog::open_append(&log_path).map_err(anyhow::Error::new)?;
+    let mut log =
+        PuttLog::open_append(&log_path).map_err(|e| Failure::Config(anyhow::Error::new(e)))?;
 
     let bar = indicatif::ProgressBar::new(a.holes as u64);
     bar.set_style(
@@ -138,16 +140,16 @@ pub fn run(a: Args) -> JobResult {
         ..loaded
     };
     let holes = group_holes([&ours]);
-    print!("{}", stats::compute(&holes, &bands).to_text());
-    println!();
-    println!(
-        "{} holes in {:.2} s on {} thread(s): {:.1} holes/s; log {}",
+    let report = format!(
+        "{}\n{} holes in {:.2} s on {} thread(s): {:.1} holes/s; log {}",
+        stats::compute(&holes, &bands).to_text(),
         a.holes,
         elapsed,
         jobs,
         a.holes as f64 / elapsed.max(1e-9),
         log_path.display()
     );
+    super::output::line(report).map_err(|e| Failure::Job(super::output::write_failed(e)))?;
     Ok(())
 }
 
@@ -157,7 +159,7 @@ fn refuse_duplicate_session(path: &std::path::Path, session: &str) -> JobResult 
     if !path.exists() {
         return Ok(());
     }
-    let existing = read_log(path).map_err(anyhow::Error::new)?;
+    let existing = read_log(path).map_err(|e| Failure::Config(anyhow::Error::new(e)))?;
     if existing
         .records
         .iter()

@@ -17,6 +17,11 @@ pub enum RigFileError {
         #[source]
         source: std::io::Error,
     },
+    #[error(
+        "{} is a calibration file, not a rig file (a rig file names its calibration file in \
+         `calibration = \"...\"`)", path.display()
+    )]
+    CalibrationFile { path: PathBuf },
     #[error("malformed rig file {}", path.display())]
     Malformed {
         path: PathBuf,
@@ -36,6 +41,14 @@ pub enum RigFileError {
     ZeroBaud { path: PathBuf, link: &'static str },
 }
 
+/// Whether TOML text is a calibration file (what `calibrate cameras` writes) rather than a rig
+/// file: the commonest mix-up, worth its own message.
+fn is_calibration_file(text: &str) -> bool {
+    text.parse::<toml::Table>().is_ok_and(|t| {
+        t.get("format").and_then(|v| v.as_str()) == Some(calibration::CALIBRATION_FORMAT)
+    })
+}
+
 /// Reading a [`RigFile`] from disk (a trait, as the schema lives in `protocol`).
 pub trait LoadRigFile: Sized {
     /// Read and check a rig file; relative paths are resolved against its directory.
@@ -48,9 +61,17 @@ impl LoadRigFile for RigFile {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut rig = RigFile::from_toml(&text).map_err(|source| RigFileError::Malformed {
-            path: path.to_path_buf(),
-            source,
+        let mut rig = RigFile::from_toml(&text).map_err(|source| {
+            if is_calibration_file(&text) {
+                RigFileError::CalibrationFile {
+                    path: path.to_path_buf(),
+                }
+            } else {
+                RigFileError::Malformed {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            }
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let fix = |p: &mut PathBuf| {

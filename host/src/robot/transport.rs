@@ -58,7 +58,7 @@ impl SerialTransport {
             .open()
             .map_err(|e| RobotError::Open {
                 port: path.to_string(),
-                reason: e.to_string(),
+                reason: open_reason(&e),
             })?;
         let _ = port.clear(serialport::ClearBuffer::All);
         let mut t = SerialTransport {
@@ -160,5 +160,17 @@ impl Transport for MemoryTransport {
 
     fn now(&self) -> Duration {
         self.origin.elapsed()
+    }
+}
+
+/// Why a port would not open, in the operator's words. The terminal ioctls fail with ENOTTY
+/// on a file or device that is not a serial line (e.g. /dev/null), which the C library calls
+/// "Not a typewriter"; serialport passes on only that text.
+fn open_reason(e: &serialport::Error) -> String {
+    let text = e.to_string();
+    if text.contains("Not a typewriter") || text.contains("Inappropriate ioctl") {
+        "not a serial port (it accepts no terminal settings)".to_string()
+    } else {
+        text
     }
 }
