@@ -319,3 +319,141 @@ fn triangulate_refuses_bad_rigs_and_pairs_with_exit_2() {
     assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains("line 2"));
 }
+
+/// Issue 18: `calibrate cameras --out` renamed its temp file over whatever was there.
+#[test]
+fn the_calibration_is_written_only_over_a_regular_file_that_is_not_its_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let points = write(dir.path(), "points.csv", &points_csv(&PaperRig::new()));
+    let before = std::fs::read_to_string(&points).unwrap();
+    let out = arnie(&[
+        "calibrate",
+        "cameras",
+        "--points",
+        &points,
+        "--out",
+        &points,
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("same file as --points"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&points).unwrap(), before);
+    // A symlink to the survey is the survey too, and a symlink is refused anyway.
+    let link = dir.path().join("rig.toml");
+    std::os::unix::fs::symlink(&points, &link).unwrap();
+    let out = arnie(&[
+        "calibrate",
+        "cameras",
+        "--points",
+        &points,
+        "--out",
+        link.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("symbolic link"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    // A FIFO.
+    let fifo = dir.path().join("fifo.toml");
+    let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success());
+    let out = arnie(&[
+        "calibrate",
+        "cameras",
+        "--points",
+        &points,
+        "--out",
+        fifo.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("a FIFO"),
+        "{}",
+        text(&out.stderr)
+    );
+    // A device.
+    let out = arnie(&[
+        "calibrate",
+        "cameras",
+        "--points",
+        &points,
+        "--out",
+        "/dev/full",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("a device"),
+        "{}",
+        text(&out.stderr)
+    );
+}
+
+/// Issue 18: `calibrate cameras | head -0` panicked before the calibration was saved.
+#[test]
+fn a_closed_stdout_still_leaves_the_calibration_saved() {
+    let dir = tempfile::tempdir().unwrap();
+    let points = write(dir.path(), "points.csv", &points_csv(&PaperRig::new()));
+    let rig = dir.path().join("rig.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_arnie"))
+        .args(["calibrate", "cameras", "--points", &points, "--out"])
+        .arg(&rig)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("writing output: Broken pipe"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    StereoRig::load(&rig).unwrap();
+}
+
+/// Issue 18: the calibration file given as a rig file, and the reverse, listed unknown fields.
+#[test]
+fn a_calibration_file_and_a_rig_file_are_told_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let points = write(dir.path(), "points.csv", &points_csv(&PaperRig::new()));
+    let cal = dir.path().join("calibration.toml");
+    let cal_s = cal.to_str().unwrap();
+    assert!(
+        arnie(&["calibrate", "cameras", "--points", &points, "--out", cal_s])
+            .status
+            .success()
+    );
+    let log = dir.path().join("l.jsonl");
+    let out = arnie(&["play", "--rig", cal_s, "--log", log.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("is a calibration file, not a rig file"),
+        "{err}"
+    );
+    assert!(!err.contains("unknown field"), "{err}");
+    let rig = write(
+        dir.path(),
+        "rig.toml",
+        "calibration = \"calibration.toml\"\n[arm]\nport = \"/dev/ttyUSB0\"\n\
+         [base]\nport = \"/dev/ttyUSB1\"\n[cameras.left]\nbackend = \"v4l2\"\ndevice = \"/dev/video0\"\n\
+         [cameras.right]\nbackend = \"v4l2\"\ndevice = \"/dev/video1\"\n",
+    );
+    let pairs = write(dir.path(), "pairs.csv", "il,jl,ir,jr\n1,2,3,4\n");
+    let out = arnie(&["triangulate", "--calibration", &rig, "--pairs", &pairs]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("this is a rig file, not a calibration file"),
+        "{err}"
+    );
+    assert!(!err.contains("unknown field"), "{err}");
+}
