@@ -217,6 +217,25 @@ fn a_rig_dir_without_a_world_or_where_none_can_be_written_is_refused() {
 /// the session ends cleanly, and both controllers are left idle without a fault.
 #[test]
 fn ctrl_c_mid_hole_stops_both_controllers_and_ends_the_session() {
+    interrupt_mid_hole("-INT");
+}
+
+/// SIGTERM (what systemd sends) and SIGHUP (a closed terminal) stop the session exactly as
+/// Ctrl-C does: before issue 18 they ended `arnie play` at once, with no Stop sent.
+#[test]
+fn sigterm_mid_hole_stops_both_controllers_like_ctrl_c() {
+    interrupt_mid_hole("-TERM");
+}
+
+#[test]
+#[ignore = "the same handler as SIGTERM, and a minute of HIL time; run with `cargo test -p hil-tests --test play_hil -- --ignored sighup`"]
+fn sighup_mid_hole_stops_both_controllers_like_ctrl_c() {
+    interrupt_mid_hole("-HUP");
+}
+
+/// Send `signal` (a `kill` option) to `arnie play --rig` during its first hole; the session
+/// must send Stop, log the hole as stopped by the operator and exit 130 (interrupted).
+fn interrupt_mid_hole(signal: &str) {
     use std::io::Read;
     let dir = tempfile::tempdir().unwrap();
     let (sim, info) = start_sim_info(dir.path(), "1", &["--world-seed", "4"]);
@@ -257,7 +276,7 @@ fn ctrl_c_mid_hole_stops_both_controllers_and_ends_the_session() {
     }
     std::thread::sleep(Duration::from_millis(1000));
     let pid = play.id().to_string();
-    let killed = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    let killed = Command::new("kill").args([signal, &pid]).status().unwrap();
     assert!(killed.success());
     let start = std::time::Instant::now();
     let status = loop {
@@ -282,7 +301,8 @@ fn ctrl_c_mid_hole_stops_both_controllers_and_ends_the_session() {
         .read_to_string(&mut stderr)
         .unwrap();
     eprintln!("{stdout}\n{stderr}");
-    assert!(status.success(), "{status}: {stdout}\n{stderr}");
+    // Interrupted is its own exit code, so a script can tell it from a complete session.
+    assert_eq!(status.code(), Some(130), "{status}: {stdout}\n{stderr}");
     assert!(stdout.contains("stopped by the operator"), "{stdout}");
     // Only the first hole was begun, and its end is on record.
     let records: Vec<serde_json::Value> = std::fs::read_to_string(&log)
