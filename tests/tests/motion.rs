@@ -151,3 +151,42 @@ fn bad_arguments_and_missing_ports_are_configuration_errors() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("Arm"));
 }
+
+/// Issue 18: SIGTERM ended `arnie base` at once, with no Stop, and the base kept turning until
+/// the firmware's watchdog. Now it sends Stop, the base halts where it is, and the job exits
+/// 130 (interrupted).
+#[test]
+fn sigterm_mid_rotation_stops_the_base() {
+    let sim = Sim::start(&[]).unwrap();
+    let port = sim.base.as_str();
+    let child = hil_tests::arnie_spawn(&[
+        "base",
+        "rotate",
+        "--port",
+        port,
+        "--angle-deg",
+        "90",
+        "--speed-deg-s",
+        "10",
+    ])
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let killed = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    let s = json(&arnie(&["base", "status", "--port", port], T).unwrap()).unwrap();
+    assert_eq!(s["moving"], false, "{s}");
+    assert_eq!(s["fault"], serde_json::Value::Null, "{s}");
+    let deg = s["heading_deg"].as_f64().unwrap();
+    assert!(deg > 0.0 && deg < 45.0, "the base turned on to {deg}°");
+    // And it stays there: no motion continues after Stop.
+    std::thread::sleep(Duration::from_millis(500));
+    let again = json(&arnie(&["base", "status", "--port", port], T).unwrap()).unwrap();
+    assert_eq!(again["heading_deg"], s["heading_deg"], "{again}");
+}

@@ -228,7 +228,6 @@ fn sigterm_mid_hole_stops_both_controllers_like_ctrl_c() {
 }
 
 #[test]
-#[ignore = "the same handler as SIGTERM, and a minute of HIL time; run with `cargo test -p hil-tests --test play_hil -- --ignored sighup`"]
 fn sighup_mid_hole_stops_both_controllers_like_ctrl_c() {
     interrupt_mid_hole("-HUP");
 }

@@ -139,7 +139,10 @@ pub fn run() -> ExitCode {
     };
     // A job that noticed the signal only as a failed motion still ended by the signal.
     let result = match result {
-        Err(Failure::Job(_)) if output::interrupted() => Err(Failure::Interrupted),
+        Err(Failure::Job(e)) if output::interrupted() => {
+            eprintln!("arnie: {}", describe(&e));
+            Err(Failure::Interrupted)
+        }
         r => r,
     };
     match result {
