@@ -206,8 +206,17 @@ fn check_outputs(a: &Args) -> Result<(), Failure> {
     if let Some(t) = &a.table {
         inputs.push(("--table", t));
     }
+    // The files the rig file names are inputs too; a rig file that does not load is reported
+    // when the rig is opened.
+    let rig = a.rig.as_deref().and_then(|r| RigFile::load(r).ok());
     if let Some(r) = &a.rig {
         inputs.push(("--rig", r));
+    }
+    if let Some(rig) = &rig {
+        inputs.push(("the rig file's calibration", &rig.calibration));
+        if let Some(t) = &rig.putter_table {
+            inputs.push(("the rig file's putter_table", t));
+        }
     }
     guard::check_log("--log", &a.log, &inputs)?;
     if let Some(dir) = &a.record {
