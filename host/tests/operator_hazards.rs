@@ -324,6 +324,11 @@ fn outputs_replace_only_regular_files() {
     assert!(play_fast(&log, "1").output().unwrap().status.success());
     let out = run(&["log", "plot", s(&log), "--out", s(&target)]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("is a regular file, not a directory"),
+        "{}",
+        stderr(&out)
+    );
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep");
 }
 

@@ -50,6 +50,8 @@ fn kind(ft: std::fs::FileType) -> &'static str {
         "a symbolic link"
     } else if ft.is_dir() {
         "a directory"
+    } else if ft.is_file() {
+        "a regular file"
     } else {
         "not a regular file"
     }
