@@ -336,3 +336,65 @@ fn interrupt_mid_hole(signal: &str) {
     assert_eq!(base["fault"], serde_json::Value::Null, "{base}");
     stop(sim);
 }
+
+/// Issue 18: `arnie play --rig | head -1` panicked on the next putt line. Now the closed pipe
+/// ends the session as Ctrl-C does: Stop sent, the hole's end logged, both controllers idle
+/// and unfaulted, exit 1 with "writing output: Broken pipe".
+#[test]
+fn a_closed_stdout_ends_a_rig_session_like_ctrl_c() {
+    use std::io::Read;
+    let dir = tempfile::tempdir().unwrap();
+    let (sim, info) = start_sim_info(dir.path(), "4", &["--world-seed", "4"]);
+    calibrate(dir.path());
+    let log = dir.path().join("putts.jsonl");
+    let mut play = hil_tests::arnie_spawn(&[
+        "play",
+        "--rig",
+        info["rig"].as_str().unwrap(),
+        "--holes",
+        "3",
+        "--log",
+        log.to_str().unwrap(),
+    ])
+    .unwrap();
+    // `| head -1`: read the first line (the rig opened), then close the pipe.
+    let mut out = BufReader::new(play.stdout.take().unwrap());
+    let mut first = String::new();
+    out.read_line(&mut first).unwrap();
+    assert!(first.starts_with("rig "), "{first}");
+    drop(out);
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = play.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "play did not stop"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    play.stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("writing output: Broken pipe"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let records: Vec<serde_json::Value> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(records.iter().all(|r| r["hole"] == 1), "{records:?}");
+    let t = Duration::from_secs(10);
+    for (controller, port) in [("arm", &info["arm"]), ("base", &info["base"])] {
+        let s = json(&arnie(&[controller, "status", "--port", port.as_str().unwrap()], t).unwrap())
+            .unwrap();
+        assert_eq!(s["moving"], false, "{controller}: {s}");
+        assert_eq!(s["fault"], serde_json::Value::Null, "{controller}: {s}");
+    }
+    stop(sim);
+}
