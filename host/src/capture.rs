@@ -20,7 +20,7 @@ pub use buffer::{
     decode_planes, BallSighting, CapturePath, CaptureTiming, FrameBuffer, SnapRecord,
     TrackingSnaps, Trigger,
 };
-pub use record::{Recorder, RecordingCamera};
+pub use record::{FrameSink, Recorder, RecordingCamera};
 pub use replay::ReplayCamera;
 pub use synthetic::{FnCamera, VirtualClock};
 

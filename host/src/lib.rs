@@ -14,6 +14,7 @@ pub mod cli;
 pub mod clock;
 pub mod frame;
 pub mod putt_log;
+pub mod recording;
 pub mod rig;
 pub mod robot;
 pub mod session;

@@ -13,6 +13,7 @@
 mod channel;
 mod error;
 mod transport;
+mod wire_tap;
 
 pub mod arm;
 pub mod base;
@@ -26,6 +27,7 @@ pub use error::RobotError;
 #[cfg(feature = "sim")]
 pub use in_process::InProcess;
 pub use transport::{MemoryTransport, SerialTransport, Transport};
+pub use wire_tap::WireTap;
 
 #[cfg(all(test, feature = "sim"))]
 mod tests;

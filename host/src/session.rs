@@ -169,6 +169,10 @@ pub struct HoleReport {
 pub trait SessionObserver {
     fn putt(&mut self, _report: &PuttReport) {}
     fn aborted(&mut self, _hole: u32, _reason: AbortReason, _message: &str) {}
+    /// The cup found in both cameras (pixels) and triangulated (mm, base frame).
+    fn cup_seen(&mut self, _hole: u32, _sighting: &CupSighting, _cup_mm: [f64; 3]) {}
+    /// The ball's sightings in one putt's snaps, per camera.
+    fn ball_seen(&mut self, _hole: u32, _snaps: &crate::tracking::SnapSeries) {}
 }
 
 /// An observer that does nothing.
@@ -338,15 +342,18 @@ fn play_tries(
     }
 
     // Seed §7: find the cup, turn by θ3, re-measure, fine-tune.
-    let (cup0, _) = run.measure_cup()?;
+    let (cup0, s0) = run.measure_cup()?;
+    observer.cup_seen(run.hole, &s0, cup0);
     state.cup_mm = Some(cup0);
     let aim0 = run.aim_at(cup0)?;
     run.turn(aim0.theta3_rad)?;
-    let (cup1, _) = run.measure_cup()?;
+    let (cup1, s1) = run.measure_cup()?;
+    observer.cup_seen(run.hole, &s1, cup1);
     state.cup_mm = Some(cup1);
     let aim1 = run.aim_at(cup1)?;
     run.turn(aim1.theta3_rad)?;
     let (mut cup, sighting) = run.measure_cup()?;
+    observer.cup_seen(run.hole, &sighting, cup);
     state.cup_mm = Some(cup);
     let theta3 = aim0.theta3_rad + aim1.theta3_rad;
     let distance_in = cup[0].hypot(cup[1]) / MM_PER_IN;
@@ -377,6 +384,7 @@ fn play_tries(
         // Whatever the cameras saw, the club goes back to address before anything else.
         run.recover(&plan)?;
         let snaps = snaps?;
+        observer.ball_seen(run.hole, &snaps);
         let stereo = run.rig.stereo;
         let track = track(&snaps, |l, r| stereo.triangulate(l, r), &cfg.tracking)
             .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;

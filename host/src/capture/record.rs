@@ -64,11 +64,30 @@ impl Recorder {
     }
 }
 
+/// Where a [`RecordingCamera`] puts the frames it passes on: a replayable directory
+/// ([`Recorder`]) or a session recording in another format (an MCAP file, a live view).
+pub trait FrameSink: Send + std::fmt::Debug {
+    /// Take one frame of camera `side`, as it came through the capture path.
+    fn record_frame(&mut self, side: Side, tf: &TimedFrame) -> Result<(), CaptureError>;
+    /// Where the frames go, for logs.
+    fn describe(&self) -> String;
+}
+
+impl FrameSink for Recorder {
+    fn record_frame(&mut self, side: Side, tf: &TimedFrame) -> Result<(), CaptureError> {
+        self.record(side, tf).map(|_| ())
+    }
+
+    fn describe(&self) -> String {
+        self.dir.display().to_string()
+    }
+}
+
 /// A camera whose every frame is also recorded.
 pub struct RecordingCamera {
     inner: Box<dyn Camera>,
     side: Side,
-    recorder: Arc<Mutex<Recorder>>,
+    recorder: Arc<Mutex<dyn FrameSink>>,
 }
 
 impl std::fmt::Debug for RecordingCamera {
@@ -81,7 +100,7 @@ impl std::fmt::Debug for RecordingCamera {
 }
 
 impl RecordingCamera {
-    pub fn new(inner: Box<dyn Camera>, side: Side, recorder: Arc<Mutex<Recorder>>) -> Self {
+    pub fn new(inner: Box<dyn Camera>, side: Side, recorder: Arc<Mutex<dyn FrameSink>>) -> Self {
         RecordingCamera {
             inner,
             side,
@@ -96,7 +115,7 @@ impl Camera for RecordingCamera {
         self.recorder
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
-            .record(self.side, &tf)?;
+            .record_frame(self.side, &tf)?;
         Ok(tf)
     }
 
@@ -105,9 +124,7 @@ impl Camera for RecordingCamera {
             .recorder
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
-            .dir()
-            .display()
-            .to_string();
+            .describe();
         format!("{} (recorded to {dir})", self.inner.describe())
     }
 }

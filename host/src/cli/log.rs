@@ -1,6 +1,6 @@
 //! `arnie log`: what the operator does with a putt log after a session — the seed paper's
 //! success table (`stats`), figures per hole and by distance band (`plot`), and a flat CSV
-//! (`export`). Every subcommand only reads its logs; warnings about skipped lines go to stderr.
+//! (`export`, as CSV or MCAP). Every subcommand only reads its logs; warnings about skipped lines go to stderr.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -66,8 +66,12 @@ pub struct ExportArgs {
     #[arg(required = true)]
     pub logs: Vec<PathBuf>,
     /// Write CSV (one row per putt or aborted hole) to stdout.
-    #[arg(long, required = true)]
+    #[arg(long, required_unless_present = "mcap", conflicts_with = "mcap")]
     pub csv: bool,
+    /// Write an MCAP file instead: each record on /putt_log, each putt's cup and tracked path
+    /// on /scene and its ball speed on /ball/speed, at the record's time.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub mcap: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> JobResult {
@@ -133,8 +137,15 @@ fn run_plot(a: PlotArgs) -> JobResult {
 }
 
 fn run_export(a: ExportArgs) -> JobResult {
-    debug_assert!(a.csv);
     let logs = load_logs(&a.logs)?;
+    if let Some(out) = &a.mcap {
+        let records: Vec<_> = logs.iter().flat_map(|l| l.records.iter().map(|r| r.record.clone())).collect();
+        let n = crate::recording::convert::putt_log_to_mcap(&records, out)
+            .with_context(|| format!("--mcap {}", out.display()))?;
+        println!("{n} records written to {}", out.display());
+        return Ok(());
+    }
+    debug_assert!(a.csv);
     let stdout = std::io::stdout();
     export::write_csv(&logs, stdout.lock()).map_err(anyhow::Error::new)?;
     Ok(())

@@ -13,6 +13,7 @@ pub mod choice;
 pub mod detect;
 pub mod log;
 pub mod play;
+pub mod record;
 pub mod serial;
 pub mod sim;
 pub mod triangulate;
@@ -74,6 +75,8 @@ pub enum Command {
     Log(log::Args),
     /// Monte Carlo putting on the simulated rig.
     Sim(sim::Args),
+    /// Recordings in MCAP: convert a recorded directory.
+    Record(record::Args),
 }
 
 #[derive(Debug, Subcommand)]
@@ -107,6 +110,7 @@ pub fn run() -> ExitCode {
         Command::Detect(a) => detect::run(a),
         Command::Log(a) => log::run(a),
         Command::Sim(a) => sim::run(a),
+        Command::Record(a) => record::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

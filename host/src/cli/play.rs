@@ -47,10 +47,16 @@ pub struct Args {
     /// Putter table (TOML); default: the shipped seed speed-252 table.
     #[arg(long, value_name = "FILE")]
     pub table: Option<PathBuf>,
-    /// Record the cameras' frames into DIR as a replayable directory (with --rig, or on the
-    /// rendered simulated rig, one DIR/hole-NNN per hole).
-    #[arg(long, value_name = "DIR")]
+    /// Record the session. A name ending in `.mcap` writes one MCAP file (frames, detections,
+    /// cup and ball paths, transforms, putt records; see README "Recordings"); any other name
+    /// is a directory of replayable frames (with --rig, or on the rendered simulated rig, one
+    /// DIR/hole-NNN per hole).
+    #[arg(long, value_name = "DIR|FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// Serve the session live over the Foxglove WebSocket protocol on ADDR (default
+    /// 127.0.0.1:8765, loopback only unless another address is named).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = super::record::DEFAULT_LIVE_ADDR)]
+    pub live: Option<String>,
     /// Say results and adjustments aloud with espeak-ng.
     #[arg(long)]
     pub speak: bool,
@@ -198,18 +204,20 @@ pub fn run(a: Args) -> JobResult {
     let id = session_id(a.seed);
     let cfg = session_config(&a, id)?;
     let mut log = open_log(&a.log)?;
+    let recording = super::record::open_session_recording(a.record.as_deref(), a.live.as_deref())?;
     let reports = match &a.rig {
-        Some(rig) => play_on_rig(rig, &a, &cfg, &mut log, &mut observer, &stop)?,
+        Some(rig) => play_on_rig(rig, &a, &cfg, &mut log, &mut observer, &stop, recording.as_ref())?,
         None => {
-            if a.record.is_some() && a.sim_rig == SimRig::Fast {
+            if (a.record.is_some() || a.live.is_some()) && a.sim_rig == SimRig::Fast {
                 return Err(Failure::Config(anyhow!(
                     "--record needs camera frames; the fast simulated rig projects the cup and \
                      ball without rendering: use --sim-rig rendered or --rig"
                 )));
             }
-            play_simulated(&a, &cfg, &mut log, &mut observer, &stop)?
+            play_simulated(&a, &cfg, &mut log, &mut observer, &stop, recording.as_ref())?
         }
     };
+    super::record::close_session_recording(recording)?;
     finish(&reports, &a.log, stop.load(Ordering::SeqCst))
 }
 
@@ -226,6 +234,7 @@ fn play_simulated(
     log: &mut PuttLog,
     observer: &mut Operator,
     stop: &AtomicBool,
+    recording: Option<&Arc<crate::recording::SessionRecording>>,
 ) -> Result<Vec<HoleReport>, Failure> {
     let sim = SimConfig::new(a.green.into());
     let sim_rig = SimRigKind::from(a.sim_rig);
@@ -245,17 +254,24 @@ fn play_simulated(
             break;
         }
         let seed = hole_seed(a.seed, hole as usize - 1);
-        let r = match sim_rig {
-            SimRigKind::Fast => play_sim_hole(cfg, &sim, hole, seed, log, observer, stop)
+        let r = match (sim_rig, recording) {
+            (SimRigKind::Fast, _) => play_sim_hole(cfg, &sim, hole, seed, log, observer, stop)
                 .with_context(|| format!("hole {hole}"))?,
-            SimRigKind::Rendered => {
+            // An MCAP file or a live view: frames, detections and putt records go to it.
+            (SimRigKind::Rendered, Some(rec)) => super::record::play_recorded_sim_hole(
+                rec, cfg, &sim, hole, seed, log, observer, stop,
+            )
+            .with_context(|| format!("hole {hole}"))?,
+            (SimRigKind::Rendered, None) => {
                 let recorder = match &a.record {
                     Some(dir) => {
                         let d = dir.join(format!("hole-{hole:03}"));
                         let rec = crate::capture::Recorder::create(&d)
                             .with_context(|| format!("--record {}", d.display()))
                             .map_err(Failure::Config)?;
-                        Some(Arc::new(std::sync::Mutex::new(rec)))
+                        let rec: Arc<std::sync::Mutex<dyn crate::capture::FrameSink>> =
+                            Arc::new(std::sync::Mutex::new(rec));
+                        Some(rec)
                     }
                     None => None,
                 };
@@ -277,6 +293,7 @@ fn play_simulated(
     _: &mut PuttLog,
     _: &mut Operator,
     _: &AtomicBool,
+    _: Option<&Arc<crate::recording::SessionRecording>>,
 ) -> Result<Vec<HoleReport>, Failure> {
     Err(super::without_sim("arnie play without --rig"))
 }
@@ -309,6 +326,7 @@ fn play_on_rig(
     log: &mut PuttLog,
     observer: &mut dyn SessionObserver,
     stop: &AtomicBool,
+    recording: Option<&Arc<crate::recording::SessionRecording>>,
 ) -> Result<Vec<HoleReport>, Failure> {
     use std::io::IsTerminal;
     let rig = RigFile::load(path)
@@ -321,7 +339,11 @@ fn play_on_rig(
             .map_err(Failure::Config)?;
     }
     let opts = crate::rig::OpenOptions {
-        record_dir: args.record.clone(),
+        record_dir: args
+            .record
+            .clone()
+            .filter(|p| !crate::recording::mcap_replay::is_mcap(p)),
+        frame_sink: recording.map(|r| r.frame_sink()),
         time_scale: rig.time_scale.unwrap_or(1.0),
         heartbeat: rig
             .heartbeat_ms
@@ -379,7 +401,24 @@ fn play_on_rig(
                 }
             });
         }
-        let result = play_holes(&mut hw, args, &cfg, log, observer, stop);
+        if let Some(rec) = recording {
+            rec.camera_mounts(super::record::camera_mounts(hw.stereo()));
+            super::record::tap_links(rec, hw.links());
+        }
+        let result = match recording {
+            Some(rec) => {
+                let mut log = crate::recording::RecordingLog {
+                    log,
+                    recording: rec,
+                };
+                let mut observer = crate::recording::RecordingObserver {
+                    inner: observer,
+                    recording: rec,
+                };
+                play_holes(&mut hw, args, &cfg, &mut log, &mut observer, stop)
+            }
+            None => play_holes(&mut hw, args, &cfg, log, observer, stop),
+        };
         session_over.store(true, std::sync::atomic::Ordering::SeqCst);
         result
     })
@@ -389,7 +428,7 @@ fn play_holes(
     hw: &mut crate::rig::HardwareRig,
     args: &Args,
     cfg: &SessionConfig,
-    log: &mut PuttLog,
+    log: &mut dyn crate::putt_log::PuttSink,
     observer: &mut dyn SessionObserver,
     stop: &AtomicBool,
 ) -> Result<Vec<HoleReport>, Failure> {

@@ -79,6 +79,8 @@ pub enum FeederMode {
 pub struct OpenOptions {
     /// Record every camera frame into this directory (replayable with the `replay` backend).
     pub record_dir: Option<PathBuf>,
+    /// Also pass every camera frame to this sink (an MCAP recording, a live view).
+    pub frame_sink: Option<Arc<Mutex<dyn crate::capture::FrameSink>>>,
     /// The capture path's lags, rest wait and trigger timeout.
     pub timing: CaptureTiming,
     /// Frame buffer size (the cameras must deliver frames of this size).
@@ -99,6 +101,7 @@ impl Default for OpenOptions {
     fn default() -> Self {
         OpenOptions {
             record_dir: None,
+            frame_sink: None,
             timing: CaptureTiming::default(),
             frame_size: (GreyFrame::DEFAULT_WIDTH, GreyFrame::DEFAULT_HEIGHT),
             camera_timeout: Duration::from_secs(5),
@@ -222,6 +225,11 @@ fn open_camera(
             side,
             device: device.clone(),
         }),
+        CameraBackend::Replay { dir } if crate::recording::mcap_replay::is_mcap(dir) => Ok(Box::new(
+            crate::recording::mcap_replay::McapFrames::read(dir)
+                .map_err(cam)?
+                .camera(side),
+        )),
         CameraBackend::Replay { dir } => Ok(Box::new(ReplayCamera::open(dir, side).map_err(cam)?)),
         CameraBackend::Socket { path } => Ok(Box::new(
             SocketCamera::connect(path, side, opts.camera_timeout).map_err(cam)?,
@@ -260,6 +268,10 @@ impl HardwareRig {
             let rec = Arc::new(Mutex::new(rec));
             left = Box::new(RecordingCamera::new(left, Side::Left, rec.clone()));
             right = Box::new(RecordingCamera::new(right, Side::Right, rec));
+        }
+        if let Some(sink) = &opts.frame_sink {
+            left = Box::new(RecordingCamera::new(left, Side::Left, sink.clone()));
+            right = Box::new(RecordingCamera::new(right, Side::Right, sink.clone()));
         }
         let serial = |controller, link: &super::rig_file::SerialLink| {
             SerialTransport::open(&link.port, link.baud).map_err(|source| OpenError::Serial {

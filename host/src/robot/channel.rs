@@ -101,6 +101,7 @@ pub struct ControllerLink<T, R> {
     rebased: bool,
     pub(crate) stop: Arc<AtomicBool>,
     buf: Vec<u8>,
+    tap: Arc<std::sync::Mutex<Option<Arc<dyn super::WireTap>>>>,
 }
 
 fn us(d: Duration) -> u64 {
@@ -136,6 +137,21 @@ impl<T, R> ControllerLink<T, R> {
     pub fn stop_handle(&self) -> StopHandle {
         StopHandle(self.stop.clone())
     }
+
+    /// Tell `tap` of every command and reply from now on (a recording, a live view).
+    pub fn set_wire_tap(&self, tap: Arc<dyn super::WireTap>) {
+        *self
+            .tap
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(tap);
+    }
+
+    fn wire_tap(&self) -> Option<Arc<dyn super::WireTap>> {
+        self.tap
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clone()
+    }
 }
 
 // Every method here is crate-private: outside the crate only the bound-free impl above is
@@ -167,6 +183,7 @@ impl<T: Transport, R: Reply> ControllerLink<T, R> {
             rebased: false,
             stop: Arc::new(AtomicBool::new(false)),
             buf: vec![0; 4096],
+            tap: Arc::default(),
         }
     }
 
@@ -227,7 +244,12 @@ impl<T: Transport, R: Reply> ControllerLink<T, R> {
     pub(crate) fn send_cmd<C: Serialize>(&mut self, cmd: &C) -> Result<u8, RobotError> {
         let mut p = [0u8; MAX_PAYLOAD];
         let n = encode_payload(cmd, &mut p).map_err(|e| RobotError::Protocol(e.to_string()))?;
-        self.send_payload(&p[..n])
+        let seq = self.send_payload(&p[..n])?;
+        if let Some(tap) = self.wire_tap() {
+            let json = serde_json::to_value(cmd).unwrap_or(serde_json::Value::Null);
+            tap.command(seq, &json);
+        }
+        Ok(seq)
     }
 
     /// Send an already-encoded command payload (tests use this for malformed ones).
@@ -324,6 +346,9 @@ impl<T: Transport, R: Reply> ControllerLink<T, R> {
             },
             Route::Done(c) => (c, false),
         };
+        if let Some(tap) = self.wire_tap() {
+            tap.reply(cmd, !immediate, &format!("{r:?}"));
+        }
         if immediate {
             // Immediate replies come in command order; account for the command.
             while let Some((seq, payload)) = self.sent.pop_front() {

@@ -16,7 +16,7 @@ use calibration::StereoRig;
 
 use super::engine::{EngineClock, SimRig, WorldConfig};
 use super::{calibrate_cameras, SimConfig};
-use crate::capture::{Camera, CaptureTiming, Recorder, RecordingCamera, Side};
+use crate::capture::{Camera, CaptureTiming, FrameSink, RecordingCamera, Side};
 use crate::putt_log::PuttSink;
 use crate::rig::eyes::{calibrated_finders, CameraEyes};
 use crate::rig::links::Links;
@@ -66,7 +66,7 @@ impl RenderedSimRig {
         world: WorldConfig,
         calibration_noise_px: f64,
         timing: CaptureTiming,
-        recorder: Option<Arc<Mutex<Recorder>>>,
+        recorder: Option<Arc<Mutex<dyn FrameSink>>>,
     ) -> Result<Self, RigError> {
         let seed = world.seed;
         let (width, height) = (
@@ -125,7 +125,7 @@ impl RenderedSimRig {
         seed: u64,
         distance_in: f64,
         bearing_rad: f64,
-        recorder: Option<Arc<Mutex<Recorder>>>,
+        recorder: Option<Arc<Mutex<dyn FrameSink>>>,
     ) -> Result<Self, RigError> {
         let world = WorldConfig {
             seed,
@@ -208,7 +208,7 @@ pub fn play_rendered_hole_recording(
     sim: &SimConfig,
     hole: u32,
     seed: u64,
-    recorder: Option<Arc<Mutex<Recorder>>>,
+    recorder: Option<Arc<Mutex<dyn FrameSink>>>,
     log: &mut dyn PuttSink,
     observer: &mut dyn SessionObserver,
     stop: &AtomicBool,
