@@ -16,7 +16,7 @@ import sys
 from collections import OrderedDict
 
 from mcap.exceptions import McapError
-from mcap.reader import make_reader
+from mcap.reader import NonSeekingReader
 
 
 def main(path):
@@ -24,7 +24,8 @@ def main(path):
     first = None
     truncated = False
     with open(path, "rb") as f:
-        reader = make_reader(f)
+        # Streams the records front to back, without the summary a killed session never wrote.
+        reader = NonSeekingReader(f)
         try:
             for schema, channel, message in reader.iter_messages(log_time_order=False):
                 first = message.log_time if first is None else min(first, message.log_time)

@@ -18,8 +18,8 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
 use foxglove::messages::{
-    Color, FrameTransform, ImageAnnotations, LinePrimitive, Point2, Point3, PointsAnnotation,
-    Pose, Quaternion, RawImage, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+    Color, FrameTransform, ImageAnnotations, LinePrimitive, Point2, Point3, PointsAnnotation, Pose,
+    Quaternion, RawImage, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
 };
 use foxglove::{
     Channel, Context, McapCompression, McapWriteOptions, McapWriterHandle, PartialMetadata,
@@ -27,8 +27,8 @@ use foxglove::{
 };
 
 use crate::capture::{CaptureError, FrameSink, Side, TimedFrame};
-use crate::robot::WireTap;
 use crate::putt_log::{AbortReason, LogError, PuttEvent, PuttRecord, PuttSink};
+use crate::robot::WireTap;
 use crate::session::hardware::CupSighting;
 use crate::session::{PuttReport, SessionObserver};
 use crate::tracking::SnapSeries;
@@ -482,7 +482,11 @@ impl SessionRecording {
                 z: m(s.z_mm),
             })
             .collect();
-        let cup = cup_entity(ns, record.hole, [p.cup_mm.x_mm, p.cup_mm.y_mm, p.cup_mm.z_mm]);
+        let cup = cup_entity(
+            ns,
+            record.hole,
+            [p.cup_mm.x_mm, p.cup_mm.y_mm, p.cup_mm.z_mm],
+        );
         let track = SceneEntity {
             timestamp: Some(timestamp(ns)),
             frame_id: frames::BASE.into(),
@@ -539,8 +543,10 @@ impl SessionRecording {
             let body = serde_json::json!({
                 "hole": hole, "try": try_number, "t_s": w[1].t_s, "speed_mm_s": d / dt,
             });
-            self.speed
-                .log_with_meta(body.to_string().as_bytes(), PartialMetadata::with_log_time(ns));
+            self.speed.log_with_meta(
+                body.to_string().as_bytes(),
+                PartialMetadata::with_log_time(ns),
+            );
         }
     }
 
@@ -579,8 +585,12 @@ impl WireTap for RecordingWire {
 
     fn reply(&self, seq: u8, done: bool, reply: &str) {
         let direction = if done { "done" } else { "reply" };
-        self.recording
-            .wire(self.link, direction, seq, serde_json::Value::String(reply.into()));
+        self.recording.wire(
+            self.link,
+            direction,
+            seq,
+            serde_json::Value::String(reply.into()),
+        );
     }
 }
 

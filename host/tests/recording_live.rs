@@ -41,7 +41,10 @@ fn a_loopback_client_subscribes_and_receives_frames_and_the_path() {
     let mut ids: HashMap<String, u64> = HashMap::new();
     let start = Instant::now();
     while !(ids.contains_key(topics::LEFT_IMAGE) && ids.contains_key(topics::SCENE)) {
-        assert!(start.elapsed() < Duration::from_secs(10), "advertised {ids:?}");
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "advertised {ids:?}"
+        );
         if let Message::Text(t) = ws.read().unwrap() {
             let v: serde_json::Value = serde_json::from_str(&t).unwrap();
             if v["op"] == "advertise" {
@@ -61,7 +64,8 @@ fn a_loopback_client_subscribes_and_receives_frames_and_the_path() {
             {"id": 2, "channelId": ids[topics::SCENE]},
         ],
     });
-    ws.send(Message::Text(subscribe.to_string().into())).unwrap();
+    ws.send(Message::Text(subscribe.to_string().into()))
+        .unwrap();
 
     // Read on another thread while the hole is played here.
     let (tx, rx) = mpsc::channel();

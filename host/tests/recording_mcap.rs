@@ -79,7 +79,9 @@ fn two_recorded_holes_read_back_with_every_channel_and_count() {
     let log = dir.path().join("putts.jsonl");
     let play = |record: &Path, log: &Path| {
         let out = arnie()
-            .args(["play", "--holes", "2", "--tries", "2", "--seed", "3", "--log"])
+            .args([
+                "play", "--holes", "2", "--tries", "2", "--seed", "3", "--log",
+            ])
             .arg(log)
             .arg("--record")
             .arg(record)
@@ -118,9 +120,15 @@ fn two_recorded_holes_read_back_with_every_channel_and_count() {
         (topics::TF, "foxglove.FrameTransform"),
     ];
     for (topic, schema) in protobuf {
-        let c = ch.get(topic).unwrap_or_else(|| panic!("no {topic}: {:?}", ch.keys()));
+        let c = ch
+            .get(topic)
+            .unwrap_or_else(|| panic!("no {topic}: {:?}", ch.keys()));
         assert_eq!(
-            (c.schema.as_str(), c.schema_encoding.as_str(), c.message_encoding.as_str()),
+            (
+                c.schema.as_str(),
+                c.schema_encoding.as_str(),
+                c.message_encoding.as_str()
+            ),
             (schema, "protobuf", "protobuf"),
             "{topic}"
         );
@@ -132,9 +140,15 @@ fn two_recorded_holes_read_back_with_every_channel_and_count() {
         (topics::BALL_SPEED, "arnie.BallSpeed"),
     ];
     for (topic, schema) in json_channels {
-        let c = ch.get(topic).unwrap_or_else(|| panic!("no {topic}: {:?}", ch.keys()));
+        let c = ch
+            .get(topic)
+            .unwrap_or_else(|| panic!("no {topic}: {:?}", ch.keys()));
         assert_eq!(
-            (c.schema.as_str(), c.schema_encoding.as_str(), c.message_encoding.as_str()),
+            (
+                c.schema.as_str(),
+                c.schema_encoding.as_str(),
+                c.message_encoding.as_str()
+            ),
             (schema, "jsonschema", "json"),
             "{topic}"
         );
@@ -159,7 +173,10 @@ fn two_recorded_holes_read_back_with_every_channel_and_count() {
             })
             .collect();
         assert_eq!(got.len(), want.len(), "{side} frames");
-        assert!(got == want, "{side} frames differ from the directory recording");
+        assert!(
+            got == want,
+            "{side} frames differ from the directory recording"
+        );
     }
 
     // The putt log: each record once, and one tracked path per putt.
@@ -213,8 +230,10 @@ fn two_recorded_holes_read_back_with_every_channel_and_count() {
     // Every command on both links, each answered by a reply with its sequence number.
     for topic in [topics::WIRE_ARM, topics::WIRE_BASE] {
         let msgs = json(&ch[topic]);
-        let commands: Vec<&serde_json::Value> =
-            msgs.iter().filter(|m| m["direction"] == "command").collect();
+        let commands: Vec<&serde_json::Value> = msgs
+            .iter()
+            .filter(|m| m["direction"] == "command")
+            .collect();
         assert!(!commands.is_empty(), "{topic}: no commands");
         for (k, c) in msgs.iter().enumerate() {
             if c["direction"] != "command" {
@@ -263,8 +282,14 @@ fn two_recorded_holes_read_back_with_every_channel_and_count() {
             cups += usize::from(cg.is_some());
             balls += usize::from(bg.is_some());
         }
-        assert!(cups > 0 && balls > 0, "{side}: {cups} cups, {balls} balls found");
-        assert!(cam.next_frame().is_err(), "no frames beyond the directory's");
+        assert!(
+            cups > 0 && balls > 0,
+            "{side}: {cups} cups, {balls} balls found"
+        );
+        assert!(
+            cam.next_frame().is_err(),
+            "no frames beyond the directory's"
+        );
     }
 }
 
@@ -282,14 +307,17 @@ fn a_recording_killed_mid_session_reads_back_every_whole_chunk() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    // Kill once a few chunks are on disk (a chunk is about 1 MiB before compression).
+    // Kill once a few chunks are on disk (a chunk is 1 MiB before compression; noisy frames compress little).
     let start = Instant::now();
     loop {
         let len = std::fs::metadata(&file).map(|m| m.len()).unwrap_or(0);
-        if len > 600_000 {
+        if len > 3_000_000 {
             break;
         }
-        assert!(start.elapsed() < Duration::from_secs(60), "{len} bytes after 60 s");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{len} bytes after 60 s"
+        );
         assert!(child.try_wait().unwrap().is_none(), "the session ended");
         std::thread::sleep(Duration::from_millis(20));
     }

@@ -139,7 +139,10 @@ fn run_plot(a: PlotArgs) -> JobResult {
 fn run_export(a: ExportArgs) -> JobResult {
     let logs = load_logs(&a.logs)?;
     if let Some(out) = &a.mcap {
-        let records: Vec<_> = logs.iter().flat_map(|l| l.records.iter().map(|r| r.record.clone())).collect();
+        let records: Vec<_> = logs
+            .iter()
+            .flat_map(|l| l.records.iter().map(|r| r.record.clone()))
+            .collect();
         let n = crate::recording::convert::putt_log_to_mcap(&records, out)
             .with_context(|| format!("--mcap {}", out.display()))?;
         println!("{n} records written to {}", out.display());

@@ -206,7 +206,15 @@ pub fn run(a: Args) -> JobResult {
     let mut log = open_log(&a.log)?;
     let recording = super::record::open_session_recording(a.record.as_deref(), a.live.as_deref())?;
     let reports = match &a.rig {
-        Some(rig) => play_on_rig(rig, &a, &cfg, &mut log, &mut observer, &stop, recording.as_ref())?,
+        Some(rig) => play_on_rig(
+            rig,
+            &a,
+            &cfg,
+            &mut log,
+            &mut observer,
+            &stop,
+            recording.as_ref(),
+        )?,
         None => {
             if (a.record.is_some() || a.live.is_some()) && a.sim_rig == SimRig::Fast {
                 return Err(Failure::Config(anyhow!(

@@ -130,8 +130,13 @@ pub(crate) fn play_recorded_sim_hole(
 ) -> anyhow::Result<crate::session::HoleReport> {
     use crate::sim::rendered::RenderedSimRig;
     let (distance_in, bearing) = sim.draw_cup(seed);
-    let mut rig =
-        RenderedSimRig::with_cup_recording(sim, seed, distance_in, bearing, Some(rec.frame_sink()))?;
+    let mut rig = RenderedSimRig::with_cup_recording(
+        sim,
+        seed,
+        distance_in,
+        bearing,
+        Some(rec.frame_sink()),
+    )?;
     rec.begin_hole();
     tap_links(rec, rig.links());
     rec.transforms(0.0, camera_mounts(rig.stereo()));

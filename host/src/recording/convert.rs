@@ -39,9 +39,8 @@ pub fn directory_to_mcap(dir: &Path, out: &Path) -> Result<u64, ConvertError> {
 /// Write putt-log records to a new MCAP file `out`, each at its own log time (`time_utc`),
 /// with each putt's cup, path and ball speed. Returns the number of records written.
 pub fn putt_log_to_mcap(records: &[PuttRecord], out: &Path) -> Result<u64, ConvertError> {
-    let unix_ns = |r: &PuttRecord| {
-        u64::try_from(r.time_utc.datetime().unix_timestamp_nanos()).unwrap_or(0)
-    };
+    let unix_ns =
+        |r: &PuttRecord| u64::try_from(r.time_utc.datetime().unix_timestamp_nanos()).unwrap_or(0);
     let start = records.iter().map(unix_ns).min().unwrap_or(0);
     let rec = SessionRecording::starting_at(start)?.record_to(out)?;
     let mut n = 0;

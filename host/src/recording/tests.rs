@@ -52,7 +52,9 @@ fn a_converted_directory_replays_frame_for_frame_from_mcap() {
             let (w, g) = (want.next_frame().unwrap(), got.next_frame().unwrap());
             assert_eq!(g.frame, w.frame);
             // Times are kept up to the recording's origin (its first frame).
-            let d = (g.t.as_secs_f64() - (w.t.as_secs_f64() - Duration::from_millis(5).as_secs_f64())).abs();
+            let d = (g.t.as_secs_f64()
+                - (w.t.as_secs_f64() - Duration::from_millis(5).as_secs_f64()))
+            .abs();
             assert!(d < 1e-6, "{side}: {:?} vs {:?}", g.t, w.t);
         }
         assert!(got.next_frame().is_err());
@@ -98,14 +100,23 @@ fn a_putt_log_exports_its_records_at_their_own_times() {
 fn log_times_only_go_forward_across_holes() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s.mcap");
-    let rec = SessionRecording::starting_at(1_000).unwrap().record_to(&out).unwrap();
+    let rec = SessionRecording::starting_at(1_000)
+        .unwrap()
+        .record_to(&out)
+        .unwrap();
     let frame = GreyFrame::filled(4, 4, 9).unwrap();
     for _hole in 0..2 {
         rec.begin_hole();
         // Each hole's rig clock starts again at zero.
         for ms in [10, 50] {
             let t = Duration::from_millis(ms);
-            rec.frame(Side::Left, &TimedFrame { t, frame: frame.clone() });
+            rec.frame(
+                Side::Left,
+                &TimedFrame {
+                    t,
+                    frame: frame.clone(),
+                },
+            );
         }
     }
     rec.finish().unwrap();
@@ -133,7 +144,12 @@ fn a_live_address_must_name_host_and_port() {
 
 #[test]
 fn the_camera_axis_rotation_takes_z_to_the_axis() {
-    for a in [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.6, 0.8, 0.0], [0.0, 0.0, -1.0]] {
+    for a in [
+        [0.0, 0.0, 1.0],
+        [0.0, 1.0, 0.0],
+        [0.6, 0.8, 0.0],
+        [0.0, 0.0, -1.0],
+    ] {
         let q = z_to(a);
         // Rotate +Z by q: the third column of q's rotation matrix.
         let z = [

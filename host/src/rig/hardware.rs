@@ -225,11 +225,13 @@ fn open_camera(
             side,
             device: device.clone(),
         }),
-        CameraBackend::Replay { dir } if crate::recording::mcap_replay::is_mcap(dir) => Ok(Box::new(
-            crate::recording::mcap_replay::McapFrames::read(dir)
-                .map_err(cam)?
-                .camera(side),
-        )),
+        CameraBackend::Replay { dir } if crate::recording::mcap_replay::is_mcap(dir) => {
+            Ok(Box::new(
+                crate::recording::mcap_replay::McapFrames::read(dir)
+                    .map_err(cam)?
+                    .camera(side),
+            ))
+        }
         CameraBackend::Replay { dir } => Ok(Box::new(ReplayCamera::open(dir, side).map_err(cam)?)),
         CameraBackend::Socket { path } => Ok(Box::new(
             SocketCamera::connect(path, side, opts.camera_timeout).map_err(cam)?,
