@@ -350,7 +350,7 @@ impl SessionRecording {
                 timestamp: Some(timestamp(ns)),
                 r#type: foxglove::messages::points_annotation::Type::Points as i32,
                 points: pixels.iter().map(|&(x, y)| Point2 { x, y }).collect(),
-                outline_color: Some(color.clone()),
+                outline_color: Some(color),
                 fill_color: Some(color),
                 thickness: if cup { 12.0 } else { 6.0 },
                 ..Default::default()
@@ -526,7 +526,7 @@ impl SessionRecording {
     fn speed_samples(&self, hole: u32, try_number: u32, path: &[crate::putt_log::PathSample]) {
         for w in path.windows(2) {
             let dt = w[1].t_s - w[0].t_s;
-            if !(dt > 0.0) {
+            if dt.is_nan() || dt <= 0.0 {
                 continue;
             }
             let d = ((w[1].x_mm - w[0].x_mm).powi(2)
