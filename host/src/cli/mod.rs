@@ -17,6 +17,7 @@ pub mod guard;
 pub mod log;
 pub mod output;
 pub mod play;
+pub mod record;
 pub mod serial;
 pub mod sim;
 pub mod triangulate;
@@ -80,6 +81,8 @@ pub enum Command {
     Log(log::Args),
     /// Monte Carlo putting on the simulated rig.
     Sim(sim::Args),
+    /// Recordings in MCAP: convert a recorded directory.
+    Record(record::Args),
 }
 
 #[derive(Debug, Subcommand)]
@@ -136,6 +139,7 @@ pub fn run() -> ExitCode {
         Command::Detect(a) => detect::run(a),
         Command::Log(a) => log::run(a),
         Command::Sim(a) => sim::run(a),
+        Command::Record(a) => record::run(a),
     };
     // A job that noticed the signal only as a failed motion still ended by the signal.
     let result = match result {
