@@ -1,7 +1,7 @@
 //! Holes on the rendered simulated rig through `host::session`: the real controller firmware
 //! behind the real drivers, rendered frames through the capture path and vision.
 //!
-//! The longer runs are `#[ignore]`d; run them with
+//! The longer runs are ignored (each says why); run them with
 //! `cargo test --release -p host --test rig_rendered -- --ignored --nocapture`.
 #![cfg(feature = "sim")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
