@@ -95,6 +95,68 @@ pub fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, CaptureError> {
     Ok(out)
 }
 
+/// Where a replay camera stands in its camera's recorded frames, for every replay backend (a
+/// directory, an MCAP file). Without a clock, frames come in order, one per call; with a virtual
+/// clock, the next one is the first recorded after the clock's now, and delivering it advances
+/// the clock to its time (as a live camera would), skipping the ones missed while the session
+/// waited.
+#[derive(Debug)]
+pub struct Playback<E> {
+    entries: Arc<Vec<E>>,
+    time: fn(&E) -> Duration,
+    next: usize,
+    clock: Option<VirtualClock>,
+}
+
+impl<E> Playback<E> {
+    /// Play `entries` (in time order) whose times `time` reads.
+    pub fn new(entries: Arc<Vec<E>>, time: fn(&E) -> Duration) -> Self {
+        Playback {
+            entries,
+            time,
+            next: 0,
+            clock: None,
+        }
+    }
+
+    /// Deliver frames on a virtual clock.
+    pub fn set_clock(&mut self, clock: VirtualClock) {
+        self.clock = Some(clock);
+    }
+
+    /// Number of recorded frames.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// The next frame: `load` turns its entry into a frame; the clock advances only once it has.
+    /// `None` when the recording is exhausted.
+    pub fn next_frame(
+        &mut self,
+        load: impl FnOnce(&E) -> Result<GreyFrame, CaptureError>,
+    ) -> Option<Result<TimedFrame, CaptureError>> {
+        if let Some(clock) = &self.clock {
+            let now = clock.now();
+            while self.next < self.entries.len() && (self.time)(&self.entries[self.next]) <= now {
+                self.next += 1;
+            }
+        }
+        let e = self.entries.get(self.next)?;
+        self.next += 1;
+        let t = (self.time)(e);
+        Some(load(e).map(|frame| {
+            if let Some(clock) = &self.clock {
+                clock.advance_to(t);
+            }
+            TimedFrame { t, frame }
+        }))
+    }
+}
+
 /// One camera of a recorded directory. Without a clock, frames come back in order, one per call;
 /// with a virtual clock, `next_frame` returns the first recorded frame after the clock's now
 /// and advances the clock to it (as a live camera would deliver it), skipping the ones missed
@@ -103,9 +165,7 @@ pub fn read_index(dir: &Path) -> Result<Vec<IndexEntry>, CaptureError> {
 pub struct ReplayCamera {
     dir: PathBuf,
     side: Side,
-    entries: Arc<Vec<IndexEntry>>,
-    next: usize,
-    clock: Option<VirtualClock>,
+    playback: Playback<IndexEntry>,
 }
 
 impl ReplayCamera {
@@ -131,48 +191,37 @@ impl ReplayCamera {
         ReplayCamera {
             dir,
             side,
-            entries: Arc::new(entries),
-            next: 0,
-            clock: None,
+            playback: Playback::new(Arc::new(entries), |e| e.t),
         }
     }
 
     /// Deliver frames on a virtual clock (see the type's docs).
     pub fn with_clock(mut self, clock: VirtualClock) -> Self {
-        self.clock = Some(clock);
+        self.playback.set_clock(clock);
         self
     }
 
     /// Number of frames of this camera in the recording.
     pub fn len(&self) -> usize {
-        self.entries.len()
+        self.playback.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
+        self.playback.is_empty()
     }
 }
 
 impl Camera for ReplayCamera {
     fn next_frame(&mut self) -> Result<TimedFrame, CaptureError> {
-        if let Some(clock) = &self.clock {
-            let now = clock.now();
-            while self.next < self.entries.len() && self.entries[self.next].t <= now {
-                self.next += 1;
-            }
-        }
-        let Some(e) = self.entries.get(self.next) else {
-            return Err(CaptureError::ReplayExhausted {
-                path: self.dir.clone(),
-                side: self.side,
-            });
-        };
-        self.next += 1;
-        let frame = GreyFrame::load(self.dir.join(&e.file))?;
-        if let Some(clock) = &self.clock {
-            clock.advance_to(e.t);
-        }
-        Ok(TimedFrame { t: e.t, frame })
+        let dir = &self.dir;
+        self.playback
+            .next_frame(|e| Ok(GreyFrame::load(dir.join(&e.file))?))
+            .unwrap_or_else(|| {
+                Err(CaptureError::ReplayExhausted {
+                    path: self.dir.clone(),
+                    side: self.side,
+                })
+            })
     }
 
     fn describe(&self) -> String {
@@ -180,7 +229,7 @@ impl Camera for ReplayCamera {
             "replay of {} ({} camera, {} frames)",
             self.dir.display(),
             self.side,
-            self.entries.len()
+            self.playback.len()
         )
     }
 }

@@ -11,8 +11,8 @@ use foxglove::messages::RawImage;
 use foxglove::Decode;
 
 use super::topics;
+use crate::capture::replay::Playback;
 use crate::capture::{Camera, CaptureError, GreyFrame, Side, TimedFrame, VirtualClock};
-use crate::clock::Clock;
 
 /// One recorded frame: its capture time (from the recording's first frame) and pixels.
 #[derive(Debug, Clone)]
@@ -115,9 +115,7 @@ impl McapFrames {
         McapCamera {
             path: self.path.clone(),
             side,
-            entries: self.frames[super::side_index(side)].clone(),
-            next: 0,
-            clock: None,
+            playback: Playback::new(self.frames[super::side_index(side)].clone(), |e| e.t),
         }
     }
 }
@@ -128,50 +126,36 @@ impl McapFrames {
 pub struct McapCamera {
     path: PathBuf,
     side: Side,
-    entries: Arc<Vec<Entry>>,
-    next: usize,
-    clock: Option<VirtualClock>,
+    playback: Playback<Entry>,
 }
 
 impl McapCamera {
     /// Deliver frames on a virtual clock.
     pub fn with_clock(mut self, clock: VirtualClock) -> Self {
-        self.clock = Some(clock);
+        self.playback.set_clock(clock);
         self
     }
 
     /// Number of frames of this camera in the recording.
     pub fn len(&self) -> usize {
-        self.entries.len()
+        self.playback.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
+        self.playback.is_empty()
     }
 }
 
 impl Camera for McapCamera {
     fn next_frame(&mut self) -> Result<TimedFrame, CaptureError> {
-        if let Some(clock) = &self.clock {
-            let now = clock.now();
-            while self.next < self.entries.len() && self.entries[self.next].t <= now {
-                self.next += 1;
-            }
-        }
-        let Some(e) = self.entries.get(self.next) else {
-            return Err(CaptureError::ReplayExhausted {
-                path: self.path.clone(),
-                side: self.side,
-            });
-        };
-        self.next += 1;
-        if let Some(clock) = &self.clock {
-            clock.advance_to(e.t);
-        }
-        Ok(TimedFrame {
-            t: e.t,
-            frame: (*e.frame).clone(),
-        })
+        self.playback
+            .next_frame(|e| Ok((*e.frame).clone()))
+            .unwrap_or_else(|| {
+                Err(CaptureError::ReplayExhausted {
+                    path: self.path.clone(),
+                    side: self.side,
+                })
+            })
     }
 
     fn describe(&self) -> String {
@@ -179,7 +163,7 @@ impl Camera for McapCamera {
             "replay of {} ({} camera, {} frames, MCAP)",
             self.path.display(),
             self.side,
-            self.entries.len()
+            self.playback.len()
         )
     }
 }
