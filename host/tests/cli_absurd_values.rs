@@ -4,54 +4,15 @@
 //! reason and the README's exit code.
 #![allow(clippy::unwrap_used)]
 
-use std::fmt::Write as _;
-use std::path::Path;
-use std::process::{Command, Output};
+mod cli_fixture;
 
-use calibration::synthetic::{observe, PaperRig};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-
-fn arnie(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_arnie"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn write(dir: &Path, name: &str, contents: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, contents).unwrap();
-    path.to_str().unwrap().to_owned()
-}
-
-/// The seed's rig, surveyed exactly: the CSV and the truth behind it.
-fn survey(truth: &PaperRig) -> String {
-    let mut rng = ChaCha8Rng::seed_from_u64(12);
-    let world = truth.points_in_view(&mut rng, 20, (1500.0, 7000.0), 10.0);
-    let mut out = String::from("camera,x_mm,y_mm,z_mm,i_px,j_px\n");
-    for (name, cam) in [("left", &truth.left), ("right", &truth.right)] {
-        for c in observe(cam, &world, 0.0, &mut rng) {
-            let p = c.world_mm;
-            writeln!(
-                out,
-                "{name},{},{},{},{},{}",
-                p.x, p.y, p.z, c.pixel.0, c.pixel.1
-            )
-            .unwrap();
-        }
-    }
-    out
-}
+use calibration::synthetic::PaperRig;
+use cli_fixture::{arnie, points_csv, text, write};
 
 #[test]
 fn calibrate_cameras_refuses_a_point_implausibly_far() {
     let dir = tempfile::tempdir().unwrap();
-    let good = survey(&PaperRig::new());
+    let good = points_csv(&PaperRig::new());
     let mut lines: Vec<String> = good.lines().map(str::to_owned).collect();
     // Line 4: y 10^12 mm.
     let f: Vec<&str> = lines[3].split(',').collect();
@@ -79,7 +40,7 @@ fn calibrate_cameras_refuses_a_point_implausibly_far() {
 fn triangulate_never_prints_inf_nan_or_a_point_thousands_of_km_away() {
     let truth = PaperRig::new();
     let dir = tempfile::tempdir().unwrap();
-    let points = write(dir.path(), "points.csv", &survey(&truth));
+    let points = write(dir.path(), "points.csv", &points_csv(&truth));
     let cal = dir.path().join("calibration.toml");
     let cal_s = cal.to_str().unwrap();
     let out = arnie(&["calibrate", "cameras", "--points", &points, "--out", cal_s]);

@@ -2,50 +2,14 @@
 //! calibration file and CSV out, exit code 2 with the line named for bad input.
 #![allow(clippy::unwrap_used)]
 
+mod cli_fixture;
+
 use std::fmt::Write as _;
-use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
-use calibration::synthetic::{observe, PaperRig};
+use calibration::synthetic::PaperRig;
 use calibration::StereoRig;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-
-fn arnie(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_arnie"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// A points CSV for the seed's rig with lens distortion: 20 points, both cameras, exact.
-fn points_csv(truth: &PaperRig) -> String {
-    let mut rng = ChaCha8Rng::seed_from_u64(12);
-    let world = truth.points_in_view(&mut rng, 20, (1500.0, 7000.0), 10.0);
-    let mut out = String::from("camera,x_mm,y_mm,z_mm,i_px,j_px\n");
-    for (name, cam) in [("left", &truth.left), ("right", &truth.right)] {
-        for c in observe(cam, &world, 0.0, &mut rng) {
-            let p = c.world_mm;
-            writeln!(
-                out,
-                "{name},{},{},{},{},{}",
-                p.x, p.y, p.z, c.pixel.0, c.pixel.1
-            )
-            .unwrap();
-        }
-    }
-    out
-}
-
-fn write(dir: &Path, name: &str, contents: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, contents).unwrap();
-    path.to_str().unwrap().to_owned()
-}
+use cli_fixture::{arnie, points_csv, text, write};
 
 #[test]
 fn calibrate_then_triangulate_recovers_the_points() {
