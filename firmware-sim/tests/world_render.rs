@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use firmware_sim::world::camera::Side;
-use firmware_sim::world::render::{LightingPreset, Renderer};
+use firmware_sim::world::render::{BackgroundMethod, LightingPreset, Renderer};
 use firmware_sim::world::{World, WorldConfig};
 
 fn world(seed: u64) -> World {
@@ -123,8 +123,8 @@ fn frame_times_follow_the_frame_rate_and_phase() {
 }
 
 /// The renderer's caches (the background for a pose, the ball drawn over it) must not change a
-/// single pixel: its frames equal the reference renderer's, which ray-casts everything, for a
-/// run of poses, ball positions (on the green, at the cup's edge, in the hole), lighting
+/// single pixel: with the row-span background its frames equal the reference renderer's, which
+/// ray-casts everything, for a run of poses, ball positions (on the green, at the cup's edge, in the hole), lighting
 /// presets and seeds, frame after frame as the cached state changes under it.
 #[test]
 fn frames_are_bit_identical_to_the_reference_renderer() {
@@ -137,7 +137,7 @@ fn frames_are_bit_identical_to_the_reference_renderer() {
     ] {
         let mut w = world(seed);
         let cup = w.cup_world_mm().unwrap();
-        let mut fast = Renderer::new(&w);
+        let mut fast = Renderer::new(&w).with_method(BackgroundMethod::RowSpans);
         let mut slow = ReferenceRenderer::new(&w);
         fast.set_lighting(preset.lighting());
         slow.set_lighting(preset.lighting());
@@ -182,4 +182,65 @@ fn frames_are_bit_identical_to_the_reference_renderer() {
         }
     }
     assert_eq!(compared, 3 * (4 + 12) * 2);
+}
+
+/// The green-tile background (the default) against the reference renderer on the same frames:
+/// the noise, cup and ball are drawn alike, so the difference is the background's, where the
+/// hills' lift and the base grey are interpolated. Most pixels agree exactly or to a grey
+/// level; the rest are far out, where a pixel spans many grain cells and a lift off by a
+/// fraction of a millimetre reads another cell's grain. The frames are the same whatever the
+/// number of threads, and after the tiles are warm from other poses.
+#[test]
+fn green_tile_frames_match_the_reference_renderer_closely() {
+    use firmware_sim::world::render::reference::ReferenceRenderer;
+    for (seed, preset) in [
+        (3, LightingPreset::Afternoon),
+        (17, LightingPreset::Morning),
+        (40, LightingPreset::Overcast),
+    ] {
+        let mut w = world(seed);
+        let mut tiled = Renderer::new(&w);
+        let mut threaded = Renderer::new(&w).with_threads(3);
+        let mut slow = ReferenceRenderer::new(&w);
+        assert_eq!(tiled.method(), BackgroundMethod::GreenTiles);
+        tiled.set_lighting(preset.lighting());
+        threaded.set_lighting(preset.lighting());
+        slow.set_lighting(preset.lighting());
+        for (n, (pos, heading)) in [([0.0, 0.0], 0.0), ([35.0, -20.0], 0.07), ([-60.0, 10.0], -0.2)]
+            .into_iter()
+            .enumerate()
+        {
+            w.set_robot_pose(pos, heading);
+            w.place_ball(80.0 - 40.0 * n as f64, 1_600.0).unwrap();
+            w.advance_by(33_333);
+            for side in Side::BOTH {
+                let a = tiled.render(&w, side);
+                assert_eq!(a, threaded.render(&w, side), "threads change the frame");
+                let fresh = Renderer::new(&w);
+                let mut fresh = fresh;
+                fresh.set_lighting(preset.lighting());
+                assert_eq!(a, fresh.render(&w, side), "warm tiles change the frame");
+                let b = slow.render(&w, side);
+                let len = a.pixels.len();
+                let (mut within1, mut within8, mut sum, mut worst) = (0usize, 0usize, 0u64, 0u8);
+                for (p, q) in a.pixels.iter().zip(&b.pixels) {
+                    let d = p.abs_diff(*q);
+                    within1 += (d <= 1) as usize;
+                    within8 += (d <= 8) as usize;
+                    sum += d as u64;
+                    worst = worst.max(d);
+                }
+                let mean = sum as f64 / len as f64;
+                let (f1, f8) = (within1 as f64 / len as f64, within8 as f64 / len as f64);
+                println!(
+                    "seed {seed} {preset:?} pose {n} {side:?}: {:.1} % within 1, {:.2} % within 8, mean {mean:.3}, worst {worst}",
+                    100.0 * f1,
+                    100.0 * f8
+                );
+                assert!(f1 > 0.95, "seed {seed} pose {n} {side:?}: {f1}");
+                assert!(f8 > 0.995, "seed {seed} pose {n} {side:?}: {f8}");
+                assert!(mean < 0.5, "seed {seed} pose {n} {side:?}: {mean}");
+            }
+        }
+    }
 }

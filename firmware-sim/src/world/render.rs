@@ -18,6 +18,7 @@
 //! Not modelled: shadows, motion blur, lens vignetting.
 
 pub mod reference;
+mod tiles;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -265,6 +266,25 @@ pub struct Renderer {
     /// Threads a background is drawn on: 1 (the calling thread) unless the caller, who owns
     /// the thread budget, gives more with [`Renderer::with_threads`].
     threads: usize,
+    method: BackgroundMethod,
+    /// The green's appearance in its own coordinates, for [`BackgroundMethod::GreenTiles`].
+    tiles: Option<tiles::GreenTiles>,
+}
+
+/// How the green behind the cup and ball is drawn for a new pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BackgroundMethod {
+    /// The green's shading, patches, stripes and grain kept in tiles in the green's own
+    /// coordinates (filled once per green), the hills' lift interpolated from a grid of
+    /// samples 8 pixels apart: a new pose costs a ray–plane hit and a lookup per pixel. Frames
+    /// differ from [`BackgroundMethod::RowSpans`] by a grey level or so where interpolation
+    /// rounds differently, and in the grain's phase far out where a pixel spans many grain
+    /// cells.
+    #[default]
+    GreenTiles,
+    /// Every ray refined onto the hills and every term worked out at every 4th pixel of a row,
+    /// interpolated between: frames bit-identical to [`reference::ReferenceRenderer`]'s.
+    RowSpans,
 }
 
 fn mix(mut h: u64) -> u64 {
@@ -440,7 +460,20 @@ impl Renderer {
             sun: [ce * ca, ce * sa, se],
             stripes: stripe_table(),
             threads: 1,
+            method: BackgroundMethod::default(),
+            tiles: None,
         }
+    }
+
+    /// Draw new poses' backgrounds by `method`.
+    pub fn with_method(mut self, method: BackgroundMethod) -> Renderer {
+        self.method = method;
+        self.tiles = None;
+        self
+    }
+
+    pub fn method(&self) -> BackgroundMethod {
+        self.method
     }
 
     /// Draw each background on up to `threads` threads (at least 1: the calling thread). Rows
@@ -480,6 +513,7 @@ impl Renderer {
         let (sa, ca) = lighting.sun_azimuth_rad.sin_cos();
         self.sun = [ce * ca, ce * sa, se];
         self.cache = [None, None];
+        self.tiles = None;
     }
 
     /// Render `side`'s frame of the world as it is now, stamped `world.now_us()`.
@@ -508,6 +542,11 @@ impl Renderer {
         };
         let fresh = self.cache[k].as_ref().is_some_and(|b| b.key == key);
         if !fresh {
+            if self.method == BackgroundMethod::GreenTiles
+                && !self.tiles.as_ref().is_some_and(|t| t.of(&world.green))
+            {
+                self.tiles = tiles::GreenTiles::new(world.green.clone());
+            }
             let pixels = self.render_background(world, side);
             self.cache[k] = Some(Background { key, pixels });
         }
@@ -573,29 +612,48 @@ impl Renderer {
         y: f64,
         grad: [f64; 2],
     ) -> (Ground, f32, f32) {
-        let l = &self.cfg.lighting;
         let [x0, x1, y0, y1] = world.green().config().extent_mm;
-        // Lambert on the unit normal (−g, 1)/√(1 + g²), normalised so a level patch under
-        // this sun has shading 1.
+        let shade = self.shade(grad);
+        if x < x0 || x > x1 || y < y0 || y > y1 {
+            let (base, gain) = self.fringe_terms(shade);
+            return (Ground::Fringe, base, gain);
+        }
+        let (base, gain) = self.green_terms(tex, x, y, shade);
+        (Ground::Green, base, gain)
+    }
+
+    /// Lambert shading of a surface of gradient `grad`: the unit normal (−g, 1)/√(1 + g²)
+    /// against the sun, normalised so a level patch under this sun has shading 1, with the
+    /// ambient share added.
+    #[inline(always)]
+    fn shade(&self, grad: [f64; 2]) -> f32 {
+        let l = &self.cfg.lighting;
         let [gx, gy] = grad;
         let cos_in = (self.sun[2] - gx * self.sun[0] - gy * self.sun[1]).max(0.0);
         let lambert = cos_in / ((1.0 + gx * gx + gy * gy).sqrt() * self.sun[2].max(0.05));
-        let shade = (l.ambient + (1.0 - l.ambient) * lambert) as f32;
+        (l.ambient + (1.0 - l.ambient) * lambert) as f32
+    }
+
+    /// The lab floor's base grey and detail weight under shading `shade`: its grain is the
+    /// only texture.
+    #[inline(always)]
+    fn fringe_terms(&self, shade: f32) -> (f32, f32) {
+        let l = &self.cfg.lighting;
+        let lit = l.fringe_grey as f32 * shade;
+        (lit, lit * l.texture_contrast as f32 * 0.04)
+    }
+
+    /// The green's base grey (shading times patches and stripes) and detail weight at (x, y)
+    /// under shading `shade`.
+    #[inline(always)]
+    fn green_terms(&self, tex: &mut Texture, x: f64, y: f64, shade: f32) -> (f32, f32) {
+        let l = &self.cfg.lighting;
         let c = l.texture_contrast as f32;
-        if x < x0 || x > x1 || y < y0 || y > y1 {
-            // The lab floor: its grain is the only texture.
-            let lit = l.fringe_grey as f32 * shade;
-            return (Ground::Fringe, lit, lit * c * 0.04);
-        }
         let patch = 0.10 * tex.patch_large.at(x, y) + 0.05 * tex.patch_small.at(x, y);
         // Mowing stripes along +Y, a metre wide.
         let stripe = self.stripe(x);
         let lit = l.green_grey as f32 * shade;
-        (
-            Ground::Green,
-            lit * (1.0 + c * (patch + stripe)),
-            lit * c * 0.07,
-        )
+        (lit * (1.0 + c * (patch + stripe)), lit * c * 0.07)
     }
 
     /// The fine texture at (x, y): grass grain on the green, the floor's grain beyond it.
@@ -713,13 +771,23 @@ impl Renderer {
         // of rows can be drawn on the caller's thread budget with identical results.
         let threads = self.threads;
         let rows = self.rays[k].len() / w.max(1);
-        let band = rows.div_ceil(threads).max(1) * w;
+        let band_rows = rows.div_ceil(threads).max(1);
+        let band = band_rows * w;
+        let tiles = match self.method {
+            BackgroundMethod::GreenTiles => self.tiles.as_ref().filter(|t| t.of(&world.green)),
+            BackgroundMethod::RowSpans => None,
+        };
+        let draw = |n: usize, rays: &[[f32; 3]], part: &mut [u8]| match tiles {
+            Some(t) => self.render_rows_tiled(world, side, t, n * band_rows, rays, part),
+            None => self.render_rows(world, side, rays, part),
+        };
         if threads == 1 || w == 0 {
-            self.render_rows(world, side, &self.rays[k], &mut out);
+            draw(0, &self.rays[k], &mut out);
         } else {
             std::thread::scope(|scope| {
-                for (rays, part) in self.rays[k].chunks(band).zip(out.chunks_mut(band)) {
-                    scope.spawn(move || self.render_rows(world, side, rays, part));
+                let parts = self.rays[k].chunks(band).zip(out.chunks_mut(band));
+                for (n, (rays, part)) in parts.enumerate() {
+                    scope.spawn(move || draw(n, rays, part));
                 }
             });
         }

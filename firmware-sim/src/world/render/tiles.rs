@@ -1,0 +1,397 @@
+//! The green's appearance in its own coordinates, worked out once per green and reused for
+//! every pose: what makes the first frame after the base moves cheap.
+//!
+//! Everything in a green pixel's grey but where its ray lands is independent of the pose: the
+//! shading of the surface's normal, the light and dark patches, the mowing stripes and the
+//! fine grass grain. The green is cut into tiles of 16 × 16 grain cells (96 mm square); a tile
+//! holds the grain's lattice values (the same hashed values [`super::Octave`] draws, so the
+//! grain read from a tile is the grain to the bit) and the slowly varying base grey and detail
+//! weight on nodes 24 mm apart, bilinear between them. Tiles are filled the first time a ray
+//! lands on them, by whichever thread draws that row: filling is a pure function of the tile,
+//! so frames are the same whatever the order or the number of threads.
+//!
+//! A new pose then costs, per pixel, the ray's closed-form hit on the tilt plane, the hills'
+//! lift of that hit interpolated from a grid of Newton-refined samples 8 pixels apart, and two
+//! table lookups. The lab floor beyond the green has no hills, so its rays meet the bare tilt
+//! exactly and only its grain is read per pixel, as before.
+
+use std::sync::{Arc, OnceLock};
+
+use super::super::camera::Side;
+use super::super::green::Green;
+use super::{floor_split, lattice, Renderer, Scene, Texture};
+
+/// Grain cells along a tile's edge.
+const TILE_CELLS: i64 = 16;
+/// Lattice values along a tile's edge (its cells' corners).
+const LAT: usize = TILE_CELLS as usize + 1;
+/// Grain cells between base nodes.
+const NODE_CELLS: usize = 4;
+/// Base nodes along a tile's edge.
+const NODES: usize = TILE_CELLS as usize / NODE_CELLS + 1;
+/// Grain cell edge, mm: the fine octave's lattice ([`Texture::new`]).
+const GRAIN_MM: f64 = 6.0;
+/// Pixels between the hill-lift samples of a frame along a row, and at most between its
+/// sample rows.
+const LIFT_GRID: usize = 8;
+/// Ground distance (mm, on the tilt plane down the middle column) that the rows between two
+/// lift sample rows may span: far out, where a row of pixels spans centimetres of green, every
+/// row is sampled, since the hills' lift moves the hit by many grain cells there.
+const LIFT_SPAN_MM: f64 = 12.0;
+/// At most this many tile slots (a green of about 19 km² at 96 mm tiles); a green larger than
+/// that is drawn by the row-span method instead.
+const MAX_SLOTS: usize = 1 << 21;
+
+/// One tile: grain lattice values and base terms on its nodes.
+#[derive(Clone)]
+struct Tile {
+    lattice: [f32; LAT * LAT],
+    /// Base grey and detail weight per node, side by side so one pixel's read touches as
+    /// few cache lines as it can.
+    terms: [[f32; 2]; NODES * NODES],
+}
+
+/// The tiles of one green under one lighting, filled as rays reach them.
+#[derive(Clone)]
+pub(super) struct GreenTiles {
+    green: Arc<Green>,
+    /// Lattice index of the grain cell holding the green's low corner.
+    a0: i64,
+    b0: i64,
+    /// Grain cells across the green.
+    na: i64,
+    nb: i64,
+    /// Tiles across the green (along X).
+    tp: usize,
+    tiles: Vec<OnceLock<Box<Tile>>>,
+}
+
+impl std::fmt::Debug for GreenTiles {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GreenTiles")
+            .field("slots", &self.tiles.len())
+            .field("filled", &self.filled())
+            .finish()
+    }
+}
+
+/// The tile a row of pixels last read, so neighbours skip the slot lookup.
+struct Cursor<'a> {
+    slot: usize,
+    tile: Option<&'a Tile>,
+}
+
+impl GreenTiles {
+    /// Empty tiles over `green`'s extent, or `None` if it would need more than
+    /// [`MAX_SLOTS`] of them.
+    pub(super) fn new(green: Arc<Green>) -> Option<GreenTiles> {
+        let [x0, x1, y0, y1] = green.config().extent_mm;
+        let inv = 1.0 / GRAIN_MM;
+        let cell = |v: f64| floor_split(v * inv).1;
+        let (a0, b0) = (cell(x0), cell(y0));
+        let (na, nb) = (cell(x1) - a0 + 1, cell(y1) - b0 + 1);
+        if !(na > 0 && nb > 0) {
+            return None;
+        }
+        let tp = (na as usize).div_ceil(TILE_CELLS as usize);
+        let tq = (nb as usize).div_ceil(TILE_CELLS as usize);
+        let slots = tp.checked_mul(tq).filter(|&n| n <= MAX_SLOTS)?;
+        Some(GreenTiles {
+            green,
+            a0,
+            b0,
+            na,
+            nb,
+            tp,
+            tiles: (0..slots).map(|_| OnceLock::new()).collect(),
+        })
+    }
+
+    /// Whether these are the tiles of `green`.
+    pub(super) fn of(&self, green: &Arc<Green>) -> bool {
+        Arc::ptr_eq(&self.green, green)
+    }
+
+    /// Tiles filled so far.
+    pub(super) fn filled(&self) -> usize {
+        self.tiles.iter().filter(|t| t.get().is_some()).count()
+    }
+
+    /// Work out tile `slot` (at tile column `p`, row `q`).
+    fn fill(&self, r: &Renderer, p: i64, q: i64) -> Tile {
+        let fine = r.seed ^ 0x11;
+        let (a, b) = (self.a0 + p * TILE_CELLS, self.b0 + q * TILE_CELLS);
+        let mut t = Tile {
+            lattice: [0.0; LAT * LAT],
+            terms: [[0.0; 2]; NODES * NODES],
+        };
+        for n in 0..LAT {
+            for m in 0..LAT {
+                t.lattice[m + LAT * n] = lattice(fine, a + m as i64, b + n as i64);
+            }
+        }
+        let tg = self.green.tilt_gradient();
+        let mut tex = Texture::new(r.seed);
+        for l in 0..NODES {
+            for k in 0..NODES {
+                let x = (a + (k * NODE_CELLS) as i64) as f64 * GRAIN_MM;
+                let y = (b + (l * NODE_CELLS) as i64) as f64 * GRAIN_MM;
+                let [_, hx, hy] = self.green.hills_fast(x, y);
+                let shade = r.shade([tg[0] + hx as f64, tg[1] + hy as f64]);
+                let (base, gain) = r.green_terms(&mut tex, x, y, shade);
+                t.terms[k + NODES * l] = [base, gain];
+            }
+        }
+        t
+    }
+
+    /// Grey of the green at (x, y), inside its extent: the base terms bilinear between the
+    /// tile's nodes, the grain exactly as [`super::Octave::at`] gives it. `None` if (x, y)
+    /// is off the tiles.
+    #[inline(always)]
+    fn grey<'a>(&'a self, r: &Renderer, cur: &mut Cursor<'a>, x: f64, y: f64) -> Option<f32> {
+        let inv = 1.0 / GRAIN_MM;
+        let fx = x * inv;
+        let fy = y * inv;
+        let (flx, ix) = floor_split(fx);
+        let (fly, iy) = floor_split(fy);
+        let (a, b) = (ix - self.a0, iy - self.b0);
+        if a < 0 || b < 0 || a >= self.na || b >= self.nb {
+            return None;
+        }
+        let (p, q) = (a / TILE_CELLS, b / TILE_CELLS);
+        let slot = q as usize * self.tp + p as usize;
+        let tile = match cur.tile {
+            Some(t) if cur.slot == slot => t,
+            _ => {
+                let t: &Tile = self.tiles.get(slot)?.get_or_init(|| {
+                    let t: Box<Tile> = Box::new(self.fill(r, p, q));
+                    t
+                });
+                cur.slot = slot;
+                cur.tile = Some(t);
+                t
+            }
+        };
+        let la = (a - p * TILE_CELLS) as usize;
+        let lb = (b - q * TILE_CELLS) as usize;
+        let tx = (fx - flx) as f32;
+        let ty = (fy - fly) as f32;
+        // The grain: value noise on the lattice, the same arithmetic as `Octave::at`.
+        let n = la + LAT * lb;
+        let (ca, cb) = (tile.lattice[n], tile.lattice[n + 1]);
+        let (cc, cd) = (tile.lattice[n + LAT], tile.lattice[n + LAT + 1]);
+        let sx = tx * tx * (3.0 - 2.0 * tx);
+        let sy = ty * ty * (3.0 - 2.0 * ty);
+        let top = ca + (cb - ca) * sx;
+        let bot = cc + (cd - cc) * sx;
+        let detail = top + (bot - top) * sy;
+        // The base terms, bilinear between nodes.
+        let (k, l) = (la / NODE_CELLS, lb / NODE_CELLS);
+        let u = ((la % NODE_CELLS) as f32 + tx) * (1.0 / NODE_CELLS as f32);
+        let v = ((lb % NODE_CELLS) as f32 + ty) * (1.0 / NODE_CELLS as f32);
+        let m = k + NODES * l;
+        let f = &tile.terms;
+        let (p00, p10, p01, p11) = (f[m], f[m + 1], f[m + NODES], f[m + NODES + 1]);
+        let bil = |e: usize| {
+            let top = p00[e] + (p10[e] - p00[e]) * u;
+            let bot = p01[e] + (p11[e] - p01[e]) * u;
+            top + (bot - top) * v
+        };
+        Some(bil(0) + bil(1) * detail)
+    }
+}
+
+impl Renderer {
+    /// The rows of `side`'s image whose hill lift is sampled (ascending, the first and the
+    /// last row among them): every [`LIFT_GRID`]th row near the robot, every row where the
+    /// rows in between would span more than [`LIFT_SPAN_MM`] of ground.
+    fn lift_rows(&self, world: &Scene, side: Side) -> Vec<usize> {
+        let k = side.index();
+        let cam = &self.cams[k];
+        let (w, h) = (cam.intrinsics.width as usize, cam.intrinsics.height as usize);
+        let c = world.robot_to_world(cam.pose.centre_mm);
+        let (sh, ch) = world.heading_rad().sin_cos();
+        let tg = world.green().tilt_gradient();
+        // Where the middle column's ray of row j meets the tilt plane.
+        let hit = |j: usize| -> Option<[f64; 2]> {
+            let r = self.rays[k][j * w + w / 2];
+            let d = [
+                ch * r[0] as f64 - sh * r[1] as f64,
+                sh * r[0] as f64 + ch * r[1] as f64,
+                r[2] as f64,
+            ];
+            let (t0, _) = Self::tilt_hit(tg, c, d)?;
+            Some([c[0] + t0 * d[0], c[1] + t0 * d[1]])
+        };
+        let mut rows = Vec::with_capacity(h / LIFT_GRID + 2);
+        if w == 0 || h == 0 {
+            return rows;
+        }
+        let mut j = 0;
+        loop {
+            rows.push(j);
+            if j + 1 >= h {
+                break;
+            }
+            let step = match (hit(j), hit(j + 1)) {
+                (Some(p), Some(q)) => {
+                    let per_row = (p[0] - q[0]).hypot(p[1] - q[1]);
+                    (LIFT_SPAN_MM / per_row).clamp(1.0, LIFT_GRID as f64) as usize
+                }
+                _ => 1,
+            };
+            j = (j + step).min(h - 1);
+        }
+        rows
+    }
+
+    /// The green's hills' lift (hit ray parameter over that of the tilt plane) along one
+    /// sample row `j` of the lift grid, at columns 0, [`LIFT_GRID`], … and the last; 1 where
+    /// the ray meets no ground (the pixels there find that out themselves).
+    fn lift_row(&self, world: &Scene, side: Side, j: usize, out: &mut Vec<f64>) {
+        let k = side.index();
+        let cam = &self.cams[k];
+        let w = cam.intrinsics.width as usize;
+        let c = world.robot_to_world(cam.pose.centre_mm);
+        let (sh, ch) = world.heading_rad().sin_cos();
+        let green = world.green();
+        let tg = green.tilt_gradient();
+        out.clear();
+        let mut i = 0;
+        loop {
+            let r = self.rays[k][j * w + i];
+            let d = [
+                ch * r[0] as f64 - sh * r[1] as f64,
+                sh * r[0] as f64 + ch * r[1] as f64,
+                r[2] as f64,
+            ];
+            out.push(match Self::tilt_hit(tg, c, d) {
+                Some((t0, slope)) => Self::newton(green, c, d, t0, slope).0 / t0,
+                None => 1.0,
+            });
+            if i + 1 >= w {
+                break;
+            }
+            i = (i + LIFT_GRID).min(w - 1);
+        }
+    }
+
+    /// The green (without the cup) on whole rows from the green's tiles: `rays` and `out`
+    /// hold the same rows, the first of them row `j_first` of the image.
+    pub(super) fn render_rows_tiled(
+        &self,
+        world: &Scene,
+        side: Side,
+        tiles: &GreenTiles,
+        j_first: usize,
+        rays: &[[f32; 3]],
+        out: &mut [u8],
+    ) {
+        let cam = &self.cams[side.index()];
+        let w = cam.intrinsics.width as usize;
+        if w == 0 {
+            return;
+        }
+        let c = world.robot_to_world(cam.pose.centre_mm);
+        let (sh, ch) = world.heading_rad().sin_cos();
+        let tg = world.green().tilt_gradient();
+        let [x0, x1, y0, y1] = world.green().config().extent_mm;
+        let (fringe_base, fringe_gain) = self.fringe_terms(self.shade(tg));
+        let mut tex = Texture::new(self.seed);
+        let grey = |v: f32| v.clamp(0.0, 255.0) as u8;
+        let (mut top, mut bot) = (Vec::new(), Vec::new());
+        let mut sample_rows = (usize::MAX, usize::MAX);
+        let lift_rows = self.lift_rows(world, side);
+        if lift_rows.is_empty() {
+            return;
+        }
+        // Index in `lift_rows` of the first sample row below the current row.
+        let mut next = 0;
+        let mut lift = vec![1.0f64; w];
+        let (mut xs, mut ys, mut t0s) = (vec![0.0f64; w], vec![0.0f64; w], vec![0.0f64; w]);
+        let mut kinds = vec![0u8; w];
+        let mut cur = Cursor {
+            slot: usize::MAX,
+            tile: None,
+        };
+        for (n, (rays, row)) in rays.chunks_exact(w).zip(out.chunks_exact_mut(w)).enumerate() {
+            let j = j_first + n;
+            // The lift grid's rows above and below this one.
+            while next < lift_rows.len() - 1 && lift_rows[next] <= j {
+                next += 1;
+            }
+            let js1 = lift_rows[next];
+            let js0 = if js1 > j { lift_rows[next - 1] } else { js1 };
+            if sample_rows != (js0, js1) {
+                if sample_rows.1 == js0 {
+                    std::mem::swap(&mut top, &mut bot);
+                } else {
+                    self.lift_row(world, side, js0, &mut top);
+                }
+                self.lift_row(world, side, js1, &mut bot);
+                sample_rows = (js0, js1);
+            }
+            let fj = if js1 > js0 {
+                (j - js0) as f64 / (js1 - js0) as f64
+            } else {
+                0.0
+            };
+            // This row's lift at every pixel, linear between the grid's columns.
+            for (s, pair) in top.windows(2).zip(bot.windows(2)).enumerate() {
+                let (pa, pb) = (pair.0, pair.1);
+                let a = pa[0] + (pb[0] - pa[0]) * fj;
+                let b = pa[1] + (pb[1] - pa[1]) * fj;
+                let i0 = s * LIFT_GRID;
+                let i1 = (i0 + LIFT_GRID).min(w - 1);
+                let inv = 1.0 / (i1 - i0) as f64;
+                for (i, l) in lift[i0..=i1].iter_mut().enumerate() {
+                    *l = a + (b - a) * (i as f64 * inv);
+                }
+            }
+            // Pass 1, branch-free so it vectorises: every pixel's hit on the tilt plane,
+            // lifted onto the hills, and whether it lands on ground at all (a ray that runs
+            // off towards the horizon or beyond 60 m keeps the wall's grey).
+            for (i, ray) in rays.iter().enumerate() {
+                let d = [
+                    ch * ray[0] as f64 - sh * ray[1] as f64,
+                    sh * ray[0] as f64 + ch * ray[1] as f64,
+                    ray[2] as f64,
+                ];
+                let slope = d[2] - tg[0] * d[0] - tg[1] * d[1];
+                let t0 = (tg[0] * c[0] + tg[1] * c[1] - c[2]) / slope;
+                let n = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let hit = d[2] < -1e-4 && slope < -1e-9 && t0 * t0 * n <= 3.6e9;
+                let t = t0 * lift[i];
+                let (x, y) = (c[0] + t * d[0], c[1] + t * d[1]);
+                let on = x >= x0 && x <= x1 && y >= y0 && y <= y1;
+                xs[i] = x;
+                ys[i] = y;
+                t0s[i] = t0;
+                kinds[i] = if hit { 1 + on as u8 } else { 0 };
+            }
+            // Pass 2: the green from its tiles, the floor from its grain.
+            for (i, px) in row.iter_mut().enumerate() {
+                match kinds[i] {
+                    2 => {
+                        if let Some(g) = tiles.grey(self, &mut cur, xs[i], ys[i]) {
+                            *px = grey(g);
+                            continue;
+                        }
+                    }
+                    1 => {}
+                    _ => continue,
+                }
+                // The lab floor has no hills: the ray meets the bare tilt.
+                let d = rays[i];
+                let d = [
+                    ch * d[0] as f64 - sh * d[1] as f64,
+                    sh * d[0] as f64 + ch * d[1] as f64,
+                ];
+                let (x, y) = (c[0] + t0s[i] * d[0], c[1] + t0s[i] * d[1]);
+                *px = grey(fringe_base + fringe_gain * tex.fringe.at(x, y));
+            }
+        }
+    }
+}
+
