@@ -9,9 +9,14 @@
 //! Cup and ball edges are anti-aliased by supersampling each pixel, and a ball in the hole is
 //! seen only through the hole's opening and not through its wall.
 //!
-//! The green is ray-cast per pixel: each viewing ray meets the tilt plane in closed form and two
-//! Newton steps on the height field add the hills; the texture octaves reuse their lattice
-//! corners along a row and the mowing stripes come from a table.
+//! The green is ray-cast per pixel: each viewing ray meets the tilt plane in closed form and
+//! Newton steps on the height field add the hills. How a new pose's background is drawn is a
+//! [`BackgroundMethod`]: by default everything but where a ray lands is read from tiles in
+//! the green's own coordinates, worked out once per green (`tiles`), with the hills' lift
+//! interpolated from a coarse grid of refined samples; the previous method, kept for
+//! comparison and bit-identical to [`reference::ReferenceRenderer`], refines and shades every
+//! 4th pixel of a row and interpolates between. The texture octaves reuse their lattice corners
+//! along a row and the mowing stripes come from a table.
 //!
 //! Frames are a pure function of the world's state and the frame time: sensor noise is drawn
 //! from a table indexed by a hash of (seed, camera, time), so rendering order does not matter.
@@ -22,11 +27,11 @@ mod tiles;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 
 use super::camera::{dot, PinholeCamera, Side};
 use super::cup::CupConfig;
 use super::green::Green;
-use super::putter::sample;
 use super::robot::Robot;
 use super::World;
 
@@ -295,6 +300,47 @@ fn mix(mut h: u64) -> u64 {
     h ^ (h >> 33)
 }
 
+/// The sensor-noise table: `1 << NOISE_BITS` draws of N(0, σ) from the seed's noise stream,
+/// each rounded half away from zero to a grey level within ±127. What `putter::sample` gives draw
+/// by draw, with the distribution built once instead of per draw and the rounding done without
+/// the libm call: the table costs a few milliseconds, once per renderer.
+fn noise_table(seed: u64, sigma: f64) -> Vec<i8> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6e6f_6973_6500_0005);
+    let normal = if sigma > 0.0 && sigma.is_finite() {
+        Normal::new(0.0, sigma).ok()
+    } else {
+        None
+    };
+    (0..1usize << NOISE_BITS)
+        .map(|_| {
+            let z = match &normal {
+                Some(n) => n.sample(&mut rng),
+                None => 0.0,
+            };
+            round_to_i8(z)
+        })
+        .collect()
+}
+
+/// `v.round().clamp(-127.0, 127.0) as i8` without the libm call: clamping to whole numbers
+/// first gives the same, and below 128 in size the truncation and the remainder it leaves
+/// are exact, so the half-away-from-zero test on the remainder is `round`'s. NaN gives 0, as
+/// the cast does.
+#[inline]
+fn round_to_i8(v: f64) -> i8 {
+    let c = v.clamp(-127.0, 127.0);
+    let t = c as i64;
+    let rest = c - t as f64;
+    let r = if rest >= 0.5 {
+        t + 1
+    } else if rest <= -0.5 {
+        t - 1
+    } else {
+        t
+    };
+    r as i8
+}
+
 /// `floor` of `v` as both a float and an integer, without the libm call: identical to
 /// `v.floor()` for every finite `v` within the range of `i64`.
 #[inline]
@@ -439,14 +485,7 @@ impl Renderer {
         let cfg = world.config().render;
         let cams = *world.cameras();
         let rays = [Self::ray_table(&cams[0]), Self::ray_table(&cams[1])];
-        let mut rng = ChaCha8Rng::seed_from_u64(world.config().seed ^ 0x6e6f_6973_6500_0005);
-        let noise = (0..1usize << NOISE_BITS)
-            .map(|_| {
-                sample(&mut rng, cfg.noise_sigma)
-                    .round()
-                    .clamp(-127.0, 127.0) as i8
-            })
-            .collect();
+        let noise = noise_table(world.config().seed, cfg.noise_sigma);
         let l = cfg.lighting;
         let (se, ce) = l.sun_elevation_rad.sin_cos();
         let (sa, ca) = l.sun_azimuth_rad.sin_cos();
@@ -1150,6 +1189,7 @@ fn cylinder_exit(c: [f64; 3], d: [f64; 3], h: [f64; 3], r: f64) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::world::green::GreenConfig;
+    use crate::world::putter::sample;
 
     /// The value noise written out plainly, without the corner cache.
     fn value_noise(seed: u64, x: f64, y: f64, cell: f64) -> f32 {
@@ -1164,6 +1204,46 @@ mod tests {
         let bot = lattice(seed, ix, iy + 1)
             + (lattice(seed, ix + 1, iy + 1) - lattice(seed, ix, iy + 1)) * sx;
         top + (bot - top) * sy
+    }
+
+    #[test]
+    fn round_to_i8_is_round_clamp_cast() {
+        let mut vals = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            1.5,
+            2.5,
+            -2.5,
+            126.5,
+            127.49,
+            127.5,
+            -127.5,
+            -128.7,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        vals.extend((0..20_000).map(|n| (n as f64 - 10_000.0) * 0.013_7));
+        for v in vals {
+            assert_eq!(round_to_i8(v), v.round().clamp(-127.0, 127.0) as i8, "{v}");
+        }
+    }
+
+    #[test]
+    fn noise_table_is_the_per_draw_formula() {
+        for (seed, sigma) in [(0, 2.0), (7, 0.0), (11, 35.0), (3, f64::NAN)] {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6e6f_6973_6500_0005);
+            let want: Vec<i8> = (0..1usize << NOISE_BITS)
+                .map(|_| sample(&mut rng, sigma).round().clamp(-127.0, 127.0) as i8)
+                .collect();
+            assert!(noise_table(seed, sigma) == want, "seed {seed} sigma {sigma}");
+        }
     }
 
     #[test]
@@ -1247,7 +1327,7 @@ mod tests {
             cfg.render.lighting = preset.lighting();
             let mut w = crate::world::World::new(cfg).unwrap();
             w.set_robot_pose([100.0, 50.0], 0.4);
-            let r = Renderer::new(&w);
+            let r = Renderer::new(&w).with_method(BackgroundMethod::RowSpans);
             let scene = Scene::of(&w);
             let bg = r.render_background(&scene, Side::Left);
             let cam = &r.cams[0];

@@ -37,7 +37,7 @@ const LIFT_GRID: usize = 8;
 /// Ground distance (mm, on the tilt plane down the middle column) that the rows between two
 /// lift sample rows may span: far out, where a row of pixels spans centimetres of green, every
 /// row is sampled, since the hills' lift moves the hit by many grain cells there.
-const LIFT_SPAN_MM: f64 = 12.0;
+const LIFT_SPAN_MM: f64 = 24.0;
 /// At most this many tile slots (a green of about 19 km² at 96 mm tiles); a green larger than
 /// that is drawn by the row-span method instead.
 const MAX_SLOTS: usize = 1 << 21;
@@ -75,10 +75,17 @@ impl std::fmt::Debug for GreenTiles {
     }
 }
 
-/// The tile a row of pixels last read, so neighbours skip the slot lookup.
-struct Cursor<'a> {
-    slot: usize,
-    tile: Option<&'a Tile>,
+/// A point on the green located in the tiles ([`GreenTiles::locate`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct Spot {
+    /// The tile's slot; `u32::MAX` for a pixel that is not on the green.
+    slot: u32,
+    /// The grain cell within the tile.
+    la: u8,
+    lb: u8,
+    /// The point's place in its grain cell.
+    tx: f32,
+    ty: f32,
 }
 
 impl GreenTiles {
@@ -145,11 +152,11 @@ impl GreenTiles {
         t
     }
 
-    /// Grey of the green at (x, y), inside its extent: the base terms bilinear between the
-    /// tile's nodes, the grain exactly as [`super::Octave::at`] gives it. `None` if (x, y)
-    /// is off the tiles.
+    /// Where (x, y) lies in the tiles: its slot, its grain cell in the tile and the point's
+    /// place in that cell (0–1 each way), computed exactly as [`super::Octave::at`] does.
+    /// `None` off the tiles.
     #[inline(always)]
-    fn grey<'a>(&'a self, r: &Renderer, cur: &mut Cursor<'a>, x: f64, y: f64) -> Option<f32> {
+    fn locate(&self, x: f64, y: f64) -> Option<Spot> {
         let inv = 1.0 / GRAIN_MM;
         let fx = x * inv;
         let fy = y * inv;
@@ -160,23 +167,32 @@ impl GreenTiles {
             return None;
         }
         let (p, q) = (a / TILE_CELLS, b / TILE_CELLS);
-        let slot = q as usize * self.tp + p as usize;
-        let tile = match cur.tile {
-            Some(t) if cur.slot == slot => t,
-            _ => {
-                let t: &Tile = self.tiles.get(slot)?.get_or_init(|| {
-                    let t: Box<Tile> = Box::new(self.fill(r, p, q));
-                    t
-                });
-                cur.slot = slot;
-                cur.tile = Some(t);
-                t
-            }
+        Some(Spot {
+            slot: (q as usize * self.tp + p as usize) as u32,
+            la: (a - p * TILE_CELLS) as u8,
+            lb: (b - q * TILE_CELLS) as u8,
+            tx: (fx - flx) as f32,
+            ty: (fy - fly) as f32,
+        })
+    }
+
+    /// Grey of the green at a located point: the base terms bilinear between the tile's
+    /// nodes, the grain exactly as [`super::Octave::at`] gives it (the tile filled first if
+    /// no ray reached it before).
+    #[inline(always)]
+    fn grey(&self, r: &Renderer, s: &Spot) -> Option<f32> {
+        let slot = s.slot as usize;
+        let cell = self.tiles.get(slot)?;
+        let tile: &Tile = match cell.get() {
+            Some(t) => t,
+            None => cell.get_or_init(|| {
+                let p = (slot % self.tp) as i64;
+                let q = (slot / self.tp) as i64;
+                Box::new(self.fill(r, p, q))
+            }),
         };
-        let la = (a - p * TILE_CELLS) as usize;
-        let lb = (b - q * TILE_CELLS) as usize;
-        let tx = (fx - flx) as f32;
-        let ty = (fy - fly) as f32;
+        let (la, lb) = (s.la as usize, s.lb as usize);
+        let (tx, ty) = (s.tx, s.ty);
         // The grain: value noise on the lattice, the same arithmetic as `Octave::at`.
         let n = la + LAT * lb;
         let (ca, cb) = (tile.lattice[n], tile.lattice[n + 1]);
@@ -311,10 +327,7 @@ impl Renderer {
         let mut lift = vec![1.0f64; w];
         let (mut xs, mut ys, mut t0s) = (vec![0.0f64; w], vec![0.0f64; w], vec![0.0f64; w]);
         let mut kinds = vec![0u8; w];
-        let mut cur = Cursor {
-            slot: usize::MAX,
-            tile: None,
-        };
+        let mut spots = vec![Spot::default(); w];
         for (n, (rays, row)) in rays.chunks_exact(w).zip(out.chunks_exact_mut(w)).enumerate() {
             let j = j_first + n;
             // The lift grid's rows above and below this one.
@@ -370,11 +383,21 @@ impl Renderer {
                 t0s[i] = t0;
                 kinds[i] = if hit { 1 + on as u8 } else { 0 };
             }
-            // Pass 2: the green from its tiles, the floor from its grain.
+            // Pass 2: where each green pixel lies in the tiles (arithmetic only, so that the
+            // tile reads of the next pass are independent of each other and overlap).
+            for i in 0..w {
+                if kinds[i] == 2 {
+                    match tiles.locate(xs[i], ys[i]) {
+                        Some(s) => spots[i] = s,
+                        None => kinds[i] = 1,
+                    }
+                }
+            }
+            // Pass 3: the green from its tiles, the floor from its grain.
             for (i, px) in row.iter_mut().enumerate() {
                 match kinds[i] {
                     2 => {
-                        if let Some(g) = tiles.grey(self, &mut cur, xs[i], ys[i]) {
+                        if let Some(g) = tiles.grey(self, &spots[i]) {
                             *px = grey(g);
                             continue;
                         }
