@@ -70,11 +70,7 @@ fn timed(times: &mut Times, f: impl FnOnce() -> usize) {
 
 /// `frames` frames from each renderer in turn, `step(n)` changing the world before frame n:
 /// the new, the row-span and the reference renderer's times.
-fn race(
-    green: &GreenConfig,
-    frames: u64,
-    mut step: impl FnMut(&mut World, u64),
-) -> [Times; 3] {
+fn race(green: &GreenConfig, frames: u64, mut step: impl FnMut(&mut World, u64)) -> [Times; 3] {
     let mut w = scene(green.clone());
     let mut new = Renderer::new(&w);
     let mut spans = Renderer::new(&w).with_method(BackgroundMethod::RowSpans);

@@ -186,10 +186,10 @@ fn frames_are_bit_identical_to_the_reference_renderer() {
 
 /// The green-tile background (the default) against the reference renderer on the same frames:
 /// the noise, cup and ball are drawn alike, so the difference is the background's, where the
-/// hills' lift and the base grey are interpolated. Most pixels agree exactly or to a grey
-/// level; the rest are far out, where a pixel spans many grain cells and a lift off by a
-/// fraction of a millimetre reads another cell's grain. The frames are the same whatever the
-/// number of threads, and after the tiles are warm from other poses.
+/// hills' lift and the base grey are interpolated. All but a few pixels in ten thousand agree
+/// to a grey level (the few: where a ray grazes the green's edge or the horizon and the two
+/// renderers' hits fall on either side of it). The frames are the same whatever the number of
+/// threads, and after the tiles are warm from other poses.
 #[test]
 fn green_tile_frames_match_the_reference_renderer_closely() {
     use firmware_sim::world::render::reference::ReferenceRenderer;
@@ -206,9 +206,13 @@ fn green_tile_frames_match_the_reference_renderer_closely() {
         tiled.set_lighting(preset.lighting());
         threaded.set_lighting(preset.lighting());
         slow.set_lighting(preset.lighting());
-        for (n, (pos, heading)) in [([0.0, 0.0], 0.0), ([35.0, -20.0], 0.07), ([-60.0, 10.0], -0.2)]
-            .into_iter()
-            .enumerate()
+        for (n, (pos, heading)) in [
+            ([0.0, 0.0], 0.0),
+            ([35.0, -20.0], 0.07),
+            ([-60.0, 10.0], -0.2),
+        ]
+        .into_iter()
+        .enumerate()
         {
             w.set_robot_pose(pos, heading);
             w.place_ball(80.0 - 40.0 * n as f64, 1_600.0).unwrap();
@@ -237,9 +241,9 @@ fn green_tile_frames_match_the_reference_renderer_closely() {
                     100.0 * f1,
                     100.0 * f8
                 );
-                assert!(f1 > 0.95, "seed {seed} pose {n} {side:?}: {f1}");
-                assert!(f8 > 0.995, "seed {seed} pose {n} {side:?}: {f8}");
-                assert!(mean < 0.5, "seed {seed} pose {n} {side:?}: {mean}");
+                assert!(f1 > 0.999, "seed {seed} pose {n} {side:?}: {f1}");
+                assert!(f8 > 0.9999, "seed {seed} pose {n} {side:?}: {f8}");
+                assert!(mean < 0.05, "seed {seed} pose {n} {side:?}: {mean}");
             }
         }
     }

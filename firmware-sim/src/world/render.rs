@@ -1242,7 +1242,10 @@ mod tests {
             let want: Vec<i8> = (0..1usize << NOISE_BITS)
                 .map(|_| sample(&mut rng, sigma).round().clamp(-127.0, 127.0) as i8)
                 .collect();
-            assert!(noise_table(seed, sigma) == want, "seed {seed} sigma {sigma}");
+            assert!(
+                noise_table(seed, sigma) == want,
+                "seed {seed} sigma {sigma}"
+            );
         }
     }
 

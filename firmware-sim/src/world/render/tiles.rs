@@ -4,15 +4,17 @@
 //! Everything in a green pixel's grey but where its ray lands is independent of the pose: the
 //! shading of the surface's normal, the light and dark patches, the mowing stripes and the
 //! fine grass grain. The green is cut into tiles of 16 × 16 grain cells (96 mm square); a tile
-//! holds the grain's lattice values (the same hashed values [`super::Octave`] draws, so the
-//! grain read from a tile is the grain to the bit) and the slowly varying base grey and detail
-//! weight on nodes 24 mm apart, bilinear between them. Tiles are filled the first time a ray
+//! holds the grain's lattice values (the same hashed values [`super::Octave`] draws, smoothed
+//! between the same way) and the slowly varying base grey and detail weight on nodes 24 mm
+//! apart, bilinear between them. Tiles are filled the first time a ray
 //! lands on them, by whichever thread draws that row: filling is a pure function of the tile,
 //! so frames are the same whatever the order or the number of threads.
 //!
 //! A new pose then costs, per pixel, the ray's closed-form hit on the tilt plane, the hills'
-//! lift of that hit interpolated from a grid of Newton-refined samples 8 pixels apart, and two
-//! table lookups. The lab floor beyond the green has no hills, so its rays meet the bare tilt
+//! lift of that hit interpolated from a grid of Newton-refined samples (8 pixels apart along a
+//! row; 8 rows apart near the robot, every row far out), and two table lookups. A row is drawn
+//! in three passes over arrays — hits, places in the tiles, tile reads — the first two
+//! branch-free in single precision so they vectorise, the reads independent of each other. The lab floor beyond the green has no hills, so its rays meet the bare tilt
 //! exactly and only its grain is read per pixel, as before.
 
 use std::sync::{Arc, OnceLock};
@@ -75,17 +77,30 @@ impl std::fmt::Debug for GreenTiles {
     }
 }
 
-/// A point on the green located in the tiles ([`GreenTiles::locate`]).
-#[derive(Debug, Clone, Copy, Default)]
-struct Spot {
-    /// The tile's slot; `u32::MAX` for a pixel that is not on the green.
-    slot: u32,
+/// A row's points on the green located in the tiles ([`GreenTiles::locate`]), one array
+/// per field so the row's locating vectorises.
+#[derive(Debug, Clone, Default)]
+struct Spots {
+    /// The tile's slot.
+    slot: Vec<u32>,
     /// The grain cell within the tile.
-    la: u8,
-    lb: u8,
+    la: Vec<u8>,
+    lb: Vec<u8>,
     /// The point's place in its grain cell.
-    tx: f32,
-    ty: f32,
+    tx: Vec<f32>,
+    ty: Vec<f32>,
+}
+
+impl Spots {
+    fn new(w: usize) -> Spots {
+        Spots {
+            slot: vec![0; w],
+            la: vec![0; w],
+            lb: vec![0; w],
+            tx: vec![0.0; w],
+            ty: vec![0.0; w],
+        }
+    }
 }
 
 impl GreenTiles {
@@ -152,36 +167,44 @@ impl GreenTiles {
         t
     }
 
-    /// Where (x, y) lies in the tiles: its slot, its grain cell in the tile and the point's
-    /// place in that cell (0–1 each way), computed exactly as [`super::Octave::at`] does.
-    /// `None` off the tiles.
+    /// Where the point (x, y) on the green lies in the tiles, into `spots[i]`: its slot,
+    /// its grain cell in the tile and its place in that cell (0–1 each way). Returns whether
+    /// the point is on the tiles. Branch-free single precision, so a row of them vectorises:
+    /// hit points within 60 m are kept to well under a micrometre.
     #[inline(always)]
-    fn locate(&self, x: f64, y: f64) -> Option<Spot> {
-        let inv = 1.0 / GRAIN_MM;
-        let fx = x * inv;
-        let fy = y * inv;
-        let (flx, ix) = floor_split(fx);
-        let (fly, iy) = floor_split(fy);
-        let (a, b) = (ix - self.a0, iy - self.b0);
-        if a < 0 || b < 0 || a >= self.na || b >= self.nb {
-            return None;
-        }
-        let (p, q) = (a / TILE_CELLS, b / TILE_CELLS);
-        Some(Spot {
-            slot: (q as usize * self.tp + p as usize) as u32,
-            la: (a - p * TILE_CELLS) as u8,
-            lb: (b - q * TILE_CELLS) as u8,
-            tx: (fx - flx) as f32,
-            ty: (fy - fly) as f32,
-        })
+    fn locate(&self, x: f32, y: f32, spots: &mut Spots, i: usize) -> bool {
+        let inv = (1.0 / GRAIN_MM) as f32;
+        let (fx, fy) = (x * inv, y * inv);
+        let floor = |v: f32| -> (f32, i32) {
+            let t = v as i32;
+            let f = t as f32;
+            let below = (f > v) as i32;
+            (f - below as f32, t - below)
+        };
+        let (flx, ix) = floor(fx);
+        let (fly, iy) = floor(fy);
+        let (a, b) = (ix - self.a0 as i32, iy - self.b0 as i32);
+        let on = (a >= 0) & (b >= 0) & (a < self.na as i32) & (b < self.nb as i32);
+        let (a, b) = (a.max(0), b.max(0));
+        let shift = TILE_CELLS.trailing_zeros();
+        let (p, q) = (a >> shift, b >> shift);
+        let mask = TILE_CELLS as i32 - 1;
+        spots.slot[i] = (q as u32)
+            .wrapping_mul(self.tp as u32)
+            .wrapping_add(p as u32);
+        spots.la[i] = (a & mask) as u8;
+        spots.lb[i] = (b & mask) as u8;
+        spots.tx[i] = fx - flx;
+        spots.ty[i] = fy - fly;
+        on
     }
 
-    /// Grey of the green at a located point: the base terms bilinear between the tile's
-    /// nodes, the grain exactly as [`super::Octave::at`] gives it (the tile filled first if
-    /// no ray reached it before).
+    /// Grey of the green at located point `i`: the base terms bilinear between the tile's
+    /// nodes, the grain by [`super::Octave::at`]'s arithmetic (the tile filled first if no
+    /// ray reached it before). `None` off the tiles.
     #[inline(always)]
-    fn grey(&self, r: &Renderer, s: &Spot) -> Option<f32> {
-        let slot = s.slot as usize;
+    fn grey(&self, r: &Renderer, s: &Spots, i: usize) -> Option<f32> {
+        let slot = s.slot[i] as usize;
         let cell = self.tiles.get(slot)?;
         let tile: &Tile = match cell.get() {
             Some(t) => t,
@@ -191,9 +214,9 @@ impl GreenTiles {
                 Box::new(self.fill(r, p, q))
             }),
         };
-        let (la, lb) = (s.la as usize, s.lb as usize);
-        let (tx, ty) = (s.tx, s.ty);
-        // The grain: value noise on the lattice, the same arithmetic as `Octave::at`.
+        let (la, lb) = (s.la[i] as usize, s.lb[i] as usize);
+        let (tx, ty) = (s.tx[i], s.ty[i]);
+        // The grain: value noise on the lattice, smoothed as `Octave::at` does.
         let n = la + LAT * lb;
         let (ca, cb) = (tile.lattice[n], tile.lattice[n + 1]);
         let (cc, cd) = (tile.lattice[n + LAT], tile.lattice[n + LAT + 1]);
@@ -225,7 +248,10 @@ impl Renderer {
     fn lift_rows(&self, world: &Scene, side: Side) -> Vec<usize> {
         let k = side.index();
         let cam = &self.cams[k];
-        let (w, h) = (cam.intrinsics.width as usize, cam.intrinsics.height as usize);
+        let (w, h) = (
+            cam.intrinsics.width as usize,
+            cam.intrinsics.height as usize,
+        );
         let c = world.robot_to_world(cam.pose.centre_mm);
         let (sh, ch) = world.heading_rad().sin_cos();
         let tg = world.green().tilt_gradient();
@@ -324,11 +350,21 @@ impl Renderer {
         }
         // Index in `lift_rows` of the first sample row below the current row.
         let mut next = 0;
-        let mut lift = vec![1.0f64; w];
-        let (mut xs, mut ys, mut t0s) = (vec![0.0f64; w], vec![0.0f64; w], vec![0.0f64; w]);
+        let mut lift = vec![1.0f32; w];
+        let (mut xs, mut ys, mut t0s) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
         let mut kinds = vec![0u8; w];
-        let mut spots = vec![Spot::default(); w];
-        for (n, (rays, row)) in rays.chunks_exact(w).zip(out.chunks_exact_mut(w)).enumerate() {
+        let mut spots = Spots::new(w);
+        // Single precision from here: the frame's constants, the camera centre and the tilt.
+        let (chf, shf) = (ch as f32, sh as f32);
+        let [cx, cy] = [c[0] as f32, c[1] as f32];
+        let [tgx, tgy] = [tg[0] as f32, tg[1] as f32];
+        let num = (tg[0] * c[0] + tg[1] * c[1] - c[2]) as f32;
+        let [x0f, x1f, y0f, y1f] = [x0 as f32, x1 as f32, y0 as f32, y1 as f32];
+        for (n, (rays, row)) in rays
+            .chunks_exact(w)
+            .zip(out.chunks_exact_mut(w))
+            .enumerate()
+        {
             let j = j_first + n;
             // The lift grid's rows above and below this one.
             while next < lift_rows.len() - 1 && lift_rows[next] <= j {
@@ -359,7 +395,7 @@ impl Renderer {
                 let i1 = (i0 + LIFT_GRID).min(w - 1);
                 let inv = 1.0 / (i1 - i0) as f64;
                 for (i, l) in lift[i0..=i1].iter_mut().enumerate() {
-                    *l = a + (b - a) * (i as f64 * inv);
+                    *l = (a + (b - a) * (i as f64 * inv)) as f32;
                 }
             }
             // Pass 1, branch-free so it vectorises: every pixel's hit on the tilt plane,
@@ -367,37 +403,33 @@ impl Renderer {
             // off towards the horizon or beyond 60 m keeps the wall's grey).
             for (i, ray) in rays.iter().enumerate() {
                 let d = [
-                    ch * ray[0] as f64 - sh * ray[1] as f64,
-                    sh * ray[0] as f64 + ch * ray[1] as f64,
-                    ray[2] as f64,
+                    chf * ray[0] - shf * ray[1],
+                    shf * ray[0] + chf * ray[1],
+                    ray[2],
                 ];
-                let slope = d[2] - tg[0] * d[0] - tg[1] * d[1];
-                let t0 = (tg[0] * c[0] + tg[1] * c[1] - c[2]) / slope;
+                let slope = d[2] - tgx * d[0] - tgy * d[1];
+                let t0 = num / slope;
                 let n = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                let hit = d[2] < -1e-4 && slope < -1e-9 && t0 * t0 * n <= 3.6e9;
+                let hit = (d[2] < -1e-4) & (slope < -1e-9) & (t0 * t0 * n <= 3.6e9);
                 let t = t0 * lift[i];
-                let (x, y) = (c[0] + t * d[0], c[1] + t * d[1]);
-                let on = x >= x0 && x <= x1 && y >= y0 && y <= y1;
+                let (x, y) = (cx + t * d[0], cy + t * d[1]);
+                let on = (x >= x0f) & (x <= x1f) & (y >= y0f) & (y <= y1f);
                 xs[i] = x;
                 ys[i] = y;
                 t0s[i] = t0;
-                kinds[i] = if hit { 1 + on as u8 } else { 0 };
+                kinds[i] = hit as u8 * (1 + on as u8);
             }
-            // Pass 2: where each green pixel lies in the tiles (arithmetic only, so that the
-            // tile reads of the next pass are independent of each other and overlap).
+            // Pass 2: where each pixel lies in the tiles (arithmetic only, so that the tile
+            // reads of the next pass are independent of each other and overlap).
             for i in 0..w {
-                if kinds[i] == 2 {
-                    match tiles.locate(xs[i], ys[i]) {
-                        Some(s) => spots[i] = s,
-                        None => kinds[i] = 1,
-                    }
-                }
+                let on = tiles.locate(xs[i], ys[i], &mut spots, i);
+                kinds[i] -= (kinds[i] == 2 && !on) as u8;
             }
             // Pass 3: the green from its tiles, the floor from its grain.
             for (i, px) in row.iter_mut().enumerate() {
                 match kinds[i] {
                     2 => {
-                        if let Some(g) = tiles.grey(self, &spots[i]) {
+                        if let Some(g) = tiles.grey(self, &spots, i) {
                             *px = grey(g);
                             continue;
                         }
@@ -407,14 +439,10 @@ impl Renderer {
                 }
                 // The lab floor has no hills: the ray meets the bare tilt.
                 let d = rays[i];
-                let d = [
-                    ch * d[0] as f64 - sh * d[1] as f64,
-                    sh * d[0] as f64 + ch * d[1] as f64,
-                ];
-                let (x, y) = (c[0] + t0s[i] * d[0], c[1] + t0s[i] * d[1]);
-                *px = grey(fringe_base + fringe_gain * tex.fringe.at(x, y));
+                let d = [chf * d[0] - shf * d[1], shf * d[0] + chf * d[1]];
+                let (x, y) = (cx + t0s[i] * d[0], cy + t0s[i] * d[1]);
+                *px = grey(fringe_base + fringe_gain * tex.fringe.at(x as f64, y as f64));
             }
         }
     }
 }
-
