@@ -280,11 +280,11 @@ pub struct Renderer {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BackgroundMethod {
     /// The green's shading, patches, stripes and grain kept in tiles in the green's own
-    /// coordinates (filled once per green), the hills' lift interpolated from a grid of
-    /// samples 8 pixels apart: a new pose costs a ray–plane hit and a lookup per pixel. Frames
-    /// differ from [`BackgroundMethod::RowSpans`] by a grey level or so where interpolation
-    /// rounds differently, and in the grain's phase far out where a pixel spans many grain
-    /// cells.
+    /// coordinates (filled as rays first reach them, once per green), the hills' lift
+    /// interpolated from a coarse grid of refined samples: a new pose costs a ray–plane hit
+    /// and a lookup per pixel. All but a few pixels in ten thousand come out within a grey
+    /// level of [`BackgroundMethod::RowSpans`]' (`tests/world_render.rs`). A green too large
+    /// for the tiles is drawn by row spans.
     #[default]
     GreenTiles,
     /// Every ray refined onto the hills and every term worked out at every 4th pixel of a row,

@@ -6,16 +6,17 @@
 //! fine grass grain. The green is cut into tiles of 16 × 16 grain cells (96 mm square); a tile
 //! holds the grain's lattice values (the same hashed values [`super::Octave`] draws, smoothed
 //! between the same way) and the slowly varying base grey and detail weight on nodes 24 mm
-//! apart, bilinear between them. Tiles are filled the first time a ray
-//! lands on them, by whichever thread draws that row: filling is a pure function of the tile,
-//! so frames are the same whatever the order or the number of threads.
+//! apart, bilinear between them. Tiles are filled the first time a ray lands on them, by
+//! whichever thread draws that row: filling is a pure function of the tile, so frames are the
+//! same whatever the order or the number of threads.
 //!
 //! A new pose then costs, per pixel, the ray's closed-form hit on the tilt plane, the hills'
 //! lift of that hit interpolated from a grid of Newton-refined samples (8 pixels apart along a
 //! row; 8 rows apart near the robot, every row far out), and two table lookups. A row is drawn
 //! in three passes over arrays — hits, places in the tiles, tile reads — the first two
-//! branch-free in single precision so they vectorise, the reads independent of each other. The lab floor beyond the green has no hills, so its rays meet the bare tilt
-//! exactly and only its grain is read per pixel, as before.
+//! branch-free in single precision so they vectorise, the reads independent of each other.
+//! The lab floor beyond the green has no hills, so its rays meet the bare tilt exactly and
+//! only its grain is read per pixel, as before.
 
 use std::sync::{Arc, OnceLock};
 
@@ -40,9 +41,13 @@ const LIFT_GRID: usize = 8;
 /// lift sample rows may span: far out, where a row of pixels spans centimetres of green, every
 /// row is sampled, since the hills' lift moves the hit by many grain cells there.
 const LIFT_SPAN_MM: f64 = 24.0;
-/// At most this many tile slots (a green of about 19 km² at 96 mm tiles); a green larger than
-/// that is drawn by the row-span method instead.
+/// At most this many tile slots (a green of about 19,000 m² at 96 mm tiles); a green larger
+/// than that is drawn by the row-span method instead.
 const MAX_SLOTS: usize = 1 << 21;
+/// Grain cell indices stay below this in size, so single precision holds them exactly (and
+/// a hit point to a micrometre or so): a green reaching farther than 25 km from the origin is
+/// drawn by the row-span method instead.
+const MAX_CELL: i64 = 1 << 22;
 
 /// One tile: grain lattice values and base terms on its nodes.
 #[derive(Clone)]
@@ -105,14 +110,15 @@ impl Spots {
 
 impl GreenTiles {
     /// Empty tiles over `green`'s extent, or `None` if it would need more than
-    /// [`MAX_SLOTS`] of them.
+    /// [`MAX_SLOTS`] of them or reach beyond [`MAX_CELL`] grain cells from the origin.
     pub(super) fn new(green: Arc<Green>) -> Option<GreenTiles> {
         let [x0, x1, y0, y1] = green.config().extent_mm;
         let inv = 1.0 / GRAIN_MM;
         let cell = |v: f64| floor_split(v * inv).1;
         let (a0, b0) = (cell(x0), cell(y0));
         let (na, nb) = (cell(x1) - a0 + 1, cell(y1) - b0 + 1);
-        if !(na > 0 && nb > 0) {
+        let fits = |a: i64, n: i64| n > 0 && a.abs() < MAX_CELL && (a + n).abs() < MAX_CELL;
+        if !(fits(a0, na) && fits(b0, nb)) {
             return None;
         }
         let tp = (na as usize).div_ceil(TILE_CELLS as usize);
