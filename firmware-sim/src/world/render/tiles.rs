@@ -39,8 +39,11 @@ const GRAIN_MM: f64 = 6.0;
 const LIFT_GRID: usize = 8;
 /// Ground distance (mm, on the tilt plane down the middle column) that the rows between two
 /// lift sample rows may span: far out, where a row of pixels spans centimetres of green, every
-/// row is sampled, since the hills' lift moves the hit by many grain cells there.
-const LIFT_SPAN_MM: f64 = 24.0;
+/// row is sampled, since the hills' lift moves the hit by many grain cells there. Chosen by
+/// the agreement with the reference renderer: at 64 mm 99.95 % or more of the pixels of the
+/// test frames are within a grey level of it, at 200 mm 99.8 %, with lift rows 8 apart
+/// everywhere 95 %.
+const LIFT_SPAN_MM: f64 = 64.0;
 /// At most this many tile slots (a green of about 19,000 m² at 96 mm tiles); a green larger
 /// than that is drawn by the row-span method instead.
 const MAX_SLOTS: usize = 1 << 21;
