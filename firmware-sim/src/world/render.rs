@@ -9,23 +9,29 @@
 //! Cup and ball edges are anti-aliased by supersampling each pixel, and a ball in the hole is
 //! seen only through the hole's opening and not through its wall.
 //!
-//! The green is ray-cast per pixel: each viewing ray meets the tilt plane in closed form and two
-//! Newton steps on the height field add the hills; the texture octaves reuse their lattice
-//! corners along a row and the mowing stripes come from a table.
+//! The green is ray-cast per pixel: each viewing ray meets the tilt plane in closed form and
+//! Newton steps on the height field add the hills. How a new pose's background is drawn is a
+//! [`BackgroundMethod`]: by default everything but where a ray lands is read from tiles in
+//! the green's own coordinates, worked out once per green (`tiles`), with the hills' lift
+//! interpolated from a coarse grid of refined samples; the previous method, kept for
+//! comparison and bit-identical to [`reference::ReferenceRenderer`], refines and shades every
+//! 4th pixel of a row and interpolates between. The texture octaves reuse their lattice corners
+//! along a row and the mowing stripes come from a table.
 //!
 //! Frames are a pure function of the world's state and the frame time: sensor noise is drawn
 //! from a table indexed by a hash of (seed, camera, time), so rendering order does not matter.
 //! Not modelled: shadows, motion blur, lens vignetting.
 
 pub mod reference;
+mod tiles;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 
 use super::camera::{dot, PinholeCamera, Side};
 use super::cup::CupConfig;
 use super::green::Green;
-use super::putter::sample;
 use super::robot::Robot;
 use super::World;
 
@@ -265,6 +271,25 @@ pub struct Renderer {
     /// Threads a background is drawn on: 1 (the calling thread) unless the caller, who owns
     /// the thread budget, gives more with [`Renderer::with_threads`].
     threads: usize,
+    method: BackgroundMethod,
+    /// The green's appearance in its own coordinates, for [`BackgroundMethod::GreenTiles`].
+    tiles: Option<tiles::GreenTiles>,
+}
+
+/// How the green behind the cup and ball is drawn for a new pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BackgroundMethod {
+    /// The green's shading, patches, stripes and grain kept in tiles in the green's own
+    /// coordinates (filled as rays first reach them, once per green), the hills' lift
+    /// interpolated from a coarse grid of refined samples: a new pose costs a ray–plane hit
+    /// and a lookup per pixel. All but a few pixels in ten thousand come out within a grey
+    /// level of [`BackgroundMethod::RowSpans`]' (`tests/world_render.rs`). A green too large
+    /// for the tiles is drawn by row spans.
+    #[default]
+    GreenTiles,
+    /// Every ray refined onto the hills and every term worked out at every 4th pixel of a row,
+    /// interpolated between: frames bit-identical to [`reference::ReferenceRenderer`]'s.
+    RowSpans,
 }
 
 fn mix(mut h: u64) -> u64 {
@@ -273,6 +298,47 @@ fn mix(mut h: u64) -> u64 {
     h ^= h >> 33;
     h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
     h ^ (h >> 33)
+}
+
+/// The sensor-noise table: `1 << NOISE_BITS` draws of N(0, σ) from the seed's noise stream,
+/// each rounded half away from zero to a grey level within ±127. What `putter::sample` gives draw
+/// by draw, with the distribution built once instead of per draw and the rounding done without
+/// the libm call: the table costs a few milliseconds, once per renderer.
+fn noise_table(seed: u64, sigma: f64) -> Vec<i8> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6e6f_6973_6500_0005);
+    let normal = if sigma > 0.0 && sigma.is_finite() {
+        Normal::new(0.0, sigma).ok()
+    } else {
+        None
+    };
+    (0..1usize << NOISE_BITS)
+        .map(|_| {
+            let z = match &normal {
+                Some(n) => n.sample(&mut rng),
+                None => 0.0,
+            };
+            round_to_i8(z)
+        })
+        .collect()
+}
+
+/// `v.round().clamp(-127.0, 127.0) as i8` without the libm call: clamping to whole numbers
+/// first gives the same, and below 128 in size the truncation and the remainder it leaves
+/// are exact, so the half-away-from-zero test on the remainder is `round`'s. NaN gives 0, as
+/// the cast does.
+#[inline]
+fn round_to_i8(v: f64) -> i8 {
+    let c = v.clamp(-127.0, 127.0);
+    let t = c as i64;
+    let rest = c - t as f64;
+    let r = if rest >= 0.5 {
+        t + 1
+    } else if rest <= -0.5 {
+        t - 1
+    } else {
+        t
+    };
+    r as i8
 }
 
 /// `floor` of `v` as both a float and an integer, without the libm call: identical to
@@ -419,14 +485,7 @@ impl Renderer {
         let cfg = world.config().render;
         let cams = *world.cameras();
         let rays = [Self::ray_table(&cams[0]), Self::ray_table(&cams[1])];
-        let mut rng = ChaCha8Rng::seed_from_u64(world.config().seed ^ 0x6e6f_6973_6500_0005);
-        let noise = (0..1usize << NOISE_BITS)
-            .map(|_| {
-                sample(&mut rng, cfg.noise_sigma)
-                    .round()
-                    .clamp(-127.0, 127.0) as i8
-            })
-            .collect();
+        let noise = noise_table(world.config().seed, cfg.noise_sigma);
         let l = cfg.lighting;
         let (se, ce) = l.sun_elevation_rad.sin_cos();
         let (sa, ca) = l.sun_azimuth_rad.sin_cos();
@@ -440,7 +499,20 @@ impl Renderer {
             sun: [ce * ca, ce * sa, se],
             stripes: stripe_table(),
             threads: 1,
+            method: BackgroundMethod::default(),
+            tiles: None,
         }
+    }
+
+    /// Draw new poses' backgrounds by `method`.
+    pub fn with_method(mut self, method: BackgroundMethod) -> Renderer {
+        self.method = method;
+        self.tiles = None;
+        self
+    }
+
+    pub fn method(&self) -> BackgroundMethod {
+        self.method
     }
 
     /// Draw each background on up to `threads` threads (at least 1: the calling thread). Rows
@@ -480,6 +552,7 @@ impl Renderer {
         let (sa, ca) = lighting.sun_azimuth_rad.sin_cos();
         self.sun = [ce * ca, ce * sa, se];
         self.cache = [None, None];
+        self.tiles = None;
     }
 
     /// Render `side`'s frame of the world as it is now, stamped `world.now_us()`.
@@ -508,6 +581,11 @@ impl Renderer {
         };
         let fresh = self.cache[k].as_ref().is_some_and(|b| b.key == key);
         if !fresh {
+            if self.method == BackgroundMethod::GreenTiles
+                && !self.tiles.as_ref().is_some_and(|t| t.of(&world.green))
+            {
+                self.tiles = tiles::GreenTiles::new(world.green.clone());
+            }
             let pixels = self.render_background(world, side);
             self.cache[k] = Some(Background { key, pixels });
         }
@@ -573,29 +651,48 @@ impl Renderer {
         y: f64,
         grad: [f64; 2],
     ) -> (Ground, f32, f32) {
-        let l = &self.cfg.lighting;
         let [x0, x1, y0, y1] = world.green().config().extent_mm;
-        // Lambert on the unit normal (−g, 1)/√(1 + g²), normalised so a level patch under
-        // this sun has shading 1.
+        let shade = self.shade(grad);
+        if x < x0 || x > x1 || y < y0 || y > y1 {
+            let (base, gain) = self.fringe_terms(shade);
+            return (Ground::Fringe, base, gain);
+        }
+        let (base, gain) = self.green_terms(tex, x, y, shade);
+        (Ground::Green, base, gain)
+    }
+
+    /// Lambert shading of a surface of gradient `grad`: the unit normal (−g, 1)/√(1 + g²)
+    /// against the sun, normalised so a level patch under this sun has shading 1, with the
+    /// ambient share added.
+    #[inline(always)]
+    fn shade(&self, grad: [f64; 2]) -> f32 {
+        let l = &self.cfg.lighting;
         let [gx, gy] = grad;
         let cos_in = (self.sun[2] - gx * self.sun[0] - gy * self.sun[1]).max(0.0);
         let lambert = cos_in / ((1.0 + gx * gx + gy * gy).sqrt() * self.sun[2].max(0.05));
-        let shade = (l.ambient + (1.0 - l.ambient) * lambert) as f32;
+        (l.ambient + (1.0 - l.ambient) * lambert) as f32
+    }
+
+    /// The lab floor's base grey and detail weight under shading `shade`: its grain is the
+    /// only texture.
+    #[inline(always)]
+    fn fringe_terms(&self, shade: f32) -> (f32, f32) {
+        let l = &self.cfg.lighting;
+        let lit = l.fringe_grey as f32 * shade;
+        (lit, lit * l.texture_contrast as f32 * 0.04)
+    }
+
+    /// The green's base grey (shading times patches and stripes) and detail weight at (x, y)
+    /// under shading `shade`.
+    #[inline(always)]
+    fn green_terms(&self, tex: &mut Texture, x: f64, y: f64, shade: f32) -> (f32, f32) {
+        let l = &self.cfg.lighting;
         let c = l.texture_contrast as f32;
-        if x < x0 || x > x1 || y < y0 || y > y1 {
-            // The lab floor: its grain is the only texture.
-            let lit = l.fringe_grey as f32 * shade;
-            return (Ground::Fringe, lit, lit * c * 0.04);
-        }
         let patch = 0.10 * tex.patch_large.at(x, y) + 0.05 * tex.patch_small.at(x, y);
         // Mowing stripes along +Y, a metre wide.
         let stripe = self.stripe(x);
         let lit = l.green_grey as f32 * shade;
-        (
-            Ground::Green,
-            lit * (1.0 + c * (patch + stripe)),
-            lit * c * 0.07,
-        )
+        (lit * (1.0 + c * (patch + stripe)), lit * c * 0.07)
     }
 
     /// The fine texture at (x, y): grass grain on the green, the floor's grain beyond it.
@@ -713,13 +810,23 @@ impl Renderer {
         // of rows can be drawn on the caller's thread budget with identical results.
         let threads = self.threads;
         let rows = self.rays[k].len() / w.max(1);
-        let band = rows.div_ceil(threads).max(1) * w;
+        let band_rows = rows.div_ceil(threads).max(1);
+        let band = band_rows * w;
+        let tiles = match self.method {
+            BackgroundMethod::GreenTiles => self.tiles.as_ref().filter(|t| t.of(&world.green)),
+            BackgroundMethod::RowSpans => None,
+        };
+        let draw = |n: usize, rays: &[[f32; 3]], part: &mut [u8]| match tiles {
+            Some(t) => self.render_rows_tiled(world, side, t, n * band_rows, rays, part),
+            None => self.render_rows(world, side, rays, part),
+        };
         if threads == 1 || w == 0 {
-            self.render_rows(world, side, &self.rays[k], &mut out);
+            draw(0, &self.rays[k], &mut out);
         } else {
             std::thread::scope(|scope| {
-                for (rays, part) in self.rays[k].chunks(band).zip(out.chunks_mut(band)) {
-                    scope.spawn(move || self.render_rows(world, side, rays, part));
+                let parts = self.rays[k].chunks(band).zip(out.chunks_mut(band));
+                for (n, (rays, part)) in parts.enumerate() {
+                    scope.spawn(move || draw(n, rays, part));
                 }
             });
         }
@@ -1082,6 +1189,7 @@ fn cylinder_exit(c: [f64; 3], d: [f64; 3], h: [f64; 3], r: f64) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::world::green::GreenConfig;
+    use crate::world::putter::sample;
 
     /// The value noise written out plainly, without the corner cache.
     fn value_noise(seed: u64, x: f64, y: f64, cell: f64) -> f32 {
@@ -1096,6 +1204,49 @@ mod tests {
         let bot = lattice(seed, ix, iy + 1)
             + (lattice(seed, ix + 1, iy + 1) - lattice(seed, ix, iy + 1)) * sx;
         top + (bot - top) * sy
+    }
+
+    #[test]
+    fn round_to_i8_is_round_clamp_cast() {
+        let mut vals = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            1.5,
+            2.5,
+            -2.5,
+            126.5,
+            127.49,
+            127.5,
+            -127.5,
+            -128.7,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        vals.extend((0..20_000).map(|n| (n as f64 - 10_000.0) * 0.013_7));
+        for v in vals {
+            assert_eq!(round_to_i8(v), v.round().clamp(-127.0, 127.0) as i8, "{v}");
+        }
+    }
+
+    #[test]
+    fn noise_table_is_the_per_draw_formula() {
+        for (seed, sigma) in [(0, 2.0), (7, 0.0), (11, 35.0), (3, f64::NAN)] {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6e6f_6973_6500_0005);
+            let want: Vec<i8> = (0..1usize << NOISE_BITS)
+                .map(|_| sample(&mut rng, sigma).round().clamp(-127.0, 127.0) as i8)
+                .collect();
+            assert!(
+                noise_table(seed, sigma) == want,
+                "seed {seed} sigma {sigma}"
+            );
+        }
     }
 
     #[test]
@@ -1179,7 +1330,7 @@ mod tests {
             cfg.render.lighting = preset.lighting();
             let mut w = crate::world::World::new(cfg).unwrap();
             w.set_robot_pose([100.0, 50.0], 0.4);
-            let r = Renderer::new(&w);
+            let r = Renderer::new(&w).with_method(BackgroundMethod::RowSpans);
             let scene = Scene::of(&w);
             let bg = r.render_background(&scene, Side::Left);
             let cam = &r.cams[0];
