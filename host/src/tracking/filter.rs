@@ -219,13 +219,25 @@ fn pull(x: &State) -> [f64; 2] {
 /// Is the model ball at rest for good (stopped, and the slope cannot start it)?
 fn at_rest(x: &State) -> bool {
     let p = pull(x);
-    x[VX] == 0.0 && x[VY] == 0.0 && p[0].hypot(p[1]) <= x[AR].max(0.0)
+    x[VX] == 0.0 && x[VY] == 0.0 && norm(p[0], p[1]) <= x[AR].max(0.0)
+}
+
+/// Length of (a, b). The model's lengths and speeds are millimetres and millimetres a second,
+/// far from overflow or underflow, so the plain square root serves where `hypot`'s care for
+/// extreme magnitudes would cost a third of the roll-out's time.
+#[inline]
+fn norm(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
 }
 
 fn step(x: &mut State, h: f64, length_mm: f64) {
     let before = [x[PX], x[PY]];
     roll_step(x, h);
-    let ds = (x[PX] - before[0]).hypot(x[PY] - before[1]);
+    if !length_mm.is_finite() {
+        // The roll-outs set the undulation themselves and hold it over the step.
+        return;
+    }
+    let ds = norm(x[PX] - before[0], x[PY] - before[1]);
     if ds > 0.0 {
         let k = (-ds / length_mm.max(1e-9)).exp();
         x[WX] *= k;
@@ -236,7 +248,7 @@ fn step(x: &mut State, h: f64, length_mm: f64) {
 fn roll_step(x: &mut State, h: f64) {
     let u = x[U].max(0.0);
     let m = x[M].max(0.0);
-    if u > 0.0 && m > 0.0 && x[VX].hypot(x[VY]) > 0.0 {
+    if u > 0.0 && m > 0.0 && norm(x[VX], x[VY]) > 0.0 {
         // The slip vanishes after u / (7/2·m): skid until then, roll for the rest of the step,
         // so the model (and its Jacobian) is continuous in u.
         let skid = u / (3.5 * m);
@@ -257,11 +269,11 @@ fn roll_step(x: &mut State, h: f64) {
 /// Move the ball `h` seconds against friction `decel` along its motion, with the slope's pull.
 fn advance(x: &mut State, h: f64, decel: f64) {
     let (vx, vy) = (x[VX], x[VY]);
-    let speed = vx.hypot(vy);
+    let speed = norm(vx, vy);
     let [sx, sy] = pull(x);
     let ar = x[AR].max(0.0);
     if speed == 0.0 {
-        let pull = sx.hypot(sy);
+        let pull = norm(sx, sy);
         if pull > ar {
             // The slope overcomes rolling resistance: it starts rolling downhill.
             let k = (pull - ar) / pull;
@@ -274,7 +286,7 @@ fn advance(x: &mut State, h: f64, decel: f64) {
     }
     let (dx, dy) = (vx / speed, vy / speed);
     let along = speed + (sx * dx + sy * dy - decel) * h;
-    if along <= 0.0 && sx.hypot(sy) <= decel {
+    if along <= 0.0 && norm(sx, sy) <= decel {
         // Friction cancels the speed within the step: it stops where the speed reaches zero.
         let tau = speed / (decel - (sx * dx + sy * dy)).max(1e-9);
         x[PX] += 0.5 * vx * tau;
@@ -845,8 +857,16 @@ pub struct PredictConfig {
     /// Spread of the sigma points of [`predict`] (κ of the unscented transform): the points
     /// lie √(n + κ) standard deviations out, the mean carries weight κ / (n + κ).
     pub kappa: f64,
-    /// Model step of the roll-out, s.
+    /// Model step of the roll-out, s: the shortest step of [`predict`]'s roll-outs and the
+    /// step of [`roll_out`].
     pub step_s: f64,
+    /// [`predict`]'s roll-outs step so the ball moves this fraction of the undulations'
+    /// correlation length per step (no shorter than `step_s`, no longer than `max_step_s`):
+    /// the pull changes with the distance rolled, not with time, so a slow ball takes
+    /// longer steps.
+    pub step_length_fraction: f64,
+    /// Longest step of [`predict`]'s roll-outs, s.
+    pub max_step_s: f64,
     /// Longest roll-out, s.
     pub max_s: f64,
 }
@@ -859,6 +879,11 @@ impl Default for PredictConfig {
             // The ball moves at most 60 mm per step, a tenth of the undulations' length, and
             // each step ends exactly where friction stops the ball.
             step_s: 0.02,
+            step_length_fraction: 0.1,
+            // Each step ends exactly where friction stops the ball, and the constant pull
+            // within a step is integrated exactly; the limit bounds how long a step holds the
+            // direction of the friction on a ball the slope is turning.
+            max_step_s: 0.1,
             max_s: 20.0,
         }
     }
@@ -981,6 +1006,7 @@ fn roll_ahead(
     let mut closest = (f64::INFINITY, [0.0, 0.0], 0.0);
     let mut heading = [x[VX], x[VY]];
     let start_along = gate.map(|g| g.along([x[PX], x[PY]]));
+    let max_step = cfg.max_step_s.max(cfg.step_s);
     while t < cfg.max_s {
         let w = ahead.undulation(now, s, xi, share);
         x[WX] = w[0];
@@ -990,17 +1016,23 @@ fn roll_ahead(
         }
         let before = [x[PX], x[PY]];
         // The undulation is set above from the distance rolled; the step holds it.
-        step(&mut x, cfg.step_s, f64::INFINITY);
-        t += cfg.step_s;
+        let speed = norm(x[VX], x[VY]);
+        let h = if speed > 0.0 {
+            (cfg.step_length_fraction * ahead.length_mm / speed).clamp(cfg.step_s, max_step)
+        } else {
+            cfg.step_s
+        };
+        step(&mut x, h, f64::INFINITY);
+        t += h;
         let here = [x[PX], x[PY]];
-        let ds = (here[0] - before[0]).hypot(here[1] - before[1]);
+        let ds = norm(here[0] - before[0], here[1] - before[1]);
         s += ds;
         if x[VX] != 0.0 || x[VY] != 0.0 {
             heading = [x[VX], x[VY]];
         }
-        let d = (here[0] - cup.centre_mm[0]).hypot(here[1] - cup.centre_mm[1]);
+        let d = norm(here[0] - cup.centre_mm[0], here[1] - cup.centre_mm[1]);
         if d < closest.0 {
-            closest = (d, heading, x[VX].hypot(x[VY]));
+            closest = (d, heading, norm(x[VX], x[VY]));
         }
         if let (Some(g), None) = (gate, crossed) {
             let (a0, a1) = (g.along(before), g.along(here));
