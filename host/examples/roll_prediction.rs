@@ -361,11 +361,11 @@ fn hole(sim: &SimConfig, seed: u64, roll: &RollConfig, trace: bool) -> anyhow::R
                 f64::INFINITY
             };
             let holed_right = (p.p_holed >= 0.5) == h.dropped;
-            if std::env::var("WRONG").is_ok() && !holed_right && *name == "no slope" && after == 1.0
+            if std::env::var("WRONG").is_ok() && !holed_right && *name == "sigma points" && after >= 1.0
             {
                 let c = [h.cup[0] - p.rest_mm[0], h.cup[1] - p.rest_mm[1]];
                 eprintln!(
-                    "wrong: dropped {} p {:.2} err {:.0} pred-rest to cup {:.0} true rest to meas cup {:.0} dist {:.1}",
+                    "wrong at {after}: dropped {} p {:.2} err {:.0} pred-rest to cup {:.0} true rest to meas cup {:.0} dist {:.1}",
                     h.dropped, p.p_holed, d[0].hypot(d[1]), c[0].hypot(c[1]),
                     (h.rest[0]-h.cup[0]).hypot(h.rest[1]-h.cup[1]), h.distance_m
                 );

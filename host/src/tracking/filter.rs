@@ -503,6 +503,11 @@ impl BallFilter {
         self.steps.last().map(|s| &s.post)
     }
 
+    /// Time of the first accepted point, once started.
+    pub fn first_time(&self) -> Option<f64> {
+        self.steps.first().map(|s| s.post.t_s)
+    }
+
     /// Points rejected by the gate so far.
     pub fn rejected(&self) -> usize {
         self.rejected

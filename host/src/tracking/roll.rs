@@ -152,6 +152,10 @@ pub struct RollConfig {
     pub max_pair_gap_s: f64,
     /// Predict at every k-th accepted point (1: every point).
     pub predict_every: usize,
+    /// Once the call is made, predictions go on only until this long after the first tracked
+    /// point: the putt log keeps the predictions up to 2 s after launch
+    /// (`session::report::PREDICTION_TIMES_S`), and the launch is before the first point.
+    pub predict_after_call_s: f64,
     /// The call is made once the chance of holing is this close to 1 (in) or 0 (a miss whose
     /// length is more than two standard deviations clear of the cup).
     pub call_confidence: f64,
@@ -171,6 +175,10 @@ impl Default for RollConfig {
             // Every third point (20 a second at 60 points a second): the call comes at most
             // 33 ms later than it would predicting every point.
             predict_every: 3,
+            predict_after_call_s: {
+                use crate::session::report::PREDICTION_TIMES_S as T;
+                T[T.len() - 1]
+            },
             call_confidence: 0.95,
             min_points_for_call: 10,
             path_spacing_mm: 5.0,
@@ -287,6 +295,11 @@ impl RollTracker {
         }
         let n = self.filter.accepted();
         if n < 4 || !n.is_multiple_of(self.cfg.predict_every.max(1)) {
+            return None;
+        }
+        let first_t = self.filter.first_time()?;
+        if self.call.is_some() && m.t_s - first_t > self.cfg.predict_after_call_s {
+            // Called, and past what the log keeps: nothing reads a new prediction.
             return None;
         }
         let est = *self.filter.current()?;

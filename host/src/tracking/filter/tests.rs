@@ -397,3 +397,76 @@ fn a_putt_that_has_passed_the_cup_is_not_holed() {
     let p = predict(&e, &f.ahead(), &behind, &PredictConfig::default());
     assert_eq!(p.p_holed, 0.0, "{p:?}");
 }
+
+#[test]
+#[ignore = "diag"]
+fn diag_tilted() {
+    let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+    let cfg = FilterConfig {
+        tilt_sigma_mm_s2: ROLLING_SHARE * G_MM_S2 * 0.01,
+        undulation_sigma_mm_s2: 1.0,
+        q_accel: env("QA", 4.0e3),
+        switch_accel_factor: env("SW", 30.0),
+        q_skid: env("QM", 1.0e6),
+        ..FilterConfig::default()
+    };
+    let k = ROLLING_SHARE * G_MM_S2;
+    for (i, s) in tilted_putts().iter().enumerate() {
+        let ii = i as f64;
+        let grade = 0.002 + 0.0007 * ii;
+        let fall = 0.9 * ii;
+        let pull = [k * grade * fall.cos(), k * grade * fall.sin()];
+        let mut f = BallFilter::new(cfg.clone(), Some([0.0, 300.0]));
+        for m in &s.points(0.06, 2.0, 20 + i as u64) {
+            if m.t_s > 1.0 {
+                break;
+            }
+            f.update(m);
+        }
+        let e = *f.current().unwrap();
+        let p = predict(&e, &f.ahead(), &far_cup(), &PredictConfig::default());
+        // Truth state at e.t_s
+        let tp = s.at(e.t_s);
+        let tp2 = s.at(e.t_s + 0.0005);
+        let tv = [(tp2[0] - tp[0]) / 0.0005, (tp2[1] - tp[1]) / 0.0005];
+        let mut xt = e.x;
+        xt[0] = tp[0];
+        xt[1] = tp[1];
+        xt[VX] = tv[0];
+        xt[VY] = tv[1];
+        xt[U] = 0.0;
+        xt[AR] = stimp_deceleration_mm_s2(10.0);
+        xt[SX] = pull[0];
+        xt[SY] = pull[1];
+        xt[WX] = 0.0;
+        xt[WY] = 0.0;
+        let rt = roll_out(&xt, &far_cup(), 20.0, 0.02).unwrap();
+        let re = roll_out(&e.x, &far_cup(), 20.0, 0.02).unwrap();
+        let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+        let sp = e.x[VX].hypot(e.x[VY]);
+        let dir = [e.x[VX] / sp, e.x[VY] / sp];
+        let along = |a: [f64; 2]| (a[0] - s.rest[0]) * dir[0] + (a[1] - s.rest[1]) * dir[1];
+        eprintln!(
+            "{i:2} t {:.3} pred err {:5.0} (along {:5.0}) | det-from-est {:5.0} | det-from-truth {:5.0} | pos err {:4.1} vel err {:5.1},{:5.1} u {:.0} AR {:5.1} (549.4) tilt {:5.1},{:5.1} true {:5.1},{:5.1} w {:.1},{:.1} sdAR {:.1} sdS {:.1},{:.1}",
+            e.t_s,
+            d(p.rest_mm, s.rest),
+            along(p.rest_mm),
+            d(re, s.rest),
+            d(rt, s.rest),
+            d([e.x[0], e.x[1]], tp),
+            e.x[VX] - tv[0],
+            e.x[VY] - tv[1],
+            e.x[U],
+            e.x[AR],
+            e.x[SX],
+            e.x[SY],
+            pull[0],
+            pull[1],
+            e.x[WX],
+            e.x[WY],
+            e.p[(AR, AR)].sqrt(),
+            e.p[(SX, SX)].sqrt(),
+            e.p[(SY, SY)].sqrt(),
+        );
+    }
+}
