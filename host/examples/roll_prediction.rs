@@ -312,9 +312,22 @@ fn hole(sim: &SimConfig, seed: u64, roll: &RollConfig, trace: bool) -> anyhow::R
         return Ok(Row::default());
     };
     let t0 = first.launch().t_s;
+    // The measured cup's covariance, from one sighting's centroid noise through the
+    // triangulation (CUP_COV=0: the cup taken as exact).
+    let cup_cov = if env("CUP_COV", 1.0) > 0.0 {
+        host::tracking::uncertainty::point_covariance(
+            &h.stereo,
+            h.cup,
+            host::tracking::uncertainty::CENTROID_SIGMA_PX,
+        )
+        .map_or([[0.0; 2]; 2], |c| [[c[0][0], c[0][1]], [c[1][0], c[1][1]]])
+    } else {
+        [[0.0; 2]; 2]
+    };
     let cup = CupModel {
         centre_mm: [h.cup[0], h.cup[1]],
         radius_mm: SessionConfig::default().cup_radius_mm,
+        cov_mm2: cup_cov,
     };
     let mut row = Row {
         floor_mm: (!h.dropped).then(|| {
@@ -514,6 +527,15 @@ pub fn main() -> anyhow::Result<()> {
                     .collect();
                 let cover_miss =
                     sm.iter().filter(|s| s.d2 <= 5.99).count() as f64 / sm.len().max(1) as f64;
+                let mut d2m: Vec<f64> = sm.iter().map(|s| s.d2).collect();
+                if std::env::var("D2").is_ok() {
+                    println!(
+                        "  {name} {after}: misses' d² q50 {:.2} q90 {:.1} q95 {:.1} (χ²₂: 1.39, 4.61, 5.99)",
+                        quantile(&mut d2m, 0.5),
+                        quantile(&mut d2m, 0.9),
+                        quantile(&mut d2m, 0.95)
+                    );
+                }
                 let ok = s.iter().filter(|s| s.holed_right).count() as f64 / n;
                 let sure_wrong = s.iter().filter(|s| s.confident_wrong).count() as f64 / n;
                 println!(

@@ -476,6 +476,25 @@ fn play_tries(
     // On a green without the last hole's ball in view.
     run.rig.feeder.clear_green()?;
     let (mut cup, sighting, theta3) = aim_at_cup(run, state, observer)?;
+    // How well the cup is known, for the roll's holed chance: the sighting's centroid noise
+    // through the triangulation, turned with the frame below.
+    let mut cup_cov = {
+        let stereo = run.rig.stereo;
+        crate::tracking::filter::Measurement::from_stereo(
+            0.0,
+            [sighting.left.i_px, sighting.left.j_px],
+            [sighting.right.i_px, sighting.right.j_px],
+            cfg.roll.sigma_px,
+            |l, r| {
+                let px = |p: [f64; 2]| crate::tracking::Pixel {
+                    i_px: p[0],
+                    j_px: p[1],
+                };
+                stereo.triangulate(px(l), px(r))
+            },
+        )
+        .map_or([[0.0; 2]; 2], |m| crate::tracking::roll::ground_cov(&m.cov))
+    };
     let distance_in = cup[0].hypot(cup[1]) / MM_PER_IN;
     report.distance_in = Some(distance_in);
 
@@ -507,6 +526,7 @@ fn play_tries(
                 turned_rad += t.turn_rad;
                 adjustment_rad += t.turn_rad;
                 cup = rotate_frame(cup, t.turn_rad);
+                cup_cov = crate::tracking::roll::rotate_cov(cup_cov, t.turn_rad);
                 state.cup_mm = Some(cup);
                 Some(t)
             }
@@ -539,7 +559,7 @@ fn play_tries(
         let (track, roll) = match cfg.capture {
             CaptureMode::Snaps8 => (track_snaps(run, &plan, observer)?, None),
             CaptureMode::Continuous => {
-                let roll = track_roll(run, &plan, observer, try_number, &geometry)?;
+                let roll = track_roll(run, &plan, observer, try_number, &geometry, cup_cov)?;
                 (roll.track.clone(), Some(roll))
             }
         };
@@ -609,6 +629,7 @@ fn play_tries(
             turned_rad += adj.rotate_rad;
             adjustment_rad += adj.rotate_rad;
             cup = rotate_frame(cup, adj.rotate_rad);
+            cup_cov = crate::tracking::roll::rotate_cov(cup_cov, adj.rotate_rad);
             state.cup_mm = Some(cup);
             correction_in += adj.roll_correction_in;
             strategy = adj.strategy;
@@ -664,6 +685,7 @@ fn track_roll(
     observer: &mut dyn SessionObserver,
     try_number: u32,
     geometry: &HoleGeometry,
+    cup_cov_mm2: [[f64; 2]; 2],
 ) -> Result<RollTrack, HoleEnd> {
     let mut tracker = RollTracker::new(
         run.cfg.roll.clone(),
@@ -671,6 +693,7 @@ fn track_roll(
             start_mm: geometry.start_mm,
             cup_mm: geometry.cup_mm,
             cup_radius_mm: geometry.capture_radius_mm,
+            cup_cov_mm2,
         },
     );
     let stereo = run.rig.stereo;

@@ -450,8 +450,12 @@ pub(super) fn play_strokes(
         let stroke_pose = pose;
         let tracked = match cfg.capture {
             CaptureMode::Snaps8 => track_snaps(run, &plan, observer).map(|t| (t, None)),
-            CaptureMode::Continuous => track_roll(run, &plan, observer, stroke, &geometry)
-                .map(|roll| (roll.track.clone(), Some(roll))),
+            // The cup here is carried from the sighting pose through the drive, whose error is
+            // not propagated: the roll takes it as exact.
+            CaptureMode::Continuous => {
+                track_roll(run, &plan, observer, stroke, &geometry, [[0.0; 2]; 2])
+                    .map(|roll| (roll.track.clone(), Some(roll)))
+            }
         };
         let (track, roll) = match tracked {
             Ok(t) => t,

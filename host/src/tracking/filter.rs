@@ -767,6 +767,21 @@ impl BallFilter {
 pub struct CupModel {
     pub centre_mm: [f64; 2],
     pub radius_mm: f64,
+    /// Covariance of the measured centre on the green, mm² (zero: known exactly). The cup is
+    /// triangulated once, by the same two cameras, and its range is what stereo measures worst:
+    /// a ball seen to run dead at the measured centre may miss the true one.
+    pub cov_mm2: [[f64; 2]; 2],
+}
+
+impl CupModel {
+    /// A cup whose centre is known exactly.
+    pub fn exact(centre_mm: [f64; 2], radius_mm: f64) -> Self {
+        CupModel {
+            centre_mm,
+            radius_mm,
+            cov_mm2: [[0.0; 2]; 2],
+        }
+    }
 }
 
 /// Where the ball will stop and whether it drops, from one estimate.
@@ -977,9 +992,12 @@ impl Gate {
     }
 }
 
-/// One model ball rolled out on the green ahead, past the cup as if it were not there.
+/// One model ball rolled out on the green ahead: past the cup as if it were not there, or,
+/// with `lip`, losing at the cup what a ball too fast to drop loses there.
 #[derive(Debug, Clone, Copy)]
 struct RolledOut {
+    /// It came over the hole faster than the capture speed (it lips out or rolls over).
+    lipped: bool,
     rest: [f64; 2],
     /// Rolled distance, mm.
     length_mm: f64,
@@ -999,6 +1017,7 @@ fn roll_ahead(
     gate: Option<&Gate>,
     cup: &CupModel,
     cfg: &PredictConfig,
+    lip: bool,
 ) -> RolledOut {
     let mut x = *x;
     x[U] = x[U].max(0.0);
@@ -1012,6 +1031,9 @@ fn roll_ahead(
     let mut heading = [x[VX], x[VY]];
     let start_along = gate.map(|g| g.along([x[PX], x[PY]]));
     let max_step = cfg.max_step_s.max(cfg.step_s);
+    let cup_distance = |p: [f64; 2]| norm(p[0] - cup.centre_mm[0], p[1] - cup.centre_mm[1]);
+    let mut over = cup_distance([x[PX], x[PY]]) < cup.radius_mm;
+    let mut lipped = false;
     while t < cfg.max_s {
         let w = ahead.undulation(now, s, xi, share);
         x[WX] = w[0];
@@ -1035,10 +1057,28 @@ fn roll_ahead(
         if x[VX] != 0.0 || x[VY] != 0.0 {
             heading = [x[VX], x[VY]];
         }
-        let d = norm(here[0] - cup.centre_mm[0], here[1] - cup.centre_mm[1]);
+        let d = cup_distance(here);
         if d < closest.0 {
             closest = (d, heading, norm(x[VX], x[VY]));
         }
+        if d < cup.radius_mm && !over && ds > 0.0 {
+            // Over the hole: slower than the capture speed of its line it drops, faster it
+            // lips out or rolls over, keeping the speed the fall it could not complete did not
+            // take, v_out² = v² − v_c² (Holmes 1991, as the simulator's cup has it).
+            let (dx, dy) = ((here[0] - before[0]) / ds, (here[1] - before[1]) / ds);
+            let (cx, cy) = (cup.centre_mm[0] - before[0], cup.centre_mm[1] - before[1]);
+            let vc = capture_speed_mm_s(dx * cy - dy * cx, cup.radius_mm);
+            let v = norm(x[VX], x[VY]);
+            if v > vc {
+                lipped = true;
+                if lip {
+                    let k = (v * v - vc * vc).sqrt() / v;
+                    x[VX] *= k;
+                    x[VY] *= k;
+                }
+            }
+        }
+        over = d < cup.radius_mm;
         if let (Some(g), None) = (gate, crossed) {
             let (a0, a1) = (g.along(before), g.along(here));
             if a0 < 0.0 && a1 >= 0.0 {
@@ -1060,10 +1100,34 @@ fn roll_ahead(
     });
     let h = heading[0].hypot(heading[1]);
     RolledOut {
+        lipped,
         rest,
         length_mm: s,
         at_gate,
         closest: (h > 0.0).then(|| ([heading[0] / h, heading[1] / h], closest.2)),
+    }
+}
+
+/// A model ball scored at the gate as if the cup were not there (the capture region is
+/// stated for that roll), and stopped where it would stop if it missed: a ball over the hole
+/// too fast to drop is rolled again from the start, losing its speed at the lip.
+fn roll_scored(
+    x: &State,
+    ahead: &GreenAhead,
+    xi: [f64; 2],
+    share: f64,
+    gate: Option<&Gate>,
+    cup: &CupModel,
+    cfg: &PredictConfig,
+) -> RolledOut {
+    let absent = roll_ahead(x, ahead, xi, share, gate, cup, cfg, false);
+    if !absent.lipped {
+        return absent;
+    }
+    let lipped = roll_ahead(x, ahead, xi, share, None, cup, cfg, true);
+    RolledOut {
+        rest: lipped.rest,
+        ..absent
     }
 }
 
@@ -1098,13 +1162,13 @@ pub fn predict(
     let wi = 0.5 / (n + kappa);
 
     // The mean ball first: where it goes sets the gate and the averaging of the undulations.
-    let mean = roll_ahead(&est.x, ahead, [0.0, 0.0], 1.0, None, cup, cfg);
+    let mean = roll_ahead(&est.x, ahead, [0.0, 0.0], 1.0, None, cup, cfg, false);
     let share = mean_variance_factor(mean.length_mm, ahead.length_mm);
     let gate = mean.closest.map(|(u, _)| Gate {
         centre: cup.centre_mm,
         u,
     });
-    let mean = roll_ahead(&est.x, ahead, [0.0, 0.0], share, gate.as_ref(), cup, cfg);
+    let mean = roll_scored(&est.x, ahead, [0.0, 0.0], share, gate.as_ref(), cup, cfg);
     let mut outs: Vec<(f64, RolledOut)> = Vec::with_capacity(2 * NA + 1);
     outs.push((w0, mean));
     for k in 0..NA {
@@ -1120,7 +1184,7 @@ pub fn predict(
             }
             outs.push((
                 wi,
-                roll_ahead(&x, ahead, xi, share, gate.as_ref(), cup, cfg),
+                roll_scored(&x, ahead, xi, share, gate.as_ref(), cup, cfg),
             ));
         }
     }
@@ -1150,7 +1214,19 @@ pub fn predict(
                 .iter()
                 .filter_map(|(w, o)| o.at_gate.map(|g| (*w, g)))
                 .collect();
-            capture_chance(&pts, wsum, cup.radius_mm, a_dec)
+            // The cup's own uncertainty, in the gate's axes (along the arrival, across it):
+            // where the ball crosses relative to the true centre spreads by it too.
+            let g = Gate {
+                centre: cup.centre_mm,
+                u,
+            };
+            let c = cup.cov_mm2;
+            let quad = |e: [f64; 2], f: [f64; 2]| {
+                e[0] * (c[0][0] * f[0] + c[0][1] * f[1]) + e[1] * (c[1][0] * f[0] + c[1][1] * f[1])
+            };
+            let (ea, eb) = ([g.u[0], g.u[1]], [g.u[1], -g.u[0]]);
+            let cup_ab = [quad(ea, ea), quad(ea, eb), quad(eb, eb)];
+            capture_chance(&pts, wsum, cup.radius_mm, a_dec, cup_ab)
         }
         _ => 0.0,
     };
@@ -1162,8 +1238,9 @@ pub fn predict(
     let mut rest_cov = [[0.0; 2]; 2];
     for i in 0..2 {
         for j in 0..2 {
-            rest_cov[i][j] =
-                (1.0 - p_holed) * (cov[i][j] + dm[i] * dm[j]) + p_holed * dc[i] * dc[j];
+            // A holed ball ends at the true centre: the measured one give or take its error.
+            rest_cov[i][j] = (1.0 - p_holed) * (cov[i][j] + dm[i] * dm[j])
+                + p_holed * (dc[i] * dc[j] + cup.cov_mm2[i][j]);
         }
     }
     RestPrediction {
@@ -1177,12 +1254,19 @@ pub fn predict(
 
 /// The weight of the Gaussian through the weighted gate scores `pts` ((a, b) per ball) over
 /// the capture region of a cup of radius `r`, for a ball slowing at `a_dec` beyond it.
-fn capture_chance(pts: &[(f64, [f64; 2])], wsum: f64, r: f64, a_dec: f64) -> f64 {
+fn capture_chance(
+    pts: &[(f64, [f64; 2])],
+    wsum: f64,
+    r: f64,
+    a_dec: f64,
+    cup_ab: [f64; 3],
+) -> f64 {
     let m = [
         pts.iter().map(|(w, p)| w * p[0]).sum::<f64>() / wsum,
         pts.iter().map(|(w, p)| w * p[1]).sum::<f64>() / wsum,
     ];
-    let (mut saa, mut sab, mut sbb) = (0.0, 0.0, 0.0);
+    // The balls' spread and the cup's: the offset from the true centre is their difference.
+    let (mut saa, mut sab, mut sbb) = (cup_ab[0], cup_ab[1], cup_ab[2]);
     for (w, p) in pts {
         let (da, db) = (p[0] - m[0], p[1] - m[1]);
         saa += w * da * da / wsum;

@@ -192,6 +192,8 @@ pub struct RollHole {
     pub start_mm: [f64; 3],
     pub cup_mm: [f64; 3],
     pub cup_radius_mm: f64,
+    /// Covariance of the measured cup centre on the green, mm² (zero: taken as exact).
+    pub cup_cov_mm2: [[f64; 2]; 2],
 }
 
 /// The filter and predictions of one putt, fed frame by frame.
@@ -254,6 +256,7 @@ impl RollTracker {
         CupModel {
             centre_mm: [self.hole.cup_mm[0], self.hole.cup_mm[1]],
             radius_mm: self.hole.cup_radius_mm,
+            cov_mm2: self.hole.cup_cov_mm2,
         }
     }
 
@@ -389,6 +392,28 @@ impl RollTracker {
             track,
         })
     }
+}
+
+/// The covariance on the green (x, y) of a 3D point's covariance.
+pub fn ground_cov(c: &[[f64; 3]; 3]) -> [[f64; 2]; 2] {
+    [[c[0][0], c[0][1]], [c[1][0], c[1][1]]]
+}
+
+/// A covariance on the green in the frame turned by `turn_rad`, as
+/// [`crate::strategy::rotate_frame`] turns a point: R Σ Rᵀ.
+pub fn rotate_cov(c: [[f64; 2]; 2], turn_rad: f64) -> [[f64; 2]; 2] {
+    let (s, co) = turn_rad.sin_cos();
+    let r = [[co, s], [-s, co]];
+    let mut out = [[0.0; 2]; 2];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = (0..2)
+                .flat_map(|a| (0..2).map(move |b| (a, b)))
+                .map(|(a, b)| r[i][a] * c[a][b] * r[j][b])
+                .sum();
+        }
+    }
+    out
 }
 
 fn putt_line(h: &RollHole) -> (f64, f64) {

@@ -95,10 +95,7 @@ impl Synthetic {
 }
 
 fn far_cup() -> CupModel {
-    CupModel {
-        centre_mm: [1e6, 1e6],
-        radius_mm: 54.0,
-    }
+    CupModel::exact([1e6, 1e6], 54.0)
 }
 
 fn run(points: &[Measurement]) -> BallFilter {
@@ -236,14 +233,8 @@ fn the_rest_point_is_predicted_within_a_few_centimetres_after_one_second() {
 fn two_seconds_in_a_putt_dying_at_the_cup_is_likely_in_and_a_wide_one_out() {
     let s = synthetic(2800.0, std::f64::consts::FRAC_PI_2, [0.0, 0.0]);
     // The cup 150 mm short of where it would stop, on the line: the ball arrives slowly.
-    let on_line = CupModel {
-        centre_mm: [0.0, s.rest[1] - 150.0],
-        radius_mm: 54.0,
-    };
-    let wide = CupModel {
-        centre_mm: [200.0, s.rest[1] - 150.0],
-        radius_mm: 54.0,
-    };
+    let on_line = CupModel::exact([0.0, s.rest[1] - 150.0], 54.0);
+    let wide = CupModel::exact([200.0, s.rest[1] - 150.0], 54.0);
     let f = run(&s.points(0.06, 1.5, 6));
     let e = f.filtered().into_iter().find(|e| e.t_s >= 2.0).unwrap();
     let p_in = predict(&e, &f.ahead(), &on_line, &PredictConfig::default());
@@ -390,10 +381,7 @@ fn a_putt_that_has_passed_the_cup_is_not_holed() {
     let f = run(&s.points(0.06, 1.5, 8));
     let e = f.filtered().into_iter().find(|e| e.t_s >= 2.0).unwrap();
     // The cup 300 mm behind the ball.
-    let behind = CupModel {
-        centre_mm: [0.0, e.x[1] - 300.0],
-        radius_mm: 54.0,
-    };
+    let behind = CupModel::exact([0.0, e.x[1] - 300.0], 54.0);
     let p = predict(&e, &f.ahead(), &behind, &PredictConfig::default());
     assert_eq!(p.p_holed, 0.0, "{p:?}");
 }
