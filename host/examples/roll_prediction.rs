@@ -1,7 +1,11 @@
 //! The rest-point prediction of continuous capture against the simulator's truth, putt by
 //! putt: where the prediction made 0.25 / 0.5 / 1 / 2 s after launch is off, along the ball's
 //! line and across it, how often its 95 % region holds the true rest point, and how often its
-//! holed / not-holed call is right. Runs on the fast rig (the true ball projected into the
+//! holed / not-holed call is right (`holed ok`: the likelier outcome, chance ≥ 0.5, over all
+//! putts; `decided`: how often the caddie's call is made then, the chance within 5 % of 0 or
+//! 1, and `dec. ok` how often that call is right; `sure-wr`: sure and wrong, of all putts).
+//! The 95 % region includes the measured cup's uncertainty (`CUP_COV=0`: the cup taken as
+//! exact; `D2=1` prints the misses' Mahalanobis quantiles). Runs on the fast rig (the true ball projected into the
 //! cameras with centroid noise), so hundreds of putts take seconds; the frames of each putt
 //! are tracked again off line, so variants of the prediction are compared on the same putts.
 //!
@@ -44,6 +48,8 @@ struct Scored {
     holed_right: bool,
     /// The prediction was sure (chance within 5 % of 0 or 1) and wrong.
     confident_wrong: bool,
+    /// The prediction was sure: the caddie's call ("in" or a miss) is made, not "undecided".
+    sure: bool,
 }
 
 /// What one putt gave: per variant, the scored predictions.
@@ -391,6 +397,7 @@ fn hole(sim: &SimConfig, seed: u64, roll: &RollConfig, trace: bool) -> anyhow::R
                 d2,
                 holed_right,
                 confident_wrong: !holed_right && (p.p_holed >= 0.95 || p.p_holed <= 0.05),
+                sure: p.p_holed >= 0.95 || p.p_holed <= 0.05,
             });
             if trace && vi == 0 {
                 let g: [(usize, f64); 5] = [(7, 1.0), (8, -ux), (9, -uy), (10, -ux), (11, -uy)];
@@ -493,7 +500,7 @@ pub fn main() -> anyhow::Result<()> {
             quantile(&mut floor, 0.9)
         );
         println!(
-            "{:<16} {:>5} {:>6} {:>7} {:>6} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7}",
+            "{:<16} {:>5} {:>6} {:>7} {:>6} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7} {:>8} {:>8}",
             "variant",
             "after",
             "putts",
@@ -504,7 +511,9 @@ pub fn main() -> anyhow::Result<()> {
             "cover95",
             "c95 miss",
             "holed ok",
-            "sure-wr"
+            "sure-wr",
+            "decided",
+            "dec. ok"
         );
         for (vi, name) in names.iter().enumerate() {
             for after in AFTER_S {
@@ -538,8 +547,10 @@ pub fn main() -> anyhow::Result<()> {
                 }
                 let ok = s.iter().filter(|s| s.holed_right).count() as f64 / n;
                 let sure_wrong = s.iter().filter(|s| s.confident_wrong).count() as f64 / n;
+                let sure = s.iter().filter(|s| s.sure).count() as f64;
+                let sure_ok = s.iter().filter(|s| s.sure && !s.confident_wrong).count() as f64;
                 println!(
-                    "{:<16} {:>5} {:>6} {:>7.0} {:>6.0} {:>9.0} {:>9.0} {:>7.1}% {:>7.1}% {:>7.1}% {:>6.1}%",
+                    "{:<16} {:>5} {:>6} {:>7.0} {:>6.0} {:>9.0} {:>9.0} {:>7.1}% {:>7.1}% {:>7.1}% {:>6.1}% {:>7.1}% {:>7.1}%",
                     name,
                     after,
                     s.len(),
@@ -550,7 +561,9 @@ pub fn main() -> anyhow::Result<()> {
                     100.0 * cover,
                     100.0 * cover_miss,
                     100.0 * ok,
-                    100.0 * sure_wrong
+                    100.0 * sure_wrong,
+                    100.0 * sure / n,
+                    100.0 * sure_ok / sure.max(1.0)
                 );
             }
         }

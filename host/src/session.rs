@@ -555,11 +555,12 @@ fn play_tries(
             start_mm: ball,
             cup_mm: cup,
             capture_radius_mm: cfg.cup_radius_mm,
+            cup_cov_mm2: cup_cov,
         };
         let (track, roll) = match cfg.capture {
             CaptureMode::Snaps8 => (track_snaps(run, &plan, observer)?, None),
             CaptureMode::Continuous => {
-                let roll = track_roll(run, &plan, observer, try_number, &geometry, cup_cov)?;
+                let roll = track_roll(run, &plan, observer, try_number, &geometry)?;
                 (roll.track.clone(), Some(roll))
             }
         };
@@ -685,7 +686,6 @@ fn track_roll(
     observer: &mut dyn SessionObserver,
     try_number: u32,
     geometry: &HoleGeometry,
-    cup_cov_mm2: [[f64; 2]; 2],
 ) -> Result<RollTrack, HoleEnd> {
     let mut tracker = RollTracker::new(
         run.cfg.roll.clone(),
@@ -693,7 +693,7 @@ fn track_roll(
             start_mm: geometry.start_mm,
             cup_mm: geometry.cup_mm,
             cup_radius_mm: geometry.capture_radius_mm,
-            cup_cov_mm2,
+            cup_cov_mm2: geometry.cup_cov_mm2,
         },
     );
     let stereo = run.rig.stereo;

@@ -446,16 +446,15 @@ pub(super) fn play_strokes(
             start_mm: ball_at_address,
             cup_mm: cup,
             capture_radius_mm: cfg.cup_radius_mm,
+            // The cup here is carried from the sighting pose through the drive, whose error is
+            // not propagated: taken as exact.
+            cup_cov_mm2: [[0.0; 2]; 2],
         };
         let stroke_pose = pose;
         let tracked = match cfg.capture {
             CaptureMode::Snaps8 => track_snaps(run, &plan, observer).map(|t| (t, None)),
-            // The cup here is carried from the sighting pose through the drive, whose error is
-            // not propagated: the roll takes it as exact.
-            CaptureMode::Continuous => {
-                track_roll(run, &plan, observer, stroke, &geometry, [[0.0; 2]; 2])
-                    .map(|roll| (roll.track.clone(), Some(roll)))
-            }
+            CaptureMode::Continuous => track_roll(run, &plan, observer, stroke, &geometry)
+                .map(|roll| (roll.track.clone(), Some(roll))),
         };
         let (track, roll) = match tracked {
             Ok(t) => t,

@@ -68,7 +68,17 @@ pub struct HoleGeometry {
     /// A vanished ball whose heading passes within this distance of the cup centre is holed:
     /// the cup radius, since the ball drops when its centre is over the hole.
     pub capture_radius_mm: f64,
+    /// Covariance of the measured cup centre on the green, mm² (zero: taken as exact). A ball
+    /// last seen where it vanished (continuous capture sees it up to the hole) may lie a few of
+    /// its standard deviations from the measured centre and still have dropped.
+    pub cup_cov_mm2: [[f64; 2]; 2],
 }
+
+/// A vanished ball whose line passes within the capture radius plus this many standard
+/// deviations of the measured cup's position (along the offset) of the measured centre has
+/// dropped: one-sided, 3 σ leaves a 0.1 % chance that a cup measured that far off is the
+/// explanation, when the only other way for a rolling ball to vanish mid-view is to be hidden.
+pub const VANISH_CUP_SIGMAS: f64 = 3.0;
 
 /// A ball that vanishes from the after-wait snaps while its last seen heading points within
 /// this angle of the cup has dropped: the break of the green bends its line after the last
@@ -160,7 +170,18 @@ pub fn analyse(track: &BallTrack, hole: &HoleGeometry) -> PuttOutcome {
         } else {
             0.0
         };
-        if horizontal(on_ray, cup) <= hole.capture_radius_mm || off_line <= VANISH_CONE_RAD {
+        // The cup's own uncertainty along the offset from its measured centre.
+        let off = [on_ray[0] - cup[0], on_ray[1] - cup[1]];
+        let lo = off[0].hypot(off[1]);
+        let c = hole.cup_cov_mm2;
+        let var = if lo > 0.0 {
+            let n = [off[0] / lo, off[1] / lo];
+            n[0] * (c[0][0] * n[0] + c[0][1] * n[1]) + n[1] * (c[1][0] * n[0] + c[1][1] * n[1])
+        } else {
+            0.0
+        };
+        let margin = VANISH_CUP_SIGMAS * var.max(0.0).sqrt();
+        if lo <= hole.capture_radius_mm + margin || off_line <= VANISH_CONE_RAD {
             return PuttOutcome {
                 result: PuttResult::Holed,
                 closest_mm: cup,

@@ -192,6 +192,7 @@ fn a_ball_rolling_right_of_the_cup_misses_right_and_long() {
             start_mm: [63.5, 300.0, 0.0],
             cup_mm: cup,
             capture_radius_mm: protocol::golf::CUP_RADIUS_MM,
+            cup_cov_mm2: [[0.0; 2]; 2],
         },
     );
     assert_eq!(out.result, PuttResult::Missed);
@@ -227,6 +228,7 @@ fn a_ball_left_of_the_cup_and_short() {
             start_mm: [63.5, 300.0, 0.0],
             cup_mm: [63.5, 2800.0, 0.0],
             capture_radius_mm: protocol::golf::CUP_RADIUS_MM,
+            cup_cov_mm2: [[0.0; 2]; 2],
         },
     );
     assert_eq!(out.side(), "left");
@@ -255,6 +257,7 @@ fn a_ball_that_vanishes_at_the_cup_is_holed() {
             start_mm: [63.5, 300.0, 0.0],
             cup_mm: cup,
             capture_radius_mm: protocol::golf::CUP_RADIUS_MM,
+            cup_cov_mm2: [[0.0; 2]; 2],
         },
     );
     assert!(out.holed());
@@ -280,6 +283,7 @@ fn a_ball_that_vanishes_away_from_the_cup_is_lost_not_holed() {
             start_mm: [63.5, 300.0, 0.0],
             cup_mm: cup,
             capture_radius_mm: protocol::golf::CUP_RADIUS_MM,
+            cup_cov_mm2: [[0.0; 2]; 2],
         },
     );
     assert_eq!(out.result, PuttResult::Lost);
