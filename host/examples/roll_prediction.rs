@@ -380,7 +380,10 @@ fn hole(sim: &SimConfig, seed: u64, roll: &RollConfig, trace: bool) -> anyhow::R
                 f64::INFINITY
             };
             let holed_right = (p.p_holed >= 0.5) == h.dropped;
-            if std::env::var("WRONG").is_ok() && !holed_right && *name == "sigma points" && after >= 1.0
+            if std::env::var("WRONG").is_ok()
+                && !holed_right
+                && *name == "sigma points"
+                && after >= 1.0
             {
                 let c = [h.cup[0] - p.rest_mm[0], h.cup[1] - p.rest_mm[1]];
                 eprintln!(

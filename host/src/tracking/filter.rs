@@ -1254,13 +1254,7 @@ pub fn predict(
 
 /// The weight of the Gaussian through the weighted gate scores `pts` ((a, b) per ball) over
 /// the capture region of a cup of radius `r`, for a ball slowing at `a_dec` beyond it.
-fn capture_chance(
-    pts: &[(f64, [f64; 2])],
-    wsum: f64,
-    r: f64,
-    a_dec: f64,
-    cup_ab: [f64; 3],
-) -> f64 {
+fn capture_chance(pts: &[(f64, [f64; 2])], wsum: f64, r: f64, a_dec: f64, cup_ab: [f64; 3]) -> f64 {
     let m = [
         pts.iter().map(|(w, p)| w * p[0]).sum::<f64>() / wsum,
         pts.iter().map(|(w, p)| w * p[1]).sum::<f64>() / wsum,

@@ -321,3 +321,41 @@ fn a_failed_triangulation_is_reported() {
     .unwrap_err();
     assert_eq!(err, TrackingError::Triangulation("parallel rays".into()));
 }
+
+#[test]
+fn a_ball_seen_up_to_where_it_vanished_near_a_roughly_measured_cup_is_holed() {
+    // Continuous capture sees the ball up to the hole: here it vanishes 75 mm past the
+    // measured centre, the cup having been measured 60 mm short in range (σ 35 mm along y).
+    let path: Vec<PathPoint> = (0..=40)
+        .map(|k| PathPoint {
+            t_s: 0.05 * k as f64,
+            p_mm: [
+                63.5,
+                300.0 + 100.0 * k as f64 + 75.0 * (k == 40) as u8 as f64,
+                BALL_Z,
+            ],
+        })
+        .collect();
+    let vanish = path[path.len() - 1].p_mm;
+    let cup = [63.5, vanish[1] - 75.0, 0.0];
+    let track = BallTrack::from_path(path, None, true).unwrap();
+    let rough = HoleGeometry {
+        start_mm: [63.5, 300.0, 0.0],
+        cup_mm: cup,
+        capture_radius_mm: protocol::golf::CUP_RADIUS_MM,
+        cup_cov_mm2: [[4.0, 0.0], [0.0, 35.0 * 35.0]],
+    };
+    assert!(analyse(&track, &rough).holed());
+    // Taken as exact, the cup is behind the ball's last heading: the ball is lost, not holed.
+    let exact = HoleGeometry {
+        cup_cov_mm2: [[0.0; 2]; 2],
+        ..rough
+    };
+    assert_eq!(analyse(&track, &exact).result, PuttResult::Lost);
+    // Vanishing 300 mm past it, three of the cup's σ do not reach: lost.
+    let far = HoleGeometry {
+        cup_mm: [63.5, vanish[1] - 300.0, 0.0],
+        ..rough
+    };
+    assert_eq!(analyse(&track, &far).result, PuttResult::Lost);
+}

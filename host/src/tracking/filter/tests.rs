@@ -300,8 +300,13 @@ fn predicted_at(s: &Synthetic, cfg: &FilterConfig, seed: u64, t: f64) -> (RestPr
 }
 
 #[test]
-#[ignore = "not met yet: median 108 mm, worst 410 mm at 1 s on these planes; \
-            cargo test -p host --lib tilted_green -- --ignored"]
+#[ignore = "not met: below what 2 mm points carry. From the true state the model stops within \
+            1 mm of the truth (from_the_true_state_the_roll_out_stops_where_the_truth_does); \
+            the error is the estimate: rolling resistance and the pull along the line act alike, \
+            and a putt skidding for 0.3 s rolls for only 0.6 s of the first second, which fixes \
+            its deceleration to about 25 mm/s² (1 σ, a least-squares quadratic), some 200 mm at the rest \
+            of a 5 m roll; \
+            median 108 mm, worst 410 mm; cargo test -p host --lib tilted_green -- --ignored"]
 fn on_a_uniformly_tilted_green_the_one_second_prediction_is_within_six_centimetres() {
     // Priors for a green known to be a plane: tilt up to 1 %, no undulations to speak of.
     let cfg = FilterConfig {
@@ -321,7 +326,8 @@ fn on_a_uniformly_tilted_green_the_one_second_prediction_is_within_six_centimetr
 }
 
 #[test]
-#[ignore = "not met yet: the region holds the truth but its median radius is 533 mm; \
+#[ignore = "not met: the region holds the truth but its median radius is 533 mm, what the \
+            deceleration's 25 mm/s² (1 σ) at 1 s gives (see the tilted-green test above); \
             cargo test -p host --lib not_a_blanket -- --ignored"]
 fn the_95_percent_region_holds_the_rest_point_and_is_not_a_blanket() {
     // Default priors (a green of unknown tilt with undulations), tilted planes: the region
@@ -386,75 +392,90 @@ fn a_putt_that_has_passed_the_cup_is_not_holed() {
     assert_eq!(p.p_holed, 0.0, "{p:?}");
 }
 
+/// The model ball started from the synthetic truth's state one second in (position,
+/// velocity, rolling, the plane's pull, the Stimp resistance) rolls to the truth's rest: the
+/// roll-out itself carries no bias on a plane, so what the one-second prediction misses there
+/// is the estimate it starts from.
 #[test]
-#[ignore = "diag"]
-fn diag_tilted() {
-    let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-    let cfg = FilterConfig {
-        tilt_sigma_mm_s2: ROLLING_SHARE * G_MM_S2 * 0.01,
-        undulation_sigma_mm_s2: 1.0,
-        q_accel: env("QA", 4.0e3),
-        switch_accel_factor: env("SW", 30.0),
-        q_skid: env("QM", 1.0e6),
-        ..FilterConfig::default()
-    };
+fn from_the_true_state_the_roll_out_stops_where_the_truth_does() {
     let k = ROLLING_SHARE * G_MM_S2;
     for (i, s) in tilted_putts().iter().enumerate() {
-        let ii = i as f64;
-        let grade = 0.002 + 0.0007 * ii;
-        let fall = 0.9 * ii;
-        let pull = [k * grade * fall.cos(), k * grade * fall.sin()];
-        let mut f = BallFilter::new(cfg.clone(), Some([0.0, 300.0]));
-        for m in &s.points(0.06, 2.0, 20 + i as u64) {
-            if m.t_s > 1.0 {
-                break;
-            }
-            f.update(m);
-        }
-        let e = *f.current().unwrap();
-        let p = predict(&e, &f.ahead(), &far_cup(), &PredictConfig::default());
-        // Truth state at e.t_s
-        let tp = s.at(e.t_s);
-        let tp2 = s.at(e.t_s + 0.0005);
-        let tv = [(tp2[0] - tp[0]) / 0.0005, (tp2[1] - tp[1]) / 0.0005];
-        let mut xt = e.x;
-        xt[0] = tp[0];
-        xt[1] = tp[1];
-        xt[VX] = tv[0];
-        xt[VY] = tv[1];
-        xt[U] = 0.0;
-        xt[AR] = stimp_deceleration_mm_s2(10.0);
-        xt[SX] = pull[0];
-        xt[SY] = pull[1];
-        xt[WX] = 0.0;
-        xt[WY] = 0.0;
-        let rt = roll_out(&xt, &far_cup(), 20.0, 0.02).unwrap();
-        let re = roll_out(&e.x, &far_cup(), 20.0, 0.02).unwrap();
-        let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
-        let sp = e.x[VX].hypot(e.x[VY]);
-        let dir = [e.x[VX] / sp, e.x[VY] / sp];
-        let along = |a: [f64; 2]| (a[0] - s.rest[0]) * dir[0] + (a[1] - s.rest[1]) * dir[1];
-        eprintln!(
-            "{i:2} t {:.3} pred err {:5.0} (along {:5.0}) | det-from-est {:5.0} | det-from-truth {:5.0} | pos err {:4.1} vel err {:5.1},{:5.1} u {:.0} AR {:5.1} (549.4) tilt {:5.1},{:5.1} true {:5.1},{:5.1} w {:.1},{:.1} sdAR {:.1} sdS {:.1},{:.1}",
-            e.t_s,
-            d(p.rest_mm, s.rest),
-            along(p.rest_mm),
-            d(re, s.rest),
-            d(rt, s.rest),
-            d([e.x[0], e.x[1]], tp),
-            e.x[VX] - tv[0],
-            e.x[VY] - tv[1],
-            e.x[U],
-            e.x[AR],
-            e.x[SX],
-            e.x[SY],
-            pull[0],
-            pull[1],
-            e.x[WX],
-            e.x[WY],
-            e.p[(AR, AR)].sqrt(),
-            e.p[(SX, SX)].sqrt(),
-            e.p[(SY, SY)].sqrt(),
+        let i = i as f64;
+        let (grade, fall) = (0.002 + 0.0007 * i, 0.9 * i);
+        let t = 1.0;
+        let (p, q) = (s.at(t), s.at(t + 0.000_5));
+        let mut x = State::zeros();
+        x[PX] = p[0];
+        x[PY] = p[1];
+        x[VX] = (q[0] - p[0]) / 0.000_5;
+        x[VY] = (q[1] - p[1]) / 0.000_5;
+        x[M] = 0.25 * G_MM_S2;
+        x[AR] = stimp_deceleration_mm_s2(10.0);
+        x[SX] = k * grade * fall.cos();
+        x[SY] = k * grade * fall.sin();
+        let rest = roll_out(&x, &far_cup(), 20.0, 0.02).unwrap();
+        let d = (rest[0] - s.rest[0]).hypot(rest[1] - s.rest[1]);
+        assert!(d < 5.0, "putt {i}: {d:.1} mm from the true rest");
+        // And the prediction's own roll-outs, from the same state, agree.
+        let est = Estimate {
+            t_s: t,
+            x,
+            p: Cov::identity() * 1e-6,
+        };
+        let cfg = FilterConfig {
+            undulation_sigma_mm_s2: 1e-3,
+            ..FilterConfig::default()
+        };
+        let pr = predict(
+            &est,
+            &GreenAhead::unseen(&cfg),
+            &far_cup(),
+            &PredictConfig::default(),
         );
+        let d = (pr.rest_mm[0] - s.rest[0]).hypot(pr.rest_mm[1] - s.rest[1]);
+        assert!(d < 5.0, "putt {i}: predicted {d:.1} mm from the true rest");
     }
+}
+
+#[test]
+fn a_ball_too_fast_over_the_hole_is_predicted_to_stop_short_of_where_it_would_without_it() {
+    // On the flat, rolling straight over the centre of a cup 1 m ahead, 2.5 m/s there: it
+    // rolls over, keeping v² − v_c² (Holmes), and stops 3.2 m on rather than 5.7 m.
+    let ar = stimp_deceleration_mm_s2(10.0);
+    let (cup_y, r) = (1000.0, 54.0);
+    let v_centre: f64 = 2500.0;
+    let mut x = State::zeros();
+    x[VY] = (v_centre * v_centre + 2.0 * ar * cup_y).sqrt();
+    x[M] = 0.2 * G_MM_S2;
+    x[AR] = ar;
+    let est = Estimate {
+        t_s: 0.0,
+        x,
+        p: Cov::identity() * 1e-6,
+    };
+    let cfg = FilterConfig {
+        undulation_sigma_mm_s2: 1e-3,
+        ..FilterConfig::default()
+    };
+    let cup = CupModel::exact([0.0, cup_y], r);
+    let p = predict(
+        &est,
+        &GreenAhead::unseen(&cfg),
+        &cup,
+        &PredictConfig::default(),
+    );
+    assert!(p.p_holed < 0.01, "{p:?}");
+    let entry = cup_y - r;
+    let v_entry2 = v_centre * v_centre + 2.0 * ar * r;
+    let vc = capture_speed_mm_s(0.0, r);
+    let expected = entry + (v_entry2 - vc * vc) / (2.0 * ar);
+    let rest = p.miss_rest_mm.unwrap();
+    // The entry is found at the end of a model step (a tenth of the undulation length).
+    assert!(
+        (rest[1] - expected).abs() < 60.0,
+        "rest {rest:?}, expected y {expected:.0}"
+    );
+    assert!(rest[0].abs() < 1.0);
+    let without = cup_y + v_centre * v_centre / (2.0 * ar);
+    assert!(without - rest[1] > 2000.0, "{without:.0} vs {:.0}", rest[1]);
 }
