@@ -16,7 +16,8 @@
 //!    rolling snap).
 //! 2. The rest-point prediction's error (median and p90, mm, against the true rest point; the
 //!    cup centre when it dropped) 0.25 / 0.5 / 1 / 2 s after the launch the filter found, and
-//!    how often the holed / not-holed call (chance ≥ 0.5) was right at 1 s.
+//!    how often the holed / not-holed call (chance ≥ 0.5) was right at 1 s, and how often
+//!    the prediction was sure at 1 s (the caddie's call made) and right then.
 //! 3. Launch speed (mm/s and %) and direction (degrees) error against the strike (median, p90).
 
 use std::sync::atomic::AtomicBool;
@@ -45,6 +46,8 @@ struct Row {
     /// (after_s, error mm) of the continuous run's logged predictions.
     predictions: Vec<(f64, f64)>,
     holed_call_1s: Option<bool>,
+    /// At 1 s: was the call sure (chance within 5 % of 0 or 1), and if so was it right.
+    sure_call_1s: Option<(bool, bool)>,
     launch_speed_err: Option<(f64, f64)>,
     launch_dir_err_deg: Option<f64>,
     call: Option<(String, f64, bool)>,
@@ -176,7 +179,10 @@ fn hole(sim: &SimConfig, seed: u64) -> anyhow::Result<Row> {
                         let e = (p.rest_x_mm - rest[0]).hypot(p.rest_y_mm - rest[1]);
                         row.predictions.push((p.after_s, e));
                         if p.after_s == 1.0 {
-                            row.holed_call_1s = Some((p.p_holed >= 0.5) == truth.dropped);
+                            let right = (p.p_holed >= 0.5) == truth.dropped;
+                            row.holed_call_1s = Some(right);
+                            let sure = p.p_holed >= 0.95 || p.p_holed <= 0.05;
+                            row.sure_call_1s = Some((sure, right));
                         }
                     }
                 }
@@ -294,6 +300,20 @@ fn report(green: GreenPreset, rows: &[Row], min_m: f64, max_m: f64) {
         "holed / not-holed call at 1 s: {right} of {} right ({:.1} %)",
         calls.len(),
         100.0 * right as f64 / calls.len().max(1) as f64
+    );
+    let sure: Vec<bool> = rows
+        .iter()
+        .filter_map(|r| r.sure_call_1s)
+        .filter(|s| s.0)
+        .map(|s| s.1)
+        .collect();
+    let sure_right = sure.iter().filter(|&&c| c).count();
+    println!(
+        "sure at 1 s (chance within 5 % of 0 or 1, the caddie's call made): {} of {} putts, \
+         {sure_right} right ({:.1} %); the rest undecided",
+        sure.len(),
+        calls.len(),
+        100.0 * sure_right as f64 / sure.len().max(1) as f64
     );
     let made: Vec<&(String, f64, bool)> = rows.iter().filter_map(|r| r.call.as_ref()).collect();
     let mut when: Vec<f64> = made.iter().map(|c| c.1).collect();
