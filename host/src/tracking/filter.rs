@@ -1009,16 +1009,18 @@ struct RolledOut {
     closest: Option<([f64; 2], f64)>,
 }
 
+/// `unseen`: the unknown part of the undulations ahead in standard deviations, and the share
+/// of their variance that survives averaging over the remaining path.
 fn roll_ahead(
     x: &State,
     ahead: &GreenAhead,
-    xi: [f64; 2],
-    share: f64,
+    unseen: ([f64; 2], f64),
     gate: Option<&Gate>,
     cup: &CupModel,
     cfg: &PredictConfig,
     lip: bool,
 ) -> RolledOut {
+    let (xi, share) = unseen;
     let mut x = *x;
     x[U] = x[U].max(0.0);
     x[M] = x[M].max(1.0);
@@ -1120,11 +1122,11 @@ fn roll_scored(
     cup: &CupModel,
     cfg: &PredictConfig,
 ) -> RolledOut {
-    let absent = roll_ahead(x, ahead, xi, share, gate, cup, cfg, false);
+    let absent = roll_ahead(x, ahead, (xi, share), gate, cup, cfg, false);
     if !absent.lipped {
         return absent;
     }
-    let lipped = roll_ahead(x, ahead, xi, share, None, cup, cfg, true);
+    let lipped = roll_ahead(x, ahead, (xi, share), None, cup, cfg, true);
     RolledOut {
         rest: lipped.rest,
         ..absent
@@ -1162,7 +1164,7 @@ pub fn predict(
     let wi = 0.5 / (n + kappa);
 
     // The mean ball first: where it goes sets the gate and the averaging of the undulations.
-    let mean = roll_ahead(&est.x, ahead, [0.0, 0.0], 1.0, None, cup, cfg, false);
+    let mean = roll_ahead(&est.x, ahead, ([0.0, 0.0], 1.0), None, cup, cfg, false);
     let share = mean_variance_factor(mean.length_mm, ahead.length_mm);
     let gate = mean.closest.map(|(u, _)| Gate {
         centre: cup.centre_mm,
