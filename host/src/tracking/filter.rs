@@ -1139,14 +1139,15 @@ const SIGMA_STATES: [usize; 11] = [PX, PY, VX, VY, U, M, AR, SX, SY, WX, WY];
 /// Predict the rest point and the chance of holing from `est` on the green `ahead`, by an
 /// unscented transform: 2n + 1 model balls (n = 11 states the roll-out reads and the 2 unknown
 /// pulls of the green ahead) at the mean and √(n + κ) standard deviations either side of it
-/// along each axis of the covariance, rolled out past the cup as if it were not there. Their
-/// rest points give the mean and covariance of where the ball would stop. The chance of
-/// holing is that Gaussian's weight over the capture region at the cup: scored where each ball
+/// along each axis of the covariance, scored at the cup as if it were not there and stopped
+/// where a miss stops (a ball too fast over the hole losing its speed at the lip). Their rest
+/// points give the mean and covariance of where the ball would stop. The chance of holing is that Gaussian's weight over the capture region at the cup: scored where each ball
 /// crosses the line through the cup square to its arrival, a ball drops when its line passes
 /// within the cup's radius R of the centre (offset b) and it reaches the hole's edge slower
 /// than the capture speed v_c(b) ([`capture_speed_mm_s`]), that is when the distance it would
 /// roll beyond the line lies between −√(R² − b²) and v_c(b)²/2A − √(R² − b²), A the
-/// deceleration there. Deterministic and without random draws.
+/// deceleration there, with the measured cup's covariance ([`CupModel::cov_mm2`]) added to
+/// the balls' spread at the line. Deterministic and without random draws.
 pub fn predict(
     est: &Estimate,
     ahead: &GreenAhead,
