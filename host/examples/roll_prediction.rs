@@ -1,7 +1,11 @@
 //! The rest-point prediction of continuous capture against the simulator's truth, putt by
 //! putt: where the prediction made 0.25 / 0.5 / 1 / 2 s after launch is off, along the ball's
 //! line and across it, how often its 95 % region holds the true rest point, and how often its
-//! holed / not-holed call is right. Runs on the fast rig (the true ball projected into the
+//! holed / not-holed call is right (`holed ok`: the likelier outcome, chance ≥ 0.5, over all
+//! putts; `decided`: how often the caddie's call is made then, the chance within 5 % of 0 or
+//! 1, and `dec. ok` how often that call is right; `sure-wr`: sure and wrong, of all putts).
+//! The 95 % region includes the measured cup's uncertainty (`CUP_COV=0`: the cup taken as
+//! exact; `D2=1` prints the misses' Mahalanobis quantiles). Runs on the fast rig (the true ball projected into the
 //! cameras with centroid noise), so hundreds of putts take seconds; the frames of each putt
 //! are tracked again off line, so variants of the prediction are compared on the same putts.
 //!
@@ -44,6 +48,8 @@ struct Scored {
     holed_right: bool,
     /// The prediction was sure (chance within 5 % of 0 or 1) and wrong.
     confident_wrong: bool,
+    /// The prediction was sure: the caddie's call ("in" or a miss) is made, not "undecided".
+    sure: bool,
 }
 
 /// What one putt gave: per variant, the scored predictions.
@@ -312,9 +318,22 @@ fn hole(sim: &SimConfig, seed: u64, roll: &RollConfig, trace: bool) -> anyhow::R
         return Ok(Row::default());
     };
     let t0 = first.launch().t_s;
+    // The measured cup's covariance, from one sighting's centroid noise through the
+    // triangulation (CUP_COV=0: the cup taken as exact).
+    let cup_cov = if env("CUP_COV", 1.0) > 0.0 {
+        host::tracking::uncertainty::point_covariance(
+            &h.stereo,
+            h.cup,
+            host::tracking::uncertainty::CENTROID_SIGMA_PX,
+        )
+        .map_or([[0.0; 2]; 2], |c| [[c[0][0], c[0][1]], [c[1][0], c[1][1]]])
+    } else {
+        [[0.0; 2]; 2]
+    };
     let cup = CupModel {
         centre_mm: [h.cup[0], h.cup[1]],
         radius_mm: SessionConfig::default().cup_radius_mm,
+        cov_mm2: cup_cov,
     };
     let mut row = Row {
         floor_mm: (!h.dropped).then(|| {
@@ -361,11 +380,14 @@ fn hole(sim: &SimConfig, seed: u64, roll: &RollConfig, trace: bool) -> anyhow::R
                 f64::INFINITY
             };
             let holed_right = (p.p_holed >= 0.5) == h.dropped;
-            if std::env::var("WRONG").is_ok() && !holed_right && *name == "no slope" && after == 1.0
+            if std::env::var("WRONG").is_ok()
+                && !holed_right
+                && *name == "sigma points"
+                && after >= 1.0
             {
                 let c = [h.cup[0] - p.rest_mm[0], h.cup[1] - p.rest_mm[1]];
                 eprintln!(
-                    "wrong: dropped {} p {:.2} err {:.0} pred-rest to cup {:.0} true rest to meas cup {:.0} dist {:.1}",
+                    "wrong at {after}: dropped {} p {:.2} err {:.0} pred-rest to cup {:.0} true rest to meas cup {:.0} dist {:.1}",
                     h.dropped, p.p_holed, d[0].hypot(d[1]), c[0].hypot(c[1]),
                     (h.rest[0]-h.cup[0]).hypot(h.rest[1]-h.cup[1]), h.distance_m
                 );
@@ -378,6 +400,7 @@ fn hole(sim: &SimConfig, seed: u64, roll: &RollConfig, trace: bool) -> anyhow::R
                 d2,
                 holed_right,
                 confident_wrong: !holed_right && (p.p_holed >= 0.95 || p.p_holed <= 0.05),
+                sure: p.p_holed >= 0.95 || p.p_holed <= 0.05,
             });
             if trace && vi == 0 {
                 let g: [(usize, f64); 5] = [(7, 1.0), (8, -ux), (9, -uy), (10, -ux), (11, -uy)];
@@ -480,7 +503,7 @@ pub fn main() -> anyhow::Result<()> {
             quantile(&mut floor, 0.9)
         );
         println!(
-            "{:<16} {:>5} {:>6} {:>7} {:>6} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7}",
+            "{:<16} {:>5} {:>6} {:>7} {:>6} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7} {:>8} {:>8}",
             "variant",
             "after",
             "putts",
@@ -491,7 +514,9 @@ pub fn main() -> anyhow::Result<()> {
             "cover95",
             "c95 miss",
             "holed ok",
-            "sure-wr"
+            "sure-wr",
+            "decided",
+            "dec. ok"
         );
         for (vi, name) in names.iter().enumerate() {
             for after in AFTER_S {
@@ -514,10 +539,21 @@ pub fn main() -> anyhow::Result<()> {
                     .collect();
                 let cover_miss =
                     sm.iter().filter(|s| s.d2 <= 5.99).count() as f64 / sm.len().max(1) as f64;
+                let mut d2m: Vec<f64> = sm.iter().map(|s| s.d2).collect();
+                if std::env::var("D2").is_ok() {
+                    println!(
+                        "  {name} {after}: misses' d² q50 {:.2} q90 {:.1} q95 {:.1} (χ²₂: 1.39, 4.61, 5.99)",
+                        quantile(&mut d2m, 0.5),
+                        quantile(&mut d2m, 0.9),
+                        quantile(&mut d2m, 0.95)
+                    );
+                }
                 let ok = s.iter().filter(|s| s.holed_right).count() as f64 / n;
                 let sure_wrong = s.iter().filter(|s| s.confident_wrong).count() as f64 / n;
+                let sure = s.iter().filter(|s| s.sure).count() as f64;
+                let sure_ok = s.iter().filter(|s| s.sure && !s.confident_wrong).count() as f64;
                 println!(
-                    "{:<16} {:>5} {:>6} {:>7.0} {:>6.0} {:>9.0} {:>9.0} {:>7.1}% {:>7.1}% {:>7.1}% {:>6.1}%",
+                    "{:<16} {:>5} {:>6} {:>7.0} {:>6.0} {:>9.0} {:>9.0} {:>7.1}% {:>7.1}% {:>7.1}% {:>6.1}% {:>7.1}% {:>7.1}%",
                     name,
                     after,
                     s.len(),
@@ -528,7 +564,9 @@ pub fn main() -> anyhow::Result<()> {
                     100.0 * cover,
                     100.0 * cover_miss,
                     100.0 * ok,
-                    100.0 * sure_wrong
+                    100.0 * sure_wrong,
+                    100.0 * sure / n,
+                    100.0 * sure_ok / sure.max(1.0)
                 );
             }
         }

@@ -446,6 +446,9 @@ pub(super) fn play_strokes(
             start_mm: ball_at_address,
             cup_mm: cup,
             capture_radius_mm: cfg.cup_radius_mm,
+            // The cup here is carried from the sighting pose through the drive, whose error is
+            // not propagated: taken as exact.
+            cup_cov_mm2: [[0.0; 2]; 2],
         };
         let stroke_pose = pose;
         let tracked = match cfg.capture {

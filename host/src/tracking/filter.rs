@@ -219,13 +219,25 @@ fn pull(x: &State) -> [f64; 2] {
 /// Is the model ball at rest for good (stopped, and the slope cannot start it)?
 fn at_rest(x: &State) -> bool {
     let p = pull(x);
-    x[VX] == 0.0 && x[VY] == 0.0 && p[0].hypot(p[1]) <= x[AR].max(0.0)
+    x[VX] == 0.0 && x[VY] == 0.0 && norm(p[0], p[1]) <= x[AR].max(0.0)
+}
+
+/// Length of (a, b). The model's lengths and speeds are millimetres and millimetres a second,
+/// far from overflow or underflow, so the plain square root serves where `hypot`'s care for
+/// extreme magnitudes would cost a third of the roll-out's time.
+#[inline]
+fn norm(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
 }
 
 fn step(x: &mut State, h: f64, length_mm: f64) {
     let before = [x[PX], x[PY]];
     roll_step(x, h);
-    let ds = (x[PX] - before[0]).hypot(x[PY] - before[1]);
+    if !length_mm.is_finite() {
+        // The roll-outs set the undulation themselves and hold it over the step.
+        return;
+    }
+    let ds = norm(x[PX] - before[0], x[PY] - before[1]);
     if ds > 0.0 {
         let k = (-ds / length_mm.max(1e-9)).exp();
         x[WX] *= k;
@@ -236,7 +248,7 @@ fn step(x: &mut State, h: f64, length_mm: f64) {
 fn roll_step(x: &mut State, h: f64) {
     let u = x[U].max(0.0);
     let m = x[M].max(0.0);
-    if u > 0.0 && m > 0.0 && x[VX].hypot(x[VY]) > 0.0 {
+    if u > 0.0 && m > 0.0 && norm(x[VX], x[VY]) > 0.0 {
         // The slip vanishes after u / (7/2·m): skid until then, roll for the rest of the step,
         // so the model (and its Jacobian) is continuous in u.
         let skid = u / (3.5 * m);
@@ -257,11 +269,11 @@ fn roll_step(x: &mut State, h: f64) {
 /// Move the ball `h` seconds against friction `decel` along its motion, with the slope's pull.
 fn advance(x: &mut State, h: f64, decel: f64) {
     let (vx, vy) = (x[VX], x[VY]);
-    let speed = vx.hypot(vy);
+    let speed = norm(vx, vy);
     let [sx, sy] = pull(x);
     let ar = x[AR].max(0.0);
     if speed == 0.0 {
-        let pull = sx.hypot(sy);
+        let pull = norm(sx, sy);
         if pull > ar {
             // The slope overcomes rolling resistance: it starts rolling downhill.
             let k = (pull - ar) / pull;
@@ -274,7 +286,7 @@ fn advance(x: &mut State, h: f64, decel: f64) {
     }
     let (dx, dy) = (vx / speed, vy / speed);
     let along = speed + (sx * dx + sy * dy - decel) * h;
-    if along <= 0.0 && sx.hypot(sy) <= decel {
+    if along <= 0.0 && norm(sx, sy) <= decel {
         // Friction cancels the speed within the step: it stops where the speed reaches zero.
         let tau = speed / (decel - (sx * dx + sy * dy)).max(1e-9);
         x[PX] += 0.5 * vx * tau;
@@ -489,6 +501,11 @@ impl BallFilter {
     /// The latest filtered estimate, once started.
     pub fn current(&self) -> Option<&Estimate> {
         self.steps.last().map(|s| &s.post)
+    }
+
+    /// Time of the first accepted point, once started.
+    pub fn first_time(&self) -> Option<f64> {
+        self.steps.first().map(|s| s.post.t_s)
     }
 
     /// Points rejected by the gate so far.
@@ -750,6 +767,21 @@ impl BallFilter {
 pub struct CupModel {
     pub centre_mm: [f64; 2],
     pub radius_mm: f64,
+    /// Covariance of the measured centre on the green, mm² (zero: known exactly). The cup is
+    /// triangulated once, by the same two cameras, and its range is what stereo measures worst:
+    /// a ball seen to run dead at the measured centre may miss the true one.
+    pub cov_mm2: [[f64; 2]; 2],
+}
+
+impl CupModel {
+    /// A cup whose centre is known exactly.
+    pub fn exact(centre_mm: [f64; 2], radius_mm: f64) -> Self {
+        CupModel {
+            centre_mm,
+            radius_mm,
+            cov_mm2: [[0.0; 2]; 2],
+        }
+    }
 }
 
 /// Where the ball will stop and whether it drops, from one estimate.
@@ -845,8 +877,16 @@ pub struct PredictConfig {
     /// Spread of the sigma points of [`predict`] (κ of the unscented transform): the points
     /// lie √(n + κ) standard deviations out, the mean carries weight κ / (n + κ).
     pub kappa: f64,
-    /// Model step of the roll-out, s.
+    /// Model step of the roll-out, s: the shortest step of [`predict`]'s roll-outs and the
+    /// step of [`roll_out`].
     pub step_s: f64,
+    /// [`predict`]'s roll-outs step so the ball moves this fraction of the undulations'
+    /// correlation length per step (no shorter than `step_s`, no longer than `max_step_s`):
+    /// the pull changes with the distance rolled, not with time, so a slow ball takes
+    /// longer steps.
+    pub step_length_fraction: f64,
+    /// Longest step of [`predict`]'s roll-outs, s.
+    pub max_step_s: f64,
     /// Longest roll-out, s.
     pub max_s: f64,
 }
@@ -859,6 +899,11 @@ impl Default for PredictConfig {
             // The ball moves at most 60 mm per step, a tenth of the undulations' length, and
             // each step ends exactly where friction stops the ball.
             step_s: 0.02,
+            step_length_fraction: 0.1,
+            // Each step ends exactly where friction stops the ball, and the constant pull
+            // within a step is integrated exactly; the limit bounds how long a step holds the
+            // direction of the friction on a ball the slope is turning.
+            max_step_s: 0.1,
             max_s: 20.0,
         }
     }
@@ -947,9 +992,12 @@ impl Gate {
     }
 }
 
-/// One model ball rolled out on the green ahead, past the cup as if it were not there.
+/// One model ball rolled out on the green ahead: past the cup as if it were not there, or,
+/// with `lip`, losing at the cup what a ball too fast to drop loses there.
 #[derive(Debug, Clone, Copy)]
 struct RolledOut {
+    /// It came over the hole faster than the capture speed (it lips out or rolls over).
+    lipped: bool,
     rest: [f64; 2],
     /// Rolled distance, mm.
     length_mm: f64,
@@ -961,15 +1009,18 @@ struct RolledOut {
     closest: Option<([f64; 2], f64)>,
 }
 
+/// `unseen`: the unknown part of the undulations ahead in standard deviations, and the share
+/// of their variance that survives averaging over the remaining path.
 fn roll_ahead(
     x: &State,
     ahead: &GreenAhead,
-    xi: [f64; 2],
-    share: f64,
+    unseen: ([f64; 2], f64),
     gate: Option<&Gate>,
     cup: &CupModel,
     cfg: &PredictConfig,
+    lip: bool,
 ) -> RolledOut {
+    let (xi, share) = unseen;
     let mut x = *x;
     x[U] = x[U].max(0.0);
     x[M] = x[M].max(1.0);
@@ -981,6 +1032,10 @@ fn roll_ahead(
     let mut closest = (f64::INFINITY, [0.0, 0.0], 0.0);
     let mut heading = [x[VX], x[VY]];
     let start_along = gate.map(|g| g.along([x[PX], x[PY]]));
+    let max_step = cfg.max_step_s.max(cfg.step_s);
+    let cup_distance = |p: [f64; 2]| norm(p[0] - cup.centre_mm[0], p[1] - cup.centre_mm[1]);
+    let mut over = cup_distance([x[PX], x[PY]]) < cup.radius_mm;
+    let mut lipped = false;
     while t < cfg.max_s {
         let w = ahead.undulation(now, s, xi, share);
         x[WX] = w[0];
@@ -990,18 +1045,42 @@ fn roll_ahead(
         }
         let before = [x[PX], x[PY]];
         // The undulation is set above from the distance rolled; the step holds it.
-        step(&mut x, cfg.step_s, f64::INFINITY);
-        t += cfg.step_s;
+        let speed = norm(x[VX], x[VY]);
+        let h = if speed > 0.0 {
+            (cfg.step_length_fraction * ahead.length_mm / speed).clamp(cfg.step_s, max_step)
+        } else {
+            cfg.step_s
+        };
+        step(&mut x, h, f64::INFINITY);
+        t += h;
         let here = [x[PX], x[PY]];
-        let ds = (here[0] - before[0]).hypot(here[1] - before[1]);
+        let ds = norm(here[0] - before[0], here[1] - before[1]);
         s += ds;
         if x[VX] != 0.0 || x[VY] != 0.0 {
             heading = [x[VX], x[VY]];
         }
-        let d = (here[0] - cup.centre_mm[0]).hypot(here[1] - cup.centre_mm[1]);
+        let d = cup_distance(here);
         if d < closest.0 {
-            closest = (d, heading, x[VX].hypot(x[VY]));
+            closest = (d, heading, norm(x[VX], x[VY]));
         }
+        if d < cup.radius_mm && !over && ds > 0.0 {
+            // Over the hole: slower than the capture speed of its line it drops, faster it
+            // lips out or rolls over, keeping the speed the fall it could not complete did not
+            // take, v_out² = v² − v_c² (Holmes 1991, as the simulator's cup has it).
+            let (dx, dy) = ((here[0] - before[0]) / ds, (here[1] - before[1]) / ds);
+            let (cx, cy) = (cup.centre_mm[0] - before[0], cup.centre_mm[1] - before[1]);
+            let vc = capture_speed_mm_s(dx * cy - dy * cx, cup.radius_mm);
+            let v = norm(x[VX], x[VY]);
+            if v > vc {
+                lipped = true;
+                if lip {
+                    let k = (v * v - vc * vc).sqrt() / v;
+                    x[VX] *= k;
+                    x[VY] *= k;
+                }
+            }
+        }
+        over = d < cup.radius_mm;
         if let (Some(g), None) = (gate, crossed) {
             let (a0, a1) = (g.along(before), g.along(here));
             if a0 < 0.0 && a1 >= 0.0 {
@@ -1023,10 +1102,34 @@ fn roll_ahead(
     });
     let h = heading[0].hypot(heading[1]);
     RolledOut {
+        lipped,
         rest,
         length_mm: s,
         at_gate,
         closest: (h > 0.0).then(|| ([heading[0] / h, heading[1] / h], closest.2)),
+    }
+}
+
+/// A model ball scored at the gate as if the cup were not there (the capture region is
+/// stated for that roll), and stopped where it would stop if it missed: a ball over the hole
+/// too fast to drop is rolled again from the start, losing its speed at the lip.
+fn roll_scored(
+    x: &State,
+    ahead: &GreenAhead,
+    xi: [f64; 2],
+    share: f64,
+    gate: Option<&Gate>,
+    cup: &CupModel,
+    cfg: &PredictConfig,
+) -> RolledOut {
+    let absent = roll_ahead(x, ahead, (xi, share), gate, cup, cfg, false);
+    if !absent.lipped {
+        return absent;
+    }
+    let lipped = roll_ahead(x, ahead, (xi, share), None, cup, cfg, true);
+    RolledOut {
+        rest: lipped.rest,
+        ..absent
     }
 }
 
@@ -1036,14 +1139,15 @@ const SIGMA_STATES: [usize; 11] = [PX, PY, VX, VY, U, M, AR, SX, SY, WX, WY];
 /// Predict the rest point and the chance of holing from `est` on the green `ahead`, by an
 /// unscented transform: 2n + 1 model balls (n = 11 states the roll-out reads and the 2 unknown
 /// pulls of the green ahead) at the mean and √(n + κ) standard deviations either side of it
-/// along each axis of the covariance, rolled out past the cup as if it were not there. Their
-/// rest points give the mean and covariance of where the ball would stop. The chance of
-/// holing is that Gaussian's weight over the capture region at the cup: scored where each ball
+/// along each axis of the covariance, scored at the cup as if it were not there and stopped
+/// where a miss stops (a ball too fast over the hole losing its speed at the lip). Their rest
+/// points give the mean and covariance of where the ball would stop. The chance of holing is that Gaussian's weight over the capture region at the cup: scored where each ball
 /// crosses the line through the cup square to its arrival, a ball drops when its line passes
 /// within the cup's radius R of the centre (offset b) and it reaches the hole's edge slower
 /// than the capture speed v_c(b) ([`capture_speed_mm_s`]), that is when the distance it would
 /// roll beyond the line lies between −√(R² − b²) and v_c(b)²/2A − √(R² − b²), A the
-/// deceleration there. Deterministic and without random draws.
+/// deceleration there, with the measured cup's covariance ([`CupModel::cov_mm2`]) added to
+/// the balls' spread at the line. Deterministic and without random draws.
 pub fn predict(
     est: &Estimate,
     ahead: &GreenAhead,
@@ -1061,13 +1165,13 @@ pub fn predict(
     let wi = 0.5 / (n + kappa);
 
     // The mean ball first: where it goes sets the gate and the averaging of the undulations.
-    let mean = roll_ahead(&est.x, ahead, [0.0, 0.0], 1.0, None, cup, cfg);
+    let mean = roll_ahead(&est.x, ahead, ([0.0, 0.0], 1.0), None, cup, cfg, false);
     let share = mean_variance_factor(mean.length_mm, ahead.length_mm);
     let gate = mean.closest.map(|(u, _)| Gate {
         centre: cup.centre_mm,
         u,
     });
-    let mean = roll_ahead(&est.x, ahead, [0.0, 0.0], share, gate.as_ref(), cup, cfg);
+    let mean = roll_scored(&est.x, ahead, [0.0, 0.0], share, gate.as_ref(), cup, cfg);
     let mut outs: Vec<(f64, RolledOut)> = Vec::with_capacity(2 * NA + 1);
     outs.push((w0, mean));
     for k in 0..NA {
@@ -1083,7 +1187,7 @@ pub fn predict(
             }
             outs.push((
                 wi,
-                roll_ahead(&x, ahead, xi, share, gate.as_ref(), cup, cfg),
+                roll_scored(&x, ahead, xi, share, gate.as_ref(), cup, cfg),
             ));
         }
     }
@@ -1113,7 +1217,19 @@ pub fn predict(
                 .iter()
                 .filter_map(|(w, o)| o.at_gate.map(|g| (*w, g)))
                 .collect();
-            capture_chance(&pts, wsum, cup.radius_mm, a_dec)
+            // The cup's own uncertainty, in the gate's axes (along the arrival, across it):
+            // where the ball crosses relative to the true centre spreads by it too.
+            let g = Gate {
+                centre: cup.centre_mm,
+                u,
+            };
+            let c = cup.cov_mm2;
+            let quad = |e: [f64; 2], f: [f64; 2]| {
+                e[0] * (c[0][0] * f[0] + c[0][1] * f[1]) + e[1] * (c[1][0] * f[0] + c[1][1] * f[1])
+            };
+            let (ea, eb) = ([g.u[0], g.u[1]], [g.u[1], -g.u[0]]);
+            let cup_ab = [quad(ea, ea), quad(ea, eb), quad(eb, eb)];
+            capture_chance(&pts, wsum, cup.radius_mm, a_dec, cup_ab)
         }
         _ => 0.0,
     };
@@ -1125,8 +1241,9 @@ pub fn predict(
     let mut rest_cov = [[0.0; 2]; 2];
     for i in 0..2 {
         for j in 0..2 {
-            rest_cov[i][j] =
-                (1.0 - p_holed) * (cov[i][j] + dm[i] * dm[j]) + p_holed * dc[i] * dc[j];
+            // A holed ball ends at the true centre: the measured one give or take its error.
+            rest_cov[i][j] = (1.0 - p_holed) * (cov[i][j] + dm[i] * dm[j])
+                + p_holed * (dc[i] * dc[j] + cup.cov_mm2[i][j]);
         }
     }
     RestPrediction {
@@ -1140,12 +1257,13 @@ pub fn predict(
 
 /// The weight of the Gaussian through the weighted gate scores `pts` ((a, b) per ball) over
 /// the capture region of a cup of radius `r`, for a ball slowing at `a_dec` beyond it.
-fn capture_chance(pts: &[(f64, [f64; 2])], wsum: f64, r: f64, a_dec: f64) -> f64 {
+fn capture_chance(pts: &[(f64, [f64; 2])], wsum: f64, r: f64, a_dec: f64, cup_ab: [f64; 3]) -> f64 {
     let m = [
         pts.iter().map(|(w, p)| w * p[0]).sum::<f64>() / wsum,
         pts.iter().map(|(w, p)| w * p[1]).sum::<f64>() / wsum,
     ];
-    let (mut saa, mut sab, mut sbb) = (0.0, 0.0, 0.0);
+    // The balls' spread and the cup's: the offset from the true centre is their difference.
+    let (mut saa, mut sab, mut sbb) = (cup_ab[0], cup_ab[1], cup_ab[2]);
     for (w, p) in pts {
         let (da, db) = (p[0] - m[0], p[1] - m[1]);
         saa += w * da * da / wsum;

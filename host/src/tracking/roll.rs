@@ -152,6 +152,10 @@ pub struct RollConfig {
     pub max_pair_gap_s: f64,
     /// Predict at every k-th accepted point (1: every point).
     pub predict_every: usize,
+    /// Once the call is made, predictions go on only until this long after the first tracked
+    /// point: the putt log keeps the predictions up to 2 s after launch
+    /// (`session::report::PREDICTION_TIMES_S`), and the launch is before the first point.
+    pub predict_after_call_s: f64,
     /// The call is made once the chance of holing is this close to 1 (in) or 0 (a miss whose
     /// length is more than two standard deviations clear of the cup).
     pub call_confidence: f64,
@@ -171,6 +175,10 @@ impl Default for RollConfig {
             // Every third point (20 a second at 60 points a second): the call comes at most
             // 33 ms later than it would predicting every point.
             predict_every: 3,
+            predict_after_call_s: {
+                use crate::session::report::PREDICTION_TIMES_S as T;
+                T[T.len() - 1]
+            },
             call_confidence: 0.95,
             min_points_for_call: 10,
             path_spacing_mm: 5.0,
@@ -184,6 +192,8 @@ pub struct RollHole {
     pub start_mm: [f64; 3],
     pub cup_mm: [f64; 3],
     pub cup_radius_mm: f64,
+    /// Covariance of the measured cup centre on the green, mm² (zero: taken as exact).
+    pub cup_cov_mm2: [[f64; 2]; 2],
 }
 
 /// The filter and predictions of one putt, fed frame by frame.
@@ -246,6 +256,7 @@ impl RollTracker {
         CupModel {
             centre_mm: [self.hole.cup_mm[0], self.hole.cup_mm[1]],
             radius_mm: self.hole.cup_radius_mm,
+            cov_mm2: self.hole.cup_cov_mm2,
         }
     }
 
@@ -287,6 +298,11 @@ impl RollTracker {
         }
         let n = self.filter.accepted();
         if n < 4 || !n.is_multiple_of(self.cfg.predict_every.max(1)) {
+            return None;
+        }
+        let first_t = self.filter.first_time()?;
+        if self.call.is_some() && m.t_s - first_t > self.cfg.predict_after_call_s {
+            // Called, and past what the log keeps: nothing reads a new prediction.
             return None;
         }
         let est = *self.filter.current()?;
@@ -376,6 +392,28 @@ impl RollTracker {
             track,
         })
     }
+}
+
+/// The covariance on the green (x, y) of a 3D point's covariance.
+pub fn ground_cov(c: &[[f64; 3]; 3]) -> [[f64; 2]; 2] {
+    [[c[0][0], c[0][1]], [c[1][0], c[1][1]]]
+}
+
+/// A covariance on the green in the frame turned by `turn_rad`, as
+/// [`crate::strategy::rotate_frame`] turns a point: R Σ Rᵀ.
+pub fn rotate_cov(c: [[f64; 2]; 2], turn_rad: f64) -> [[f64; 2]; 2] {
+    let (s, co) = turn_rad.sin_cos();
+    let r = [[co, s], [-s, co]];
+    let mut out = [[0.0; 2]; 2];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = (0..2)
+                .flat_map(|a| (0..2).map(move |b| (a, b)))
+                .map(|(a, b)| r[i][a] * c[a][b] * r[j][b])
+                .sum();
+        }
+    }
+    out
 }
 
 fn putt_line(h: &RollHole) -> (f64, f64) {

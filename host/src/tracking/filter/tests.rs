@@ -95,10 +95,7 @@ impl Synthetic {
 }
 
 fn far_cup() -> CupModel {
-    CupModel {
-        centre_mm: [1e6, 1e6],
-        radius_mm: 54.0,
-    }
+    CupModel::exact([1e6, 1e6], 54.0)
 }
 
 fn run(points: &[Measurement]) -> BallFilter {
@@ -236,14 +233,8 @@ fn the_rest_point_is_predicted_within_a_few_centimetres_after_one_second() {
 fn two_seconds_in_a_putt_dying_at_the_cup_is_likely_in_and_a_wide_one_out() {
     let s = synthetic(2800.0, std::f64::consts::FRAC_PI_2, [0.0, 0.0]);
     // The cup 150 mm short of where it would stop, on the line: the ball arrives slowly.
-    let on_line = CupModel {
-        centre_mm: [0.0, s.rest[1] - 150.0],
-        radius_mm: 54.0,
-    };
-    let wide = CupModel {
-        centre_mm: [200.0, s.rest[1] - 150.0],
-        radius_mm: 54.0,
-    };
+    let on_line = CupModel::exact([0.0, s.rest[1] - 150.0], 54.0);
+    let wide = CupModel::exact([200.0, s.rest[1] - 150.0], 54.0);
     let f = run(&s.points(0.06, 1.5, 6));
     let e = f.filtered().into_iter().find(|e| e.t_s >= 2.0).unwrap();
     let p_in = predict(&e, &f.ahead(), &on_line, &PredictConfig::default());
@@ -309,8 +300,13 @@ fn predicted_at(s: &Synthetic, cfg: &FilterConfig, seed: u64, t: f64) -> (RestPr
 }
 
 #[test]
-#[ignore = "not met yet: median 108 mm, worst 410 mm at 1 s on these planes; \
-            cargo test -p host --lib tilted_green -- --ignored"]
+#[ignore = "not met: below what 2 mm points carry. From the true state the model stops within \
+            1 mm of the truth (from_the_true_state_the_roll_out_stops_where_the_truth_does); \
+            the error is the estimate: rolling resistance and the pull along the line act alike, \
+            and a putt skidding for 0.3 s rolls for only 0.6 s of the first second, which fixes \
+            its deceleration to about 25 mm/s² (1 σ, a least-squares quadratic), some 200 mm at the rest \
+            of a 5 m roll; \
+            median 108 mm, worst 410 mm; cargo test -p host --lib tilted_green -- --ignored"]
 fn on_a_uniformly_tilted_green_the_one_second_prediction_is_within_six_centimetres() {
     // Priors for a green known to be a plane: tilt up to 1 %, no undulations to speak of.
     let cfg = FilterConfig {
@@ -330,7 +326,8 @@ fn on_a_uniformly_tilted_green_the_one_second_prediction_is_within_six_centimetr
 }
 
 #[test]
-#[ignore = "not met yet: the region holds the truth but its median radius is 533 mm; \
+#[ignore = "not met: the region holds the truth but its median radius is 533 mm, what the \
+            deceleration's 25 mm/s² (1 σ) at 1 s gives (see the tilted-green test above); \
             cargo test -p host --lib not_a_blanket -- --ignored"]
 fn the_95_percent_region_holds_the_rest_point_and_is_not_a_blanket() {
     // Default priors (a green of unknown tilt with undulations), tilted planes: the region
@@ -390,10 +387,95 @@ fn a_putt_that_has_passed_the_cup_is_not_holed() {
     let f = run(&s.points(0.06, 1.5, 8));
     let e = f.filtered().into_iter().find(|e| e.t_s >= 2.0).unwrap();
     // The cup 300 mm behind the ball.
-    let behind = CupModel {
-        centre_mm: [0.0, e.x[1] - 300.0],
-        radius_mm: 54.0,
-    };
+    let behind = CupModel::exact([0.0, e.x[1] - 300.0], 54.0);
     let p = predict(&e, &f.ahead(), &behind, &PredictConfig::default());
     assert_eq!(p.p_holed, 0.0, "{p:?}");
+}
+
+/// The model ball started from the synthetic truth's state one second in (position,
+/// velocity, rolling, the plane's pull, the Stimp resistance) rolls to the truth's rest: the
+/// roll-out itself carries no bias on a plane, so what the one-second prediction misses there
+/// is the estimate it starts from.
+#[test]
+fn from_the_true_state_the_roll_out_stops_where_the_truth_does() {
+    let k = ROLLING_SHARE * G_MM_S2;
+    for (i, s) in tilted_putts().iter().enumerate() {
+        let i = i as f64;
+        let (grade, fall) = (0.002 + 0.0007 * i, 0.9 * i);
+        let t = 1.0;
+        let (p, q) = (s.at(t), s.at(t + 0.000_5));
+        let mut x = State::zeros();
+        x[PX] = p[0];
+        x[PY] = p[1];
+        x[VX] = (q[0] - p[0]) / 0.000_5;
+        x[VY] = (q[1] - p[1]) / 0.000_5;
+        x[M] = 0.25 * G_MM_S2;
+        x[AR] = stimp_deceleration_mm_s2(10.0);
+        x[SX] = k * grade * fall.cos();
+        x[SY] = k * grade * fall.sin();
+        let rest = roll_out(&x, &far_cup(), 20.0, 0.02).unwrap();
+        let d = (rest[0] - s.rest[0]).hypot(rest[1] - s.rest[1]);
+        assert!(d < 5.0, "putt {i}: {d:.1} mm from the true rest");
+        // And the prediction's own roll-outs, from the same state, agree.
+        let est = Estimate {
+            t_s: t,
+            x,
+            p: Cov::identity() * 1e-6,
+        };
+        let cfg = FilterConfig {
+            undulation_sigma_mm_s2: 1e-3,
+            ..FilterConfig::default()
+        };
+        let pr = predict(
+            &est,
+            &GreenAhead::unseen(&cfg),
+            &far_cup(),
+            &PredictConfig::default(),
+        );
+        let d = (pr.rest_mm[0] - s.rest[0]).hypot(pr.rest_mm[1] - s.rest[1]);
+        assert!(d < 5.0, "putt {i}: predicted {d:.1} mm from the true rest");
+    }
+}
+
+#[test]
+fn a_ball_too_fast_over_the_hole_is_predicted_to_stop_short_of_where_it_would_without_it() {
+    // On the flat, rolling straight over the centre of a cup 1 m ahead, 2.5 m/s there: it
+    // rolls over, keeping v² − v_c² (Holmes), and stops 3.2 m on rather than 5.7 m.
+    let ar = stimp_deceleration_mm_s2(10.0);
+    let (cup_y, r) = (1000.0, 54.0);
+    let v_centre: f64 = 2500.0;
+    let mut x = State::zeros();
+    x[VY] = (v_centre * v_centre + 2.0 * ar * cup_y).sqrt();
+    x[M] = 0.2 * G_MM_S2;
+    x[AR] = ar;
+    let est = Estimate {
+        t_s: 0.0,
+        x,
+        p: Cov::identity() * 1e-6,
+    };
+    let cfg = FilterConfig {
+        undulation_sigma_mm_s2: 1e-3,
+        ..FilterConfig::default()
+    };
+    let cup = CupModel::exact([0.0, cup_y], r);
+    let p = predict(
+        &est,
+        &GreenAhead::unseen(&cfg),
+        &cup,
+        &PredictConfig::default(),
+    );
+    assert!(p.p_holed < 0.01, "{p:?}");
+    let entry = cup_y - r;
+    let v_entry2 = v_centre * v_centre + 2.0 * ar * r;
+    let vc = capture_speed_mm_s(0.0, r);
+    let expected = entry + (v_entry2 - vc * vc) / (2.0 * ar);
+    let rest = p.miss_rest_mm.unwrap();
+    // The entry is found at the end of a model step (a tenth of the undulation length).
+    assert!(
+        (rest[1] - expected).abs() < 60.0,
+        "rest {rest:?}, expected y {expected:.0}"
+    );
+    assert!(rest[0].abs() < 1.0);
+    let without = cup_y + v_centre * v_centre / (2.0 * ar);
+    assert!(without - rest[1] > 2000.0, "{without:.0} vs {:.0}", rest[1]);
 }
