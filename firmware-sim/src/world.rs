@@ -275,6 +275,12 @@ impl World {
         &self.cameras
     }
 
+    /// Mount these cameras (left, right) instead of the ones drawn from the world's seed: a
+    /// robot whose cameras were mounted (and calibrated) once, carried from green to green.
+    pub fn mount_cameras(&mut self, cameras: [PinholeCamera; 2]) {
+        self.cameras = cameras;
+    }
+
     pub fn robot(&self) -> &Robot {
         &self.robot
     }

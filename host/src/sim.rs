@@ -49,7 +49,7 @@ use thiserror::Error;
 use crate::putt_log::PuttRecord;
 use crate::session::SessionError;
 
-pub use projected::{play_sim_hole, SimHole};
+pub use projected::{play_rig_hole, play_sim_hole, SimHole};
 
 /// A named simulated green.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -393,6 +393,38 @@ pub enum SimError {
     Pairing(#[from] calibration::CalibrationContentsError),
     #[error(transparent)]
     Session(#[from] SessionError),
+}
+
+/// A simulated robot's two cameras: as mounted (their true poses, the mounting errors drawn
+/// from a seed) and as the session knows them (their survey calibration). A real robot's
+/// cameras are mounted and calibrated once and then serve every putt of a session; the holes
+/// built on one of these ([`SimHole::on_rig`], [`SimHole::on_green_of`]) reuse both instead of
+/// surveying and calibrating again.
+#[derive(Debug, Clone)]
+pub struct SimCameras {
+    /// The true cameras (left, right) on the robot.
+    pub truth: [PinholeCamera; 2],
+    /// Their calibration from the surveyed target field.
+    pub stereo: StereoRig,
+}
+
+impl SimCameras {
+    /// Mount the cameras of `sim`'s world with the mounting errors drawn from `seed` (the
+    /// cameras a world seeded `seed` has) and calibrate them from a survey read with
+    /// `sim.calibration_noise_px` of pixel noise, also seeded `seed`.
+    pub fn new(sim: &SimConfig, seed: u64) -> Result<Self, SimError> {
+        let truth = sim.world.cameras.build(seed);
+        let stereo = calibrate_cameras(&truth, sim.calibration_noise_px, seed)?;
+        Ok(SimCameras { truth, stereo })
+    }
+}
+
+/// The seed of the robot's cameras (their mounting errors and survey) in a per-hole run under
+/// master seed `seed`: one robot plays every hole of the run, each hole on its own green.
+/// Derived apart from every [`hole_seed`] of the run, so the cameras are unrelated to any
+/// hole's green.
+pub fn rig_seed(seed: u64) -> u64 {
+    hole_seed(seed ^ 0x6361_6d65_7261_7321, usize::MAX)
 }
 
 /// Calibrate both simulated cameras from the simulator's surveyed target field

@@ -65,12 +65,17 @@ impl BallTrace {
         None
     }
 
-    /// The step of the next knot with an event that has not been taken yet.
-    pub fn next_event_step(&self) -> Option<u64> {
-        self.knots[self.next_event.min(self.knots.len())..]
-            .iter()
-            .find(|k| k.event != BallEvent::None && k.event != BallEvent::StartedRolling)
-            .map(|k| k.step)
+    /// The step of the next knot with an event that has not been taken yet. The knots without
+    /// one that it passes are skipped for good (as [`Self::take_event_until`] would skip them),
+    /// so reading a trace forward costs one pass over its knots, however often this is asked.
+    pub fn next_event_step(&mut self) -> Option<u64> {
+        while let Some(k) = self.knots.get(self.next_event) {
+            if k.event != BallEvent::None && k.event != BallEvent::StartedRolling {
+                return Some(k.step);
+            }
+            self.next_event += 1;
+        }
+        None
     }
 
     /// The ball on reference step `step` (at most [`BallTrace::end_step`]), `dt_s` the

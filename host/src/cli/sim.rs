@@ -15,7 +15,7 @@ use {
     crate::putt_log::summary::StatsStream,
     crate::putt_log::{read_log, PuttLog, PuttRecord},
     crate::session::{Policy, Quiet, SessionConfig},
-    crate::sim::{play_sim_hole, run_ordered, GreenPreset, SimConfig, SimRigKind},
+    crate::sim::{play_rig_hole, run_ordered, GreenPreset, SimConfig, SimRigKind},
     anyhow::{anyhow, Context},
     std::sync::atomic::{AtomicBool, Ordering},
     std::sync::Arc,
@@ -389,19 +389,33 @@ fn hole_player(
     let stop = AtomicBool::new(false);
     let rig = SimRigKind::from(a.sim_rig);
     let planners = Planners::new(policy, &sim, &cfg, 1)?;
+    // The fast rig's robot: its cameras mounted and calibrated once for the run, from the
+    // master seed; every hole is a new green for it. (The rendered rig builds its controller
+    // world, cameras included, from each hole's seed.)
+    let cameras = crate::sim::SimCameras::new(&sim, crate::sim::rig_seed(a.seed))
+        .context("calibrating the simulated robot's cameras")?;
     Ok(Box::new(move |i, seed| {
         let mut records: Vec<PuttRecord> = Vec::new();
         let hole = u32::try_from(i + 1).context("hole number")?;
         match rig {
             SimRigKind::Fast if matches!(policy, Policy::Oracle | Policy::Learned) => {
                 // Per-hole greens: a new green each hole, so what is learned lasts one hole.
-                let mut h = crate::sim::SimHole::new(&sim, seed)?;
+                let mut h = crate::sim::SimHole::on_rig(&sim, &cameras, seed)?;
                 planners
                     .session()
                     .play(&mut h, &sim, seed, &cfg, hole, &mut records, &stop)?;
             }
             SimRigKind::Fast => {
-                play_sim_hole(&cfg, &sim, hole, seed, &mut records, &mut Quiet, &stop)?;
+                play_rig_hole(
+                    &cfg,
+                    &sim,
+                    &cameras,
+                    hole,
+                    seed,
+                    &mut records,
+                    &mut Quiet,
+                    &stop,
+                )?;
             }
             SimRigKind::Rendered => {
                 crate::sim::rendered::play_rendered_hole(
@@ -438,13 +452,15 @@ fn session_player(a: &Args, planner_jobs: usize) -> anyhow::Result<HolePlayer> {
         cfg.session_id = ids.get(k).cloned().unwrap_or_else(|| ids[0].clone());
         let mut records: Vec<PuttRecord> = Vec::new();
         let mut session = planners.session();
+        // One robot on one green: its cameras calibrated once for the session.
+        let cameras = crate::sim::SimCameras::new(&sim, green_seed)?;
         for i in 0..holes {
             if super::output::interrupted() {
                 break;
             }
             let hole = u32::try_from(i + 1).context("hole number")?;
             let seed = crate::sim::hole_seed(green_seed, i);
-            let mut h = crate::sim::SimHole::on_green(&sim, green_seed, seed)?;
+            let mut h = crate::sim::SimHole::on_green_of(&sim, &cameras, green_seed, seed)?;
             session.play(&mut h, &sim, seed, &cfg, hole, &mut records, &stop)?;
         }
         Ok(records)

@@ -12,9 +12,12 @@
 //! then L R; or, in continuous capture, every frame alternating L R until the ball is still,
 //! gone or 12 s have passed. A ball in the cup is not seen (black cup, white ball).
 //!
-//! The session never sees the true cameras: at the start of each hole the two cameras are
-//! calibrated with the calibration crate from known 3D points projected through them with a
-//! little pixel noise, as a surveyor's target field would be on a real green.
+//! The session never sees the true cameras: they are calibrated with the calibration crate
+//! from known 3D points projected through them with a little pixel noise, as a surveyor's
+//! target field would be on a real green. A hole of its own ([`SimHole::new`]) mounts and
+//! calibrates its cameras; a run of many holes mounts and calibrates one robot's cameras once
+//! ([`SimCameras`]) and plays every hole with them ([`SimHole::on_rig`]), as a real robot
+//! is calibrated once per session, not before every putt.
 
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
@@ -27,7 +30,7 @@ use firmware_sim::world::{scripted, World, WorldConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{calibrate_cameras, SimConfig, SimError};
+use super::{calibrate_cameras, SimCameras, SimConfig, SimError};
 use crate::capture::{RollSighting, RollTiming, RollWatch, Side};
 use crate::clock::Clock;
 use crate::putt_log::PuttSink;
@@ -386,16 +389,43 @@ impl SimHole {
         distance_in: f64,
         bearing_rad: f64,
     ) -> Result<Self, SimError> {
+        Self::build(sim, seed, None, distance_in, bearing_rad)
+    }
+
+    /// Hole seed `seed` played by a robot whose cameras are already mounted and calibrated:
+    /// the green, the cup, the strikes' and the base's errors from `seed` as for
+    /// [`Self::new`], the cameras and their calibration `rig`'s. What a per-hole run plays:
+    /// one robot, a new green every hole.
+    pub fn on_rig(sim: &SimConfig, rig: &SimCameras, seed: u64) -> Result<Self, SimError> {
+        let (distance_in, bearing) = sim.draw_cup(seed);
+        Self::build(sim, seed, Some(rig), distance_in, bearing)
+    }
+
+    /// The world of seed `seed` with the cup at `distance_in`, `bearing_rad`; the cameras
+    /// `rig`'s, or (`None`) the ones the seed mounts, calibrated here.
+    fn build(
+        sim: &SimConfig,
+        seed: u64,
+        rig: Option<&SimCameras>,
+        distance_in: f64,
+        bearing_rad: f64,
+    ) -> Result<Self, SimError> {
         let cfg = WorldConfig {
             seed,
             ..sim.world.clone()
         };
         let mut world = World::new(cfg)?;
         world.set_cup_from_robot(distance_in * MM_PER_IN, bearing_rad)?;
+        let stereo = match rig {
+            Some(rig) => {
+                world.mount_cameras(rig.truth);
+                rig.stereo.clone()
+            }
+            None => calibrate_cameras(world.cameras(), sim.calibration_noise_px, seed)?,
+        };
         let cameras = *world.cameras();
         let fps = sim.world.cameras.fps;
         let right_phase = sim.world.cameras.right_phase_frames;
-        let stereo = calibrate_cameras(&cameras, sim.calibration_noise_px, seed)?;
         let world = SharedWorld::new(world);
         Ok(SimHole {
             arm: SimArm {
@@ -438,7 +468,19 @@ impl SimHole {
     /// the robot's spot on the green and the cup drawn from `hole_seed` (see
     /// [`SimConfig::draw_spot`]).
     pub fn on_green(sim: &SimConfig, green_seed: u64, hole_seed: u64) -> Result<Self, SimError> {
-        let h = Self::with_cup(sim, green_seed, 200.0, 0.0)?;
+        Self::on_green_of(sim, &SimCameras::new(sim, green_seed)?, green_seed, hole_seed)
+    }
+
+    /// As [`Self::on_green`], the cameras `rig`'s: those of [`SimCameras::new`]`(sim,
+    /// green_seed)` give the same hole, calibrated once for the whole session rather than
+    /// before every hole.
+    pub fn on_green_of(
+        sim: &SimConfig,
+        rig: &SimCameras,
+        green_seed: u64,
+        hole_seed: u64,
+    ) -> Result<Self, SimError> {
+        let h = Self::build(sim, green_seed, Some(rig), 200.0, 0.0)?;
         {
             let mut w = h.world.lock();
             w.reseed_noise(hole_seed);
@@ -520,8 +562,8 @@ impl SimHole {
     }
 }
 
-/// Play hole number `hole` of a simulated session seeded `seed` for this hole: what
-/// `arnie play` and `arnie sim` run per hole.
+/// Play hole number `hole` of a simulated session seeded `seed` for this hole, on a robot of
+/// its own (cameras mounted and calibrated from `seed`): what `arnie play` runs per hole.
 pub fn play_sim_hole(
     cfg: &SessionConfig,
     sim: &SimConfig,
@@ -532,5 +574,22 @@ pub fn play_sim_hole(
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<HoleReport, SimError> {
     let mut h = SimHole::new(sim, seed)?;
+    Ok(h.play(cfg, hole, log, observer, stop)?)
+}
+
+/// Play hole number `hole`, seeded `seed`, on the robot whose cameras are `rig`
+/// ([`SimHole::on_rig`]): what `arnie sim` runs per hole.
+#[allow(clippy::too_many_arguments)]
+pub fn play_rig_hole(
+    cfg: &SessionConfig,
+    sim: &SimConfig,
+    rig: &SimCameras,
+    hole: u32,
+    seed: u64,
+    log: &mut dyn PuttSink,
+    observer: &mut dyn SessionObserver,
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<HoleReport, SimError> {
+    let mut h = SimHole::on_rig(sim, rig, seed)?;
     Ok(h.play(cfg, hole, log, observer, stop)?)
 }
