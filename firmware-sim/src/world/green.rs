@@ -383,6 +383,8 @@ impl Green {
         // slope |A|/σ·u·e^(−u²/2) at u = r/σ peaks at u = 1 and falls beyond, so over a tile
         // whose nearest point is r_min away it is at most that at max(u_min, 1). Interpolation
         // between nodes cannot exceed the nodes' largest.
+        // A hill more than 4√2 σ from a tile along either axis is farther than that in all
+        // and adds nothing: that test spares the distance for most hills of most tiles.
         let mut max_hill_slope: f64 = 0.0;
         for tj in 0..tny {
             for ti in 0..tnx {
@@ -392,6 +394,10 @@ impl Green {
                     .map(|h| {
                         let dx = (ax - h.x_mm).max(h.x_mm - ax - tile_mm).max(0.0);
                         let dy = (ay - h.y_mm).max(h.y_mm - ay - tile_mm).max(0.0);
+                        let far = 4.0 * std::f64::consts::SQRT_2;
+                        if dx / h.sigma_mm > far || dy / h.sigma_mm > far {
+                            return 0.0;
+                        }
                         let u = dx.hypot(dy) / h.sigma_mm;
                         if u > 4.0 * std::f64::consts::SQRT_2 {
                             return 0.0;

@@ -215,6 +215,10 @@ pub fn run(a: Args) -> JobResult {
         .then(crate::session::play_out::PlayOutTally::default);
     let mut holes_written = 0usize;
     let started = Instant::now();
+    // A simulated run's log is synced to stable storage every LOG_SYNC_EVERY and at the end,
+    // not after every record (a rerun of the seed rebuilds it): a thousand holes a second
+    // would otherwise wait on the disk.
+    let mut last_sync = Instant::now();
     let played = run_ordered(
         units,
         jobs,
@@ -222,8 +226,10 @@ pub fn run(a: Args) -> JobResult {
         &stop,
         &player,
         |_, records| {
-            for r in &records {
-                log.append(r)?;
+            log.append_unsynced(&records)?;
+            if last_sync.elapsed() >= LOG_SYNC_EVERY {
+                log.sync()?;
+                last_sync = Instant::now();
             }
             summary.add_records(&records);
             holes_written += records
@@ -238,7 +244,11 @@ pub fn run(a: Args) -> JobResult {
             Ok(())
         },
         || progress.tick(),
-    )?;
+    );
+    // What was written reaches the disk whether or not the run went to its end.
+    let synced = log.sync();
+    let played = played?;
+    synced.map_err(|e| Failure::Job(anyhow::Error::new(e)))?;
     let elapsed = started.elapsed().as_secs_f64();
     progress.finish();
     let stopped = stop.load(Ordering::SeqCst);
@@ -268,6 +278,10 @@ pub fn run(a: Args) -> JobResult {
     }
     Ok(())
 }
+
+#[cfg(feature = "sim")]
+/// How often a run's putt log is synced to stable storage while it runs.
+const LOG_SYNC_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
 
 #[cfg(feature = "sim")]
 /// Progress on stderr: a bar with the rate and an ETA when stderr is a terminal; otherwise

@@ -60,15 +60,26 @@ impl PuttLog {
     /// Append one record as one JSON line, then flush and fsync. When this returns `Ok` the
     /// record is on stable storage.
     pub fn append(&mut self, record: &PuttRecord) -> Result<(), LogError> {
-        let mut line = Vec::with_capacity(1024);
+        self.append_unsynced(std::slice::from_ref(record))?;
+        self.sync()
+    }
+
+    /// Append `records` as JSON lines in one write, without waiting for stable storage: for
+    /// simulated runs that write thousands of holes a second and call [`Self::sync`] now and
+    /// then and at the end. A crash may lose the lines not yet synced, whole, and tear at
+    /// most the last one.
+    pub fn append_unsynced(&mut self, records: &[PuttRecord]) -> Result<(), LogError> {
+        let mut lines = Vec::with_capacity(1024 * records.len());
         if self.needs_newline {
-            line.push(b'\n');
+            lines.push(b'\n');
         }
-        serde_json::to_writer(&mut line, record).map_err(LogError::Encode)?;
-        line.push(b'\n');
-        // One write of the whole line: with O_APPEND a crash leaves at most one torn line.
-        if let Err(source) = self.file.write_all(&line) {
-            // Part of the line may have reached the file; start the next one afresh.
+        for record in records {
+            serde_json::to_writer(&mut lines, record).map_err(LogError::Encode)?;
+            lines.push(b'\n');
+        }
+        // One write of the whole lines: with O_APPEND a crash leaves at most one torn line.
+        if let Err(source) = self.file.write_all(&lines) {
+            // Part of a line may have reached the file; start the next one afresh.
             self.needs_newline = true;
             return Err(LogError::Write {
                 path: self.path.clone(),
@@ -79,7 +90,11 @@ impl PuttLog {
         self.file.flush().map_err(|source| LogError::Write {
             path: self.path.clone(),
             source,
-        })?;
+        })
+    }
+
+    /// Wait until everything appended is on stable storage (fsync).
+    pub fn sync(&mut self) -> Result<(), LogError> {
         self.file.sync_data().map_err(|source| LogError::Sync {
             path: self.path.clone(),
             source,
@@ -209,6 +224,26 @@ mod tests {
         assert!(lines[0].contains("\"try\":1"));
         let v = crate::putt_log::SCHEMA_VERSION;
         assert!(lines[0].contains(&format!("\"schema_version\":{v}")));
+    }
+
+    #[test]
+    fn a_batch_is_one_line_per_record_after_a_torn_tail() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("putts.jsonl");
+        std::fs::write(&path, "{\"torn").unwrap();
+        let recs = [sample(1, 1, false), sample(1, 2, false), sample(1, 3, true)];
+        let mut log = PuttLog::open_append(&path).unwrap();
+        log.append_unsynced(&recs[..2]).unwrap();
+        log.append_unsynced(&recs[2..]).unwrap();
+        log.sync().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 4, "{text}");
+        assert_eq!(lines[0], "{\"torn");
+        for (line, rec) in lines[1..].iter().zip(&recs) {
+            assert_eq!(&serde_json::from_str::<PuttRecord>(line).unwrap(), rec);
+        }
+        assert!(text.ends_with('\n'));
     }
 
     #[test]
