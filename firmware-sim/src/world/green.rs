@@ -284,8 +284,14 @@ pub struct Green {
     max_slope: f64,
 }
 
-/// Cells per side of a tile of the hill grid (32 × 25 mm = 0.8 m on the standard greens).
-const TILE: usize = 32;
+/// Cells per side of a tile of the hill grid (16 × 25 mm = 0.4 m on the standard greens): a
+/// putt's path reads a strip of tiles a few cells wide, so small tiles compute few nodes it
+/// never reads.
+const TILE: usize = 16;
+/// Cells per side of the squares the steepest-gradient bound is taken over (32 × 25 mm =
+/// 0.8 m), apart from the storage tiles so that the bound, and with it the fast physics' step
+/// sizes, stays what it was when the two were one.
+const BOUND_TILE: usize = 32;
 /// Nodes per row of a tile.
 const TILE_ROW: usize = TILE + 1;
 
@@ -376,18 +382,20 @@ impl Green {
         let nx = ((x1 - x0) / config.grid_mm).ceil() as usize + 1;
         let ny = ((y1 - y0) / config.grid_mm).ceil() as usize + 1;
         let cell = config.grid_mm;
-        // Cells per tile side, and tiles across and along.
+        // Tiles across and along.
         let (tnx, tny) = ((nx - 1).div_ceil(TILE), (ny - 1).div_ceil(TILE));
-        let tile_mm = TILE as f64 * cell;
-        // The steepest a tile can be: each hill's steepest within the tile, summed. A bump's
+        // Bound squares across and along, and their side.
+        let (bnx, bny) = ((nx - 1).div_ceil(BOUND_TILE), (ny - 1).div_ceil(BOUND_TILE));
+        let tile_mm = BOUND_TILE as f64 * cell;
+        // The steepest a square can be: each hill's steepest within the square, summed. A bump's
         // slope |A|/σ·u·e^(−u²/2) at u = r/σ peaks at u = 1 and falls beyond, so over a tile
         // whose nearest point is r_min away it is at most that at max(u_min, 1). Interpolation
         // between nodes cannot exceed the nodes' largest.
-        // A hill more than 4√2 σ from a tile along either axis is farther than that in all
-        // and adds nothing: that test spares the distance for most hills of most tiles.
+        // A hill more than 4√2 σ from a square along either axis is farther than that in all
+        // and adds nothing: that test spares the distance for most hills of most squares.
         let mut max_hill_slope: f64 = 0.0;
-        for tj in 0..tny {
-            for ti in 0..tnx {
+        for tj in 0..bny {
+            for ti in 0..bnx {
                 let (ax, ay) = (x0 + ti as f64 * tile_mm, y0 + tj as f64 * tile_mm);
                 let bound: f64 = hills
                     .iter()
