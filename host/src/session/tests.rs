@@ -23,10 +23,12 @@ fn seed_rates_on_the_default_green() {
     };
     let stop = AtomicBool::new(false);
     let mut log: Vec<PuttRecord> = Vec::new();
+    // As `arnie sim --seed 1` plays them: one robot, calibrated once, a new green every hole.
+    let cameras = crate::sim::SimCameras::new(&sim, crate::sim::rig_seed(1)).unwrap();
     let reports: Vec<HoleReport> = (1..=300u32)
         .map(|h| {
             let seed = crate::sim::hole_seed(1, h as usize - 1);
-            let mut hole = SimHole::new(&sim, seed).unwrap();
+            let mut hole = SimHole::on_rig(&sim, &cameras, seed).unwrap();
             hole.play(&cfg, h, &mut log, &mut Quiet, &stop).unwrap()
         })
         .collect();
