@@ -114,9 +114,7 @@ fn measure(
     assert_eq!(n, holes);
     Rate {
         holes_per_s: holes as f64 / wall,
-        cpu_ms_per_hole: cpu0
-            .zip(cpu_s())
-            .map(|(a, b)| (b - a) * 1e3 / holes as f64),
+        cpu_ms_per_hole: cpu0.zip(cpu_s()).map(|(a, b)| (b - a) * 1e3 / holes as f64),
     }
 }
 
@@ -155,10 +153,26 @@ fn main() {
         reference.world.reference_physics = true;
         // Holes per line: the rig, the reference physics, the per-hole calibration.
         for (rig, capture, holes) in [
-            (SimRigKind::Fast, CaptureMode::Snaps8, [8000.0, 200.0, 800.0]),
-            (SimRigKind::Fast, CaptureMode::Continuous, [400.0, 100.0, 200.0]),
-            (SimRigKind::Rendered, CaptureMode::Snaps8, [200.0, 40.0, 0.0]),
-            (SimRigKind::Rendered, CaptureMode::Continuous, [100.0, 20.0, 0.0]),
+            (
+                SimRigKind::Fast,
+                CaptureMode::Snaps8,
+                [8000.0, 200.0, 800.0],
+            ),
+            (
+                SimRigKind::Fast,
+                CaptureMode::Continuous,
+                [400.0, 100.0, 200.0],
+            ),
+            (
+                SimRigKind::Rendered,
+                CaptureMode::Snaps8,
+                [200.0, 40.0, 0.0],
+            ),
+            (
+                SimRigKind::Rendered,
+                CaptureMode::Continuous,
+                [100.0, 20.0, 0.0],
+            ),
         ] {
             for jobs in [1, 2] {
                 let (n, m) = (count(holes[0]), count(holes[1]));

@@ -174,7 +174,7 @@ impl SimConfig {
     /// impact (a good amateur's face-angle spread). There missed putts pass a mean 116 mm from
     /// the cup on every try: what is left after the first is strike scatter, which feedback
     /// cannot learn. That is the simulator's default world; on it the
-    /// session measures 53 % / 79 % / 90 % over 300 holes (fast rig; 54 / 81 / 92 % rendered).
+    /// session measures 53 % / 79 % / 91 % over 300 holes (fast rig; 54 / 81 / 92 % rendered).
     pub fn new(green: GreenPreset) -> Self {
         let mut world = WorldConfig::default();
         let (centroid, calib) = match green {

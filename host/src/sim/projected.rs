@@ -468,7 +468,12 @@ impl SimHole {
     /// the robot's spot on the green and the cup drawn from `hole_seed` (see
     /// [`SimConfig::draw_spot`]).
     pub fn on_green(sim: &SimConfig, green_seed: u64, hole_seed: u64) -> Result<Self, SimError> {
-        Self::on_green_of(sim, &SimCameras::new(sim, green_seed)?, green_seed, hole_seed)
+        Self::on_green_of(
+            sim,
+            &SimCameras::new(sim, green_seed)?,
+            green_seed,
+            hole_seed,
+        )
     }
 
     /// As [`Self::on_green`], the cameras `rig`'s: those of [`SimCameras::new`]`(sim,
