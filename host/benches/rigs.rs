@@ -17,8 +17,10 @@
 //!
 //! Each rate is holes over wall time for a fixed hole count; `cpu ms` is the process's CPU
 //! time per hole over the same holes (user + system, from `/proc/self/stat`; `-` where that
-//! cannot be read), which a machine shared with other work disturbs less than wall time. Set
-//! `RIG_BENCH_SCALE` (default 1) to play more or fewer holes.
+//! cannot be read), which a machine shared with other work disturbs less than wall time, and
+//! each ratio is given both ways: wall (holes/s over the reference's) and CPU (the reference's
+//! CPU per hole over the rig's). Set `RIG_BENCH_SCALE` (default 1) to play more or fewer holes,
+//! `RIG_BENCH_RIGS=fast` or `=rendered` to time one rig only.
 
 #![allow(clippy::unwrap_used)]
 
@@ -123,6 +125,20 @@ fn cpu(r: &Rate) -> String {
         .map_or_else(|| "-".to_string(), |c| format!("{c:.2}"))
 }
 
+/// The rig's speed over the reference's: by wall time and by CPU time per hole.
+fn ratios(new: &Rate, reference: &Rate) -> String {
+    let cpu = new
+        .cpu_ms_per_hole
+        .zip(reference.cpu_ms_per_hole)
+        .filter(|(n, _)| *n > 0.0)
+        .map_or_else(|| "-".to_string(), |(n, r)| format!("{:.1}×", r / n));
+    format!(
+        "{:>6} {:>6}",
+        format!("{:.1}×", new.holes_per_s / reference.holes_per_s),
+        cpu
+    )
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; a `cargo test` of the benches passes nothing: run small.
     let benching = std::env::args().any(|a| a == "--bench");
@@ -131,8 +147,9 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(if benching { 1.0 } else { 0.02 });
     let count = |n: f64| ((n * scale).round() as usize).max(2);
+    let only = std::env::var("RIG_BENCH_RIGS").ok();
     println!(
-        "{:<8} {:<9} {:<10} {:>4} {:>6} {:>9} {:>7} {:>6} {:>9} {:>6} {:>6} {:>9} {:>6}",
+        "{:<8} {:<9} {:<10} {:>4} {:>6} {:>9} {:>7} {:>6} {:>9} {:>6} {:>6} {:>6} {:>9} {:>6} {:>6}",
         "green",
         "rig",
         "capture",
@@ -142,10 +159,12 @@ fn main() {
         "cpu ms",
         "holes",
         "ref phys",
-        "ratio",
+        "wall",
+        "cpu",
         "holes",
         "ref calib",
-        "ratio"
+        "wall",
+        "cpu"
     );
     for preset in [GreenPreset::Default, GreenPreset::Rough] {
         let sim = SimConfig::new(preset);
@@ -174,6 +193,9 @@ fn main() {
                 [100.0, 20.0, 0.0],
             ),
         ] {
+            if only.as_deref().is_some_and(|o| o != rig.name()) {
+                continue;
+            }
             for jobs in [1, 2] {
                 let (n, m) = (count(holes[0]), count(holes[1]));
                 let new = measure(&sim, rig, capture, Cameras::OncePerRun, n, jobs);
@@ -186,12 +208,12 @@ fn main() {
                     Some((k, c)) => (
                         k.to_string(),
                         format!("{:.1}", c.holes_per_s),
-                        format!("{:.1}×", new.holes_per_s / c.holes_per_s),
+                        ratios(&new, c),
                     ),
-                    None => ("-".into(), "-".into(), "-".into()),
+                    None => ("-".into(), "-".into(), format!("{:>6} {:>6}", "-", "-")),
                 };
                 println!(
-                    "{:<8} {:<9} {:<10} {:>4} {:>6} {:>9.1} {:>7} {:>6} {:>9.1} {:>5.1}× {:>6} {:>9} {:>6}",
+                    "{:<8} {:<9} {:<10} {:>4} {:>6} {:>9.1} {:>7} {:>6} {:>9.1} {} {:>6} {:>9} {}",
                     preset.name(),
                     rig.name(),
                     capture.name(),
@@ -201,7 +223,7 @@ fn main() {
                     cpu(&new),
                     m,
                     phys.holes_per_s,
-                    new.holes_per_s / phys.holes_per_s,
+                    ratios(&new, &phys),
                     k,
                     calib_rate,
                     calib_ratio
