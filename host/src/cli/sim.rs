@@ -15,7 +15,7 @@ use {
     crate::putt_log::summary::StatsStream,
     crate::putt_log::{read_log, PuttLog, PuttRecord},
     crate::session::{Policy, Quiet, SessionConfig},
-    crate::sim::{play_sim_hole, run_ordered, GreenPreset, SimConfig, SimRigKind},
+    crate::sim::{play_rig_hole, run_ordered, GreenPreset, SimConfig, SimRigKind},
     anyhow::{anyhow, Context},
     std::sync::atomic::{AtomicBool, Ordering},
     std::sync::Arc,
@@ -215,6 +215,10 @@ pub fn run(a: Args) -> JobResult {
         .then(crate::session::play_out::PlayOutTally::default);
     let mut holes_written = 0usize;
     let started = Instant::now();
+    // A simulated run's log is synced to stable storage every LOG_SYNC_EVERY and at the end,
+    // not after every record (a rerun of the seed rebuilds it): a thousand holes a second
+    // would otherwise wait on the disk.
+    let mut last_sync = Instant::now();
     let played = run_ordered(
         units,
         jobs,
@@ -222,8 +226,10 @@ pub fn run(a: Args) -> JobResult {
         &stop,
         &player,
         |_, records| {
-            for r in &records {
-                log.append(r)?;
+            log.append_unsynced(&records)?;
+            if last_sync.elapsed() >= LOG_SYNC_EVERY {
+                log.sync()?;
+                last_sync = Instant::now();
             }
             summary.add_records(&records);
             holes_written += records
@@ -238,7 +244,11 @@ pub fn run(a: Args) -> JobResult {
             Ok(())
         },
         || progress.tick(),
-    )?;
+    );
+    // What was written reaches the disk whether or not the run went to its end.
+    let synced = log.sync();
+    let played = played?;
+    synced.map_err(|e| Failure::Job(anyhow::Error::new(e)))?;
     let elapsed = started.elapsed().as_secs_f64();
     progress.finish();
     let stopped = stop.load(Ordering::SeqCst);
@@ -268,6 +278,10 @@ pub fn run(a: Args) -> JobResult {
     }
     Ok(())
 }
+
+#[cfg(feature = "sim")]
+/// How often a run's putt log is synced to stable storage while it runs.
+const LOG_SYNC_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
 
 #[cfg(feature = "sim")]
 /// Progress on stderr: a bar with the rate and an ETA when stderr is a terminal; otherwise
@@ -389,19 +403,33 @@ fn hole_player(
     let stop = AtomicBool::new(false);
     let rig = SimRigKind::from(a.sim_rig);
     let planners = Planners::new(policy, &sim, &cfg, 1)?;
+    // The fast rig's robot: its cameras mounted and calibrated once for the run, from the
+    // master seed; every hole is a new green for it. (The rendered rig builds its controller
+    // world, cameras included, from each hole's seed.)
+    let cameras = crate::sim::SimCameras::new(&sim, crate::sim::rig_seed(a.seed))
+        .context("calibrating the simulated robot's cameras")?;
     Ok(Box::new(move |i, seed| {
         let mut records: Vec<PuttRecord> = Vec::new();
         let hole = u32::try_from(i + 1).context("hole number")?;
         match rig {
             SimRigKind::Fast if matches!(policy, Policy::Oracle | Policy::Learned) => {
                 // Per-hole greens: a new green each hole, so what is learned lasts one hole.
-                let mut h = crate::sim::SimHole::new(&sim, seed)?;
+                let mut h = crate::sim::SimHole::on_rig(&sim, &cameras, seed)?;
                 planners
                     .session()
                     .play(&mut h, &sim, seed, &cfg, hole, &mut records, &stop)?;
             }
             SimRigKind::Fast => {
-                play_sim_hole(&cfg, &sim, hole, seed, &mut records, &mut Quiet, &stop)?;
+                play_rig_hole(
+                    &cfg,
+                    &sim,
+                    &cameras,
+                    hole,
+                    seed,
+                    &mut records,
+                    &mut Quiet,
+                    &stop,
+                )?;
             }
             SimRigKind::Rendered => {
                 crate::sim::rendered::play_rendered_hole(
@@ -438,13 +466,15 @@ fn session_player(a: &Args, planner_jobs: usize) -> anyhow::Result<HolePlayer> {
         cfg.session_id = ids.get(k).cloned().unwrap_or_else(|| ids[0].clone());
         let mut records: Vec<PuttRecord> = Vec::new();
         let mut session = planners.session();
+        // One robot on one green: its cameras calibrated once for the session.
+        let cameras = crate::sim::SimCameras::new(&sim, green_seed)?;
         for i in 0..holes {
             if super::output::interrupted() {
                 break;
             }
             let hole = u32::try_from(i + 1).context("hole number")?;
             let seed = crate::sim::hole_seed(green_seed, i);
-            let mut h = crate::sim::SimHole::on_green(&sim, green_seed, seed)?;
+            let mut h = crate::sim::SimHole::on_green_of(&sim, &cameras, green_seed, seed)?;
             session.play(&mut h, &sim, seed, &cfg, hole, &mut records, &stop)?;
         }
         Ok(records)
