@@ -1,88 +1,179 @@
 //! How well the learned green model knows the simulator's true green as putts accumulate: a
-//! one-green session with `--strategy learned`, and after 5, 20, 50 and 100 putts the RMS
-//! error of the modelled slope (percent) against the true green's at points along the lines
-//! putted so far, and how far the model's predicted rest point of the next putt was from
-//! where it stopped.
+//! one-green session with `--strategy learned`, and after 5, 20, 50 and 100 putts (and every
+//! further 100):
+//!
+//! - the RMS error of the modelled slope (percent) against the true green's, at points along
+//!   every line putted so far (ball to cup), beside the RMS of the true slope there;
+//! - the next putts' predicted-versus-actual rest point: the model rolls each putt from the
+//!   launch the ball filter measured, before learning it, and the RMS distance from where it
+//!   really stopped is reported over the putts since the last line (missed putts only: a holed
+//!   ball's rest is the cup);
+//! - first-try holes so far.
+//!
+//! GREEN is `default`, `rough`, `tour`, `flat` or `plane` (a 1 % plane falling at 30°, where
+//! the answer is known exactly).
 //!
 //! ```sh
-//! cargo run --release -p host --example learn_green -- [GREEN] [HOLES] [SEED]   # rough 60 5
+//! cargo run --release -p host --example learn_green -- [GREEN] [PUTTS] [SEED]   # rough 100 5
 //! ```
 
 use std::sync::atomic::AtomicBool;
 
 use host::session::learned_planner::LearnedPlanner;
-use host::session::{Policy, Quiet, SessionConfig};
-use host::sim::{hole_seed, GreenPreset, SimConfig, SimHole};
-use host::strategy::learned::GreenModel;
-use host::strategy::planner::PlannerConfig;
+use host::session::{
+    PlannedTry, Policy, PuttPlanner, PuttReport, PuttSituation, Quiet, SessionConfig,
+};
+use host::sim::{hole_seed, roll_priors, GreenPreset, SimConfig, SimHole};
+use host::strategy::learned::{GreenModel, GreenPrior};
+use host::strategy::planner::{Launch, PlannerConfig};
+
+/// The learned planner, and before each putt is learned, the model's prediction of its rest.
+struct Measured<'m> {
+    inner: LearnedPlanner<'m>,
+    /// Squared rest errors (mm²) of the putts not yet reported.
+    rest_sq: Vec<f64>,
+    truth_plane: Option<([f64; 2], f64)>,
+}
+
+impl PuttPlanner for Measured<'_> {
+    fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
+        self.inner.plan(s, cfg)
+    }
+
+    fn learn(&mut self, s: &PuttSituation, planned: &PlannedTry, putt: &PuttReport) {
+        if let (Some((pose, _)), Some(roll), Some(rest), false) = (
+            self.inner.stroke_pose(),
+            putt.roll.as_ref(),
+            putt.outcome.rest_mm,
+            putt.outcome.holed(),
+        ) {
+            if let Some(l) = &roll.launch {
+                let from = pose.to_green([l.x_mm, l.y_mm]);
+                let predicted = self.inner.model.predict_rest(
+                    from,
+                    Launch {
+                        speed_mm_s: l.speed_mm_s,
+                        direction_rad: l.direction_rad + pose.heading_rad,
+                    },
+                );
+                let actual = pose.to_green([rest[0], rest[1]]);
+                if let Some((g, a)) = self.truth_plane {
+                    let t = host::strategy::green_model::ModelPhysics::plane(g, a).roll(
+                        from,
+                        [f64::INFINITY; 2],
+                        Launch {
+                            speed_mm_s: l.speed_mm_s,
+                            direction_rad: l.direction_rad + pose.heading_rad,
+                        },
+                    );
+                    eprintln!(
+                        "launch {:.0} mm/s: model rest {predicted:.0?}, true plane rest {:.0?}, actual {actual:.0?}",
+                        l.speed_mm_s, t.rest_mm
+                    );
+                }
+                self.rest_sq.push(
+                    (predicted[0] - actual[0]).powi(2) + (predicted[1] - actual[1]).powi(2),
+                );
+            }
+        }
+        self.inner.learn(s, planned, putt);
+    }
+}
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
-    let green = match args.get(1).map(String::as_str).unwrap_or("rough") {
+    let name = args.get(1).map(String::as_str).unwrap_or("rough");
+    let mut sim = SimConfig::new(match name {
         "default" => GreenPreset::Default,
         "tour" => GreenPreset::Tour,
-        "flat" => GreenPreset::Flat,
-        _ => GreenPreset::Rough,
-    };
-    let holes: usize = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(60);
+        "flat" | "plane" => GreenPreset::Flat,
+        "rough" => GreenPreset::Rough,
+        other => anyhow::bail!("unknown green {other}: default, rough, tour, flat or plane"),
+    });
+    if name == "plane" {
+        sim.world.green = firmware_sim::world::green::GreenConfig::plane(0.01, 30f64.to_radians());
+    }
+    let putts: usize = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(100);
     let seed: u64 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(5);
-    let sim = SimConfig::new(green);
     let mut cfg = SessionConfig {
         session_id: "learn-green".into(),
         policy: Policy::Learned,
         ..SessionConfig::default()
     };
-    cfg.roll.filter.stimp_ft = sim.world.green.stimpmeter_ft;
+    roll_priors(&sim.world.green, &mut cfg.roll.filter);
     let green_seed = hole_seed(seed, 0);
-    let mut model = GreenModel::new(cfg.roll.filter.stimp_ft);
+    let mut model = GreenModel::with_prior(
+        cfg.roll.filter.stimp_ft,
+        GreenPrior::from_filter(&cfg.roll.filter),
+    );
     let stop = AtomicBool::new(false);
     let mut points: Vec<[f64; 2]> = Vec::new();
-    let mut reported = [5usize, 20, 50, 100].into_iter().peekable();
-    let mut made = 0;
-    let mut first = 0;
-    println!("putts  holes  rms slope error (%)  rms true slope (%)  first-try holed");
-    for i in 0..holes {
+    let mut marks = [5usize, 20, 50, 100]
+        .into_iter()
+        .chain((2..).map(|k| 100 * k))
+        .peekable();
+    let (mut made, mut first) = (0, 0);
+    let mut rest_sq: Vec<f64> = Vec::new();
+    println!(
+        "green {name}, seed {seed}: true Stimp {:.2} ft",
+        sim.world.green.stimpmeter_ft
+    );
+    println!(
+        "putts  holes  rms slope error (%)  rms true slope (%)  next-putt rest error (mm, n)  \
+         learned Stimp (ft)  first-try holed"
+    );
+    let mut i = 0;
+    while made < putts {
         let s = hole_seed(green_seed, i);
         let mut h = SimHole::on_green(&sim, green_seed, s)?;
         let pose = h.surveyed_pose(&sim, s);
+        {
+            let w = h.world.lock();
+            let cup = w.cup_world_mm().unwrap_or([0.0; 3]);
+            let p0 = w.robot().position_mm();
+            for k in 0..=20 {
+                let t = k as f64 / 20.0;
+                points.push([p0[0] + t * (cup[0] - p0[0]), p0[1] + t * (cup[1] - p0[1])]);
+            }
+        }
         let mut records = Vec::new();
-        let report = {
-            let mut p = LearnedPlanner::new(
+        let mut p = Measured {
+            inner: LearnedPlanner::new(
                 &mut model,
                 pose,
                 PlannerConfig {
                     jobs: 2,
                     ..Default::default()
                 },
-            );
-            h.play_planned(
-                &cfg,
-                i as u32 + 1,
-                &mut records,
-                &mut Quiet,
-                &stop,
-                Some(&mut p),
-            )?
+            ),
+            rest_sq: Vec::new(),
+            truth_plane: (name == "plane").then(|| {
+                let d = 30f64.to_radians();
+                (
+                    [-0.01 * d.cos(), -0.01 * d.sin()],
+                    sim.world.green.rolling_resistance_mm_s2(),
+                )
+            }),
         };
+        let report = h.play_planned(
+            &cfg,
+            i as u32 + 1,
+            &mut records,
+            &mut Quiet,
+            &stop,
+            Some(&mut p),
+        )?;
+        rest_sq.append(&mut p.rest_sq);
+        i += 1;
         if report.holed_on == Some(1) {
             first += 1;
         }
-        // Points along the lines putted: the base frame of each putt to the world.
-        {
-            let w = h.world.lock();
-            let cup = w.cup_world_mm().unwrap_or([0.0; 3]);
-            let p0 = w.robot().position_mm();
-            for k in 0..=10 {
-                let t = k as f64 / 10.0;
-                points.push([p0[0] + t * (cup[0] - p0[0]), p0[1] + t * (cup[1] - p0[1])]);
-            }
-        }
         made += report.putts.len();
-        while let Some(&n) = reported.peek() {
+        while let Some(&n) = marks.peek() {
             if made < n {
                 break;
             }
-            reported.next();
+            marks.next();
             let w = h.world.lock();
             let g = w.green();
             let (mut se, mut st) = (0.0, 0.0);
@@ -93,12 +184,21 @@ fn main() -> anyhow::Result<()> {
                 st += t[0] * t[0] + t[1] * t[1];
             }
             let n_p = points.len() as f64;
+            let rest = if rest_sq.is_empty() {
+                "-".to_string()
+            } else {
+                format!(
+                    "{:.0} ({})",
+                    (rest_sq.iter().sum::<f64>() / rest_sq.len() as f64).sqrt(),
+                    rest_sq.len()
+                )
+            };
+            rest_sq.clear();
             println!(
-                "{made:5}  {:5}  {:19.3}  {:18.3}  {first}/{}",
-                i + 1,
+                "{made:5}  {i:5}  {:19.3}  {:18.3}  {rest:>28}  {:18.2}  {first}/{i}",
                 100.0 * (se / n_p).sqrt(),
                 100.0 * (st / n_p).sqrt(),
-                i + 1
+                model.stimp_learned_ft(),
             );
         }
     }

@@ -2,7 +2,7 @@
 //! base's surveyed pose on the green, and teaches the model every putt it sees.
 
 use crate::session::{PlannedTry, PuttPlanner, PuttReport, PuttSituation, SessionConfig};
-use crate::strategy::learned::{plan_learned, GreenModel};
+use crate::strategy::learned::{plan_learned, GreenModel, Learned};
 use crate::strategy::planner::{GreenPose, PlannerConfig};
 
 /// The Stimp of the flat green the putter table was calibrated on (`arnie calibrate putter`
@@ -18,6 +18,8 @@ pub struct LearnedPlanner<'m> {
     pub planner: PlannerConfig,
     /// The last putt planned: its pose as struck and predicted launch speed.
     last: Option<(GreenPose, f64)>,
+    /// Why the model was reset during this hole (it was of another green), for the operator.
+    pub resets: Vec<String>,
 }
 
 impl<'m> LearnedPlanner<'m> {
@@ -27,7 +29,16 @@ impl<'m> LearnedPlanner<'m> {
             pose,
             planner,
             last: None,
+            resets: Vec::new(),
         }
+    }
+}
+
+impl LearnedPlanner<'_> {
+    /// The base's pose on the green as the last planned putt was struck (surveyed pose and the
+    /// turns since), and the launch speed it expected.
+    pub fn stroke_pose(&self) -> Option<(GreenPose, f64)> {
+        self.last
     }
 }
 
@@ -59,7 +70,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 .unwrap_or(0.0),
             note: format!(
                 "learned ({} putts): aim {:.1} in {}, {} {:.0} in, P(holed) {:.0} %",
-                self.model.putts,
+                self.model.putts(),
                 p.aim_left_in.abs(),
                 if p.aim_left_in >= 0.0 {
                     "left"
@@ -79,7 +90,10 @@ impl PuttPlanner for LearnedPlanner<'_> {
 
     fn learn(&mut self, _s: &PuttSituation, _planned: &PlannedTry, putt: &PuttReport) {
         if let (Some((pose, v)), Some(roll)) = (self.last.take(), &putt.roll) {
-            self.model.learn(roll, pose, v);
+            let cup = [putt.cup_mm[0], putt.cup_mm[1]];
+            if let Learned::Reset(message) = self.model.learn(roll, pose, Some(cup), v) {
+                self.resets.push(message);
+            }
         }
     }
 }

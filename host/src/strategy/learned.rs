@@ -1,194 +1,532 @@
 //! The learned green: a slope field, the green's speed and the robot's strike scatter, fitted
 //! to every tracked putt of a session, and the planner that putts on it.
 //!
-//! **Slope field.** The height over the putted area is modelled as a tilt (a constant
-//! gradient), a quadratic and Gaussian bumps of σ = [`RBF_SIGMA_MM`] on a lattice of that
-//! spacing. Its gradient is linear in those weights, and so is what the ball filter reports
-//! along every roll: at each sample of the smoothed path, the grade (downhill) the filter
-//! implies is `−∇h − ε·v̂`, where ε is the part of the deceleration that the filter's Stimp
-//! reading did not explain (a constant friction error seen along the direction of motion `v̂`),
-//! so one Bayesian linear regression (Gaussian priors on every weight, normal equations
-//! accumulated putt by putt) fits the slope field and the green's speed together, with the
-//! posterior covariance for its uncertainty.
+//! **Slope field.** The height over the putted area is a tilt (a constant gradient) plus
+//! Gaussian bumps on a square lattice, spaced at [`LATTICE_PER_LENGTH`] of the green's
+//! undulation length and as wide as [`BUMP_PER_LENGTH`] of it, each bump's height drawn a
+//! priori from a normal whose spread makes the field's slope as rough as the operator's priors
+//! say the green is ([`GreenPrior`]). A constant error of the rolling resistance (the Stimp
+//! reading's) is fitted with it.
+//!
+//! **What a putt tells it.** The whole filtered path, not the filter's own reading of the
+//! slope: for a window of the rolling phase centred on a sample at `t` and reaching `Δ` either
+//! side, the second difference `P(t − Δ) + P(t + Δ) − 2·P(t)` of the observed positions is
+//! exactly the ball's acceleration integrated against the triangle `Δ − |s − t|`. The
+//! acceleration of a rolling ball is `−a·v̂ − 5/7·g·∇h` (rolling resistance along its motion,
+//! the slope's pull), and along the path the ball really took, that integral is linear in
+//! every weight of the model. So each window is one linear observation (two, x and y) with the
+//! variance of the three positions it is made of, and one Bayesian linear regression fits the
+//! field and the green's speed together, with the posterior covariance for its uncertainty.
+//! The positions the stereo rig measures are good to millimetres, so the path's bending is
+//! seen far more sharply than any one sample of the filter's pull can show it.
 //!
 //! **Strike scatter.** Each putt's launch as the filter measured it, against the stroke
 //! planned: the launch direction's error (face angle and turn) and the launch speed's ratio to
-//! what the putter table predicted. Their means correct the aim and the putter's launch
-//! relation; their spreads (after a few putts' worth of prior) are the scatter the planner
-//! plans under.
+//! what the putter table predicted. Their means correct the putter's launch relation; their
+//! spreads (after a few putts' worth of prior) are the scatter the planner plans under.
 //!
-//! With no putts yet the model is a flat green at the operator's Stimp and the putter table's
-//! launch relation; after every putt it is refitted and the next try re-planned.
+//! **Another green.** A model brought from a file is on probation for its first putts: their
+//! windows are compared with what it predicts, against the windows' variance and the model's
+//! own posterior variance. If they disagree far beyond both, the model is of another green
+//! and is reset to this session's putts alone.
+//!
+//! With no putts yet the model is the operator's prior: a plane of no tilt at the operator's
+//! Stimp, and the putter table's launch relation.
 
 use std::f64::consts::FRAC_PI_2;
 
+use serde::{Deserialize, Serialize};
+
 use super::green_model::{ModelPhysics, SlopeGrid, SKID_MU};
 use super::planner::{
-    flat_speed_for, plan_from_pose, rolling_resistance_mm_s2, wrap, GreenPose, PlannerConfig,
-    Scatter, G_MM_S2,
+    flat_speed_for, plan_from_pose, rolling_resistance_mm_s2, wrap, GreenPose, Launch,
+    PlannerConfig, Scatter, G_MM_S2,
 };
 use super::{PutterTable, MM_PER_IN};
 use crate::putt_log::Roll;
 
-/// Spacing and σ of the Gaussian bumps, mm: undulations over metres.
-pub const RBF_SIGMA_MM: f64 = 800.0;
-/// Area the bumps cover, green frame, mm.
+/// Lattice spacing of the bumps as a fraction of the undulation length: fine enough that the
+/// sum of bumps is a smooth field with no ripple at the lattice's scale.
+pub const LATTICE_PER_LENGTH: f64 = 0.6;
+/// Bump σ as a fraction of the undulation length.
+pub const BUMP_PER_LENGTH: f64 = 0.8;
+/// Area the bumps cover, green frame, mm (beyond it, the tilt alone).
 pub const AREA_MM: [f64; 4] = [-5_000.0, 5_000.0, -2_500.0, 11_000.0];
-/// Prior 1 σ of the tilt (a gradient), of the quadratic's coefficients (per m) and of each
-/// bump's height (mm).
-const PRIOR_TILT: f64 = 0.03;
-const PRIOR_QUAD_PER_M: f64 = 2e-3;
-const PRIOR_BUMP_MM: f64 = 15.0;
+/// Smallest lattice spacing, mm (bounds the model's size on a green of very short undulations).
+const MIN_SPACING_MM: f64 = 250.0;
+/// Half-width Δ of a path window, s: about 0.3 m of roll at a metre a second, short enough to
+/// see hills of half a metre.
+pub const WINDOW_HALF_S: f64 = 0.3;
+/// The skid ends by 2·v₀ / (7·μ·g) (slip falls at 7/2·μg from v₀); windows start after it
+/// at this low a sliding friction, so that no skid is in them at any friction a green has
+/// (Penner 2002 gives μ = 0.2–0.3).
+const SKID_MU_LOW: f64 = 0.15;
+/// Windows must keep the ball at least this fast, mm/s (a nearly stopped ball's motion is no
+/// longer the rolling model's).
+const MIN_SPEED_MM_S: f64 = 120.0;
+/// Windows keep this far outside the cup's rim, mm: a ball over the hole is not on the green.
+const CUP_CLEARANCE_MM: f64 = 40.0;
+/// 1 σ of what the rolling model leaves out of one window, mm (the green's grain and bumps
+/// shorter than the lattice resolves, the smoother's own bending): the measured spread of
+/// windows against the simulator's true field, above the positions' own noise.
+const WINDOW_MODEL_SIGMA_MM: f64 = 1.5;
 /// Prior 1 σ of the friction error as a grade (0.02: about ±25 % of a Stimp 10 green's
 /// rolling resistance).
 const PRIOR_FRICTION: f64 = 0.02;
-/// 1 σ of one filtered grade sample (samples along one path are strongly correlated, so this
-/// is larger than the filter's own figure).
-const SAMPLE_SIGMA: f64 = 0.006;
 /// Prior scatter and its weight in putts.
 const PRIOR_DIRECTION_SIGMA_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
 const PRIOR_SPEED_SIGMA: f64 = 0.03;
 const PRIOR_PUTTS: f64 = 3.0;
+/// Putts of a loaded model's probation, and the mean normalised squared residual of their
+/// windows above which it is judged a model of another green (on the right green the mean is
+/// about 1; a χ² mean of 4 over tens of windows is far beyond chance).
+pub const PROBATION_PUTTS: usize = 2;
+const PROBATION_LIMIT: f64 = 4.0;
+/// Share of gravity that pulls a rolling sphere down a slope (I = 2/5·m·r²).
+const ROLL_SHARE: f64 = 5.0 / 7.0;
+
+/// What the operator believes of the green before any putt: the spread of its overall tilt,
+/// of its undulations' slope, and their length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GreenPrior {
+    /// 1 σ of each component of the tilt, as a gradient.
+    pub tilt: f64,
+    /// 1 σ of each component of the undulations' slope, as a gradient.
+    pub undulation: f64,
+    /// The undulations' correlation length, mm.
+    pub length_mm: f64,
+}
+
+impl Default for GreenPrior {
+    /// The ball filter's default priors: a 1 % fall, half a percent of undulation over half a
+    /// metre.
+    fn default() -> Self {
+        Self::from_filter(&crate::tracking::filter::FilterConfig::default())
+    }
+}
+
+impl GreenPrior {
+    /// The same priors the ball filter rolls under (its pulls are 5/7·g·grade).
+    pub fn from_filter(f: &crate::tracking::filter::FilterConfig) -> Self {
+        let k = ROLL_SHARE * G_MM_S2;
+        GreenPrior {
+            tilt: (f.tilt_sigma_mm_s2 / k).max(0.002),
+            undulation: (f.undulation_sigma_mm_s2 / k).max(0.001),
+            length_mm: f.undulation_length_mm.max(1.0),
+        }
+    }
+}
+
+/// One putt as the model keeps it: the rolling path in the green frame, and what the strike
+/// did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PuttSeen {
+    /// Samples `[t_s, x_mm, y_mm, sigma_mm, speed_mm_s]`, green frame, from the launch.
+    pub path: Vec<[f64; 5]>,
+    /// Launch speed the filter measured, mm/s (0 when it found none).
+    pub launch_mm_s: f64,
+    /// The cup centre, green frame, when it was near the path.
+    pub cup_mm: Option<[f64; 2]>,
+    /// Launch direction error, radians (left positive), and launch speed ratio to the stroke's
+    /// prediction.
+    pub direction_error_rad: Option<f64>,
+    pub speed_ratio: Option<f64>,
+}
+
+/// One window of a path: the second difference and the samples it integrates over.
+#[derive(Debug, Clone, PartialEq)]
+struct Window {
+    /// `P(t − Δ) + P(t + Δ) − 2·P(t)`, green frame, mm.
+    y: [f64; 2],
+    /// Its variance per component, mm².
+    var: f64,
+    /// `(position, direction of motion, weight s²)` of each sample in the window.
+    samples: Vec<([f64; 2], [f64; 2], f64)>,
+}
+
+/// The windows of one putt's rolling phase.
+fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
+    let path = &seen.path;
+    if path.len() < 3 {
+        return Vec::new();
+    }
+    // The decimated path is regular but for its last sample.
+    let dt = path[1][0] - path[0][0];
+    if !(dt.is_finite() && dt > 0.0) {
+        return Vec::new();
+    }
+    let h = ((WINDOW_HALF_S / dt).round() as usize).max(1);
+    let t_roll = if seen.launch_mm_s > 0.0 {
+        2.0 * seen.launch_mm_s / (7.0 * SKID_MU_LOW * G_MM_S2)
+    } else {
+        0.5
+    };
+    let regular = |k: usize| (path[k + 1][0] - path[k][0] - dt).abs() < 1e-3 * dt;
+    let near_cup = |p: &[f64; 5]| {
+        seen.cup_mm
+            .is_some_and(|c| (p[1] - c[0]).hypot(p[2] - c[1]) < cup_radius_mm + CUP_CLEARANCE_MM)
+    };
+    let mut out = Vec::new();
+    let mut m = h;
+    while m + h < path.len() {
+        let (a, b) = (m - h, m + h);
+        let ok = path[a][0] >= t_roll
+            && (a..b).all(regular)
+            && path[a..=b]
+                .iter()
+                .all(|p| p[4] >= MIN_SPEED_MM_S && p.iter().all(|v| v.is_finite()) && !near_cup(p));
+        if ok {
+            let (pa, pb, pm) = (path[a], path[b], path[m]);
+            let y = [
+                pa[1] + pb[1] - 2.0 * pm[1],
+                pa[2] + pb[2] - 2.0 * pm[2],
+            ];
+            let var = pa[3] * pa[3]
+                + pb[3] * pb[3]
+                + 4.0 * pm[3] * pm[3]
+                + WINDOW_MODEL_SIGMA_MM * WINDOW_MODEL_SIGMA_MM;
+            let half = h as f64 * dt;
+            let samples = (a..=b)
+                .map(|k| {
+                    let (lo, hi) = (k.saturating_sub(1).max(a), (k + 1).min(b));
+                    let d = [path[hi][1] - path[lo][1], path[hi][2] - path[lo][2]];
+                    let l = d[0].hypot(d[1]).max(1e-9);
+                    let kernel = half - (path[k][0] - pm[0]).abs();
+                    // Trapezoid weights: the ends count half.
+                    let w = if k == a || k == b { 0.5 } else { 1.0 } * dt * kernel.max(0.0);
+                    ([path[k][1], path[k][2]], [d[0] / l, d[1] / l], w)
+                })
+                .collect();
+            out.push(Window { y, var, samples });
+        }
+        m += h;
+    }
+    out
+}
 
 /// The learned green and strike.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GreenModel {
-    centres: Vec<[f64; 2]>,
-    /// Normal equations (row-major n × n) and right-hand side.
+    pub prior: GreenPrior,
+    /// The operator's Stimp reading, ft.
+    pub stimp_ft: f64,
+    /// Lattice: lower-left centre, spacing, counts, bump σ (mm).
+    origin: [f64; 2],
+    spacing: f64,
+    nx: usize,
+    ny: usize,
+    sigma: f64,
+    /// Normal equations over every weight (row-major n × n, the prior's precision on the
+    /// diagonal) and right-hand side; weights: tilt x, tilt y, friction, then the bumps.
     ata: Vec<f64>,
     atb: Vec<f64>,
     weights: Vec<f64>,
-    /// The operator's Stimp reading the filter assumed, ft.
-    pub stimp_ft: f64,
-    pub putts: usize,
+    /// Weights some window has touched (the others keep their prior and play no part).
+    touched: Vec<bool>,
+    /// Every putt learned, in order (what a saved model holds).
+    pub seen: Vec<PuttSeen>,
+    /// Windows fitted.
     pub samples: usize,
-    /// Launch direction errors (radians) and speed ratios seen.
-    dir_errors: Vec<f64>,
-    speed_ratios: Vec<f64>,
+    /// Putts still on probation, and their normalised squared residuals and count.
+    probation: usize,
+    probation_chi2: f64,
+    probation_n: usize,
+    /// The putts of this session (since the model was made or loaded).
+    session_from: usize,
+}
+
+/// What learning a putt found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Learned {
+    /// The putt was added.
+    Added,
+    /// The model disagreed with this session's putts beyond its uncertainty and was reset to
+    /// them alone: the message for the operator.
+    Reset(String),
 }
 
 impl GreenModel {
-    /// A flat green at the operator's Stimp reading, nothing learned.
+    /// A flat green at the operator's Stimp reading under the default priors.
     pub fn new(stimp_ft: f64) -> Self {
-        let mut centres = Vec::new();
+        Self::with_prior(stimp_ft, GreenPrior::default())
+    }
+
+    /// Nothing learned: the operator's Stimp reading and priors.
+    pub fn with_prior(stimp_ft: f64, prior: GreenPrior) -> Self {
+        let spacing = (prior.length_mm * LATTICE_PER_LENGTH).max(MIN_SPACING_MM);
         let [x0, x1, y0, y1] = AREA_MM;
-        let mut y = y0;
-        while y <= y1 + 1e-9 {
-            let mut x = x0;
-            while x <= x1 + 1e-9 {
-                centres.push([x, y]);
-                x += RBF_SIGMA_MM;
-            }
-            y += RBF_SIGMA_MM;
-        }
-        let n = 6 + centres.len();
+        let nx = ((x1 - x0) / spacing).ceil() as usize + 1;
+        let ny = ((y1 - y0) / spacing).ceil() as usize + 1;
+        let n = 3 + nx * ny;
+        let sigma = prior.length_mm * BUMP_PER_LENGTH;
+        // A lattice of bumps of σ_b spaced s with weights of spread σ_w has a slope spread
+        // per component of σ_w·√(π/2)/s (∫(∂φ/∂x)² dA = π/2 for a unit Gaussian bump).
+        let bump_sd = prior.undulation * spacing * (2.0 / std::f64::consts::PI).sqrt();
         let mut ata = vec![0.0; n * n];
         for k in 0..n {
             let s = match k {
-                0 | 1 => PRIOR_TILT,
-                2..=4 => PRIOR_QUAD_PER_M,
-                5 => PRIOR_FRICTION,
-                _ => PRIOR_BUMP_MM,
+                0 | 1 => prior.tilt,
+                2 => PRIOR_FRICTION,
+                _ => bump_sd,
             };
             ata[k * n + k] = 1.0 / (s * s);
         }
         GreenModel {
-            centres,
+            prior,
+            stimp_ft,
+            origin: [x0, y0],
+            spacing,
+            nx,
+            ny,
+            sigma,
             ata,
             atb: vec![0.0; n],
             weights: vec![0.0; n],
-            stimp_ft,
-            putts: 0,
+            touched: (0..n).map(|k| k < 3).collect(),
+            seen: Vec::new(),
             samples: 0,
-            dir_errors: Vec::new(),
-            speed_ratios: Vec::new(),
+            probation: 0,
+            probation_chi2: 0.0,
+            probation_n: 0,
+            session_from: 0,
         }
+    }
+
+    /// Putts learned.
+    pub fn putts(&self) -> usize {
+        self.seen.len()
     }
 
     fn n(&self) -> usize {
-        6 + self.centres.len()
+        3 + self.nx * self.ny
     }
 
-    /// The two rows (d/dw of −∇h − ε v̂, x and y) at `p` moving along `v_hat`, as (index,
-    /// value) pairs of the non-zero entries.
-    fn rows(&self, p: [f64; 2], v_hat: [f64; 2]) -> [Vec<(usize, f64)>; 2] {
-        // The quadratic in metres, so that the normal equations stay well scaled.
-        let m = [p[0] * 1e-3, p[1] * 1e-3];
-        let mut rx = vec![(0, -1.0), (2, -2.0 * m[0]), (3, -m[1]), (5, -v_hat[0])];
-        let mut ry = vec![(1, -1.0), (3, -m[0]), (4, -2.0 * m[1]), (5, -v_hat[1])];
-        let s2 = RBF_SIGMA_MM * RBF_SIGMA_MM;
-        for (k, c) in self.centres.iter().enumerate() {
-            let d = [p[0] - c[0], p[1] - c[1]];
-            let r2 = d[0] * d[0] + d[1] * d[1];
-            if r2 > 16.0 * s2 {
-                continue;
+    /// The gradient's basis at `p`: (index, d/dw of ∇h) of every weight that moves it.
+    fn basis(&self, p: [f64; 2], out: &mut Vec<(usize, [f64; 2])>) {
+        out.clear();
+        out.push((0, [1.0, 0.0]));
+        out.push((1, [0.0, 1.0]));
+        let s2 = self.sigma * self.sigma;
+        let reach = 4.0 * self.sigma;
+        let fx = (p[0] - self.origin[0]) / self.spacing;
+        let fy = (p[1] - self.origin[1]) / self.spacing;
+        let r = (reach / self.spacing).ceil() as i64;
+        let (ci, cj) = (fx.round() as i64, fy.round() as i64);
+        for j in (cj - r).max(0)..=(cj + r).min(self.ny as i64 - 1) {
+            for i in (ci - r).max(0)..=(ci + r).min(self.nx as i64 - 1) {
+                let c = [
+                    self.origin[0] + i as f64 * self.spacing,
+                    self.origin[1] + j as f64 * self.spacing,
+                ];
+                let d = [p[0] - c[0], p[1] - c[1]];
+                let r2 = d[0] * d[0] + d[1] * d[1];
+                if r2 > reach * reach {
+                    continue;
+                }
+                // ∇φ = −φ·d/σ².
+                let phi = (-0.5 * r2 / s2).exp();
+                out.push((
+                    3 + j as usize * self.nx + i as usize,
+                    [-phi * d[0] / s2, -phi * d[1] / s2],
+                ));
             }
-            let phi = (-0.5 * r2 / s2).exp();
-            // ∇φ = −φ·d/σ²; the row is −∇φ.
-            rx.push((6 + k, phi * d[0] / s2));
-            ry.push((6 + k, phi * d[1] / s2));
         }
-        [rx, ry]
     }
 
     /// The modelled gradient (dz/dx, dz/dy) at `p`, green frame.
     pub fn gradient(&self, p: [f64; 2]) -> [f64; 2] {
-        let [rx, ry] = self.rows(p, [0.0, 0.0]);
-        let dot = |r: &[(usize, f64)]| -> f64 {
-            r.iter()
-                .filter(|(k, _)| *k != 5)
-                .map(|(k, v)| v * self.weights[*k])
-                .sum()
-        };
-        // The rows are of −∇h.
-        [-dot(&rx), -dot(&ry)]
+        let mut b = Vec::new();
+        self.basis(p, &mut b);
+        b.iter().fold([0.0; 2], |g, (k, d)| {
+            [g[0] + d[0] * self.weights[*k], g[1] + d[1] * self.weights[*k]]
+        })
     }
 
     /// The rolling resistance the model believes, mm/s².
     pub fn rolling_mm_s2(&self) -> f64 {
-        let a = rolling_resistance_mm_s2(self.stimp_ft) + self.weights[5] * 5.0 / 7.0 * G_MM_S2;
+        let a = rolling_resistance_mm_s2(self.stimp_ft) + self.weights[2] * ROLL_SHARE * G_MM_S2;
         a.max(100.0)
     }
 
-    /// Learn one tracked putt: its filtered path (base frame of the putt, `pose`), its launch
-    /// against the stroke's predicted launch speed.
-    pub fn learn(&mut self, roll: &Roll, pose: GreenPose, predicted_launch_mm_s: f64) {
+    /// The green's speed the model believes, as a Stimp reading, ft.
+    pub fn stimp_learned_ft(&self) -> f64 {
+        let v = super::planner::STIMP_RELEASE_MM_S;
+        v * v / (2.0 * self.rolling_mm_s2() * super::planner::MM_PER_FT)
+    }
+
+    /// The two sparse rows of a window (x and y; index, value) and its observation, both
+    /// divided by 5/7·g so that the weights are in grade units: the window's second difference
+    /// with the operator's rolling resistance added back, against
+    /// `−Σ w_k·(tilt + ε·v̂_k + ∇bumps(p_k))`.
+    fn window_rows(&self, w: &Window) -> ([Vec<(usize, f64)>; 2], [f64; 2], f64) {
+        let k = ROLL_SHARE * G_MM_S2;
+        let a0 = rolling_resistance_mm_s2(self.stimp_ft);
+        let mut acc: std::collections::BTreeMap<usize, [f64; 2]> = Default::default();
+        let mut z = [w.y[0] / k, w.y[1] / k];
+        let mut b = Vec::new();
+        for &(p, v, c) in &w.samples {
+            z[0] += a0 * c * v[0] / k;
+            z[1] += a0 * c * v[1] / k;
+            let e = acc.entry(2).or_insert([0.0; 2]);
+            e[0] -= c * v[0];
+            e[1] -= c * v[1];
+            self.basis(p, &mut b);
+            for (i, d) in &b {
+                let e = acc.entry(*i).or_insert([0.0; 2]);
+                e[0] -= c * d[0];
+                e[1] -= c * d[1];
+            }
+        }
+        let rx = acc.iter().map(|(i, v)| (*i, v[0])).collect();
+        let ry = acc.iter().map(|(i, v)| (*i, v[1])).collect();
+        ([rx, ry], z, w.var / (k * k))
+    }
+
+    /// Learn one tracked putt: its filtered path (base frame of the putt, `pose` on the green),
+    /// the cup (base frame) and the stroke's predicted launch speed.
+    pub fn learn(
+        &mut self,
+        roll: &Roll,
+        pose: GreenPose,
+        cup_mm: Option<[f64; 2]>,
+        predicted_launch_mm_s: f64,
+    ) -> Learned {
+        let path = roll
+            .path
+            .iter()
+            .map(|s| {
+                let p = pose.to_green([s.x_mm, s.y_mm]);
+                [s.t_s, p[0], p[1], s.sigma_mm, s.speed_mm_s]
+            })
+            .collect();
+        let launch = roll.launch.as_ref();
+        let seen = PuttSeen {
+            path,
+            launch_mm_s: launch.map_or(0.0, |l| l.speed_mm_s),
+            cup_mm: cup_mm.map(|c| pose.to_green(c)),
+            direction_error_rad: launch.map(|l| wrap(l.direction_rad - FRAC_PI_2)),
+            speed_ratio: launch
+                .filter(|l| predicted_launch_mm_s > 0.0 && l.speed_mm_s > 0.0)
+                .map(|l| l.speed_mm_s / predicted_launch_mm_s),
+        };
+        self.learn_seen(seen)
+    }
+
+    /// Learn one putt already in the green frame.
+    pub fn learn_seen(&mut self, seen: PuttSeen) -> Learned {
+        let ws = windows(&seen, protocol::golf::CUP_RADIUS_MM);
+        let mut reset = None;
+        if let (true, Some(f)) = (self.probation > 0, self.factor()) {
+            self.probation -= 1;
+            for w in &ws {
+                let (rows, z, var) = self.window_rows(w);
+                for (row, zz) in rows.iter().zip(z) {
+                    let (mean, pvar) = self.predict_row(&f, row);
+                    self.probation_chi2 += (zz - mean).powi(2) / (var + pvar);
+                    self.probation_n += 1;
+                }
+            }
+            let mean = self.probation_chi2 / self.probation_n.max(1) as f64;
+            if self.probation_n >= 20 && mean > PROBATION_LIMIT {
+                let message = format!(
+                    "the green model disagrees with this green's first putts (their paths \
+                     bend {:.1}× as far from its predictions as their uncertainty allows): it \
+                     is of another green and is reset to this session's putts",
+                    mean.sqrt()
+                );
+                let session: Vec<PuttSeen> = self.seen[self.session_from..].to_vec();
+                *self = Self::with_prior(self.stimp_ft, self.prior);
+                for s in session {
+                    self.add(s);
+                }
+                self.solve();
+                reset = Some(message);
+            }
+        }
+        self.add(seen);
+        self.solve();
+        match reset {
+            Some(m) => Learned::Reset(m),
+            None => Learned::Added,
+        }
+    }
+
+    /// Accumulate a putt's windows into the normal equations (no solve).
+    fn add(&mut self, seen: PuttSeen) {
         let n = self.n();
-        let (sn, cs) = pose.heading_rad.sin_cos();
-        let rot = |v: [f64; 2]| [cs * v[0] - sn * v[1], sn * v[0] + cs * v[1]];
-        let w = 1.0 / (SAMPLE_SIGMA * SAMPLE_SIGMA);
-        for pair in roll.path.windows(2) {
-            let (a, b) = (pair[0], pair[1]);
-            if !(150.0..2_500.0).contains(&a.speed_mm_s) {
-                continue;
-            }
-            let d = rot([b.x_mm - a.x_mm, b.y_mm - a.y_mm]);
-            let l = d[0].hypot(d[1]);
-            if l.is_nan() || l <= 1.0 || !a.grade_x.is_finite() || !a.grade_y.is_finite() {
-                continue;
-            }
-            let p = pose.to_green([a.x_mm, a.y_mm]);
-            let g = rot([a.grade_x, a.grade_y]);
-            let rows = self.rows(p, [d[0] / l, d[1] / l]);
-            for (row, y) in rows.iter().zip(g) {
+        for w in windows(&seen, protocol::golf::CUP_RADIUS_MM) {
+            let (rows, z, var) = self.window_rows(&w);
+            let iw = 1.0 / var;
+            for (row, y) in rows.iter().zip(z) {
                 for &(i, vi) in row {
-                    self.atb[i] += w * vi * y;
+                    self.touched[i] = true;
+                    self.atb[i] += iw * vi * y;
                     for &(j, vj) in row {
-                        self.ata[i * n + j] += w * vi * vj;
+                        self.ata[i * n + j] += iw * vi * vj;
                     }
                 }
             }
             self.samples += 1;
         }
-        if let Some(l) = &roll.launch {
-            if predicted_launch_mm_s > 0.0 && l.speed_mm_s > 0.0 {
-                self.speed_ratios.push(l.speed_mm_s / predicted_launch_mm_s);
+        self.seen.push(seen);
+    }
+
+    /// The posterior's precision over the weights the data touch, factored.
+    fn factor(&self) -> Option<Factor> {
+        let n = self.n();
+        let act: Vec<usize> = (0..n).filter(|&k| self.touched[k]).collect();
+        let m = act.len();
+        let mut a = vec![0.0; m * m];
+        for (r, &i) in act.iter().enumerate() {
+            for (c, &j) in act.iter().enumerate() {
+                a[r * m + c] = self.ata[i * n + j];
             }
-            self.dir_errors.push(wrap(l.direction_rad - FRAC_PI_2));
         }
-        self.putts += 1;
-        if let Some(w) = cholesky_solve(&self.ata, &self.atb, n) {
-            self.weights = w;
+        let l = cholesky(&a, m)?;
+        let mut index = vec![usize::MAX; n];
+        for (r, &i) in act.iter().enumerate() {
+            index[i] = r;
+        }
+        Some(Factor { act, index, l })
+    }
+
+    /// Refit the weights from the normal equations.
+    fn solve(&mut self) {
+        let Some(f) = self.factor() else {
+            return;
+        };
+        let b: Vec<f64> = f.act.iter().map(|&i| self.atb[i]).collect();
+        let x = f.solve(&b);
+        self.weights.iter_mut().for_each(|w| *w = 0.0);
+        for (r, &i) in f.act.iter().enumerate() {
+            self.weights[i] = x[r];
+        }
+    }
+
+    /// Mean and posterior variance of a sparse row's value.
+    fn predict_row(&self, f: &Factor, row: &[(usize, f64)]) -> (f64, f64) {
+        let n = self.n();
+        let mean = row.iter().map(|(i, v)| v * self.weights[*i]).sum();
+        let mut rhs = vec![0.0; f.act.len()];
+        let mut outside = 0.0;
+        for &(i, v) in row {
+            match f.index[i] {
+                usize::MAX => outside += v * v / self.ata[i * n + i],
+                r => rhs[r] = v,
+            }
+        }
+        // aᵀ·A⁻¹·a = |L⁻¹a|².
+        let half = f.forward(&rhs);
+        (mean, half.iter().map(|v| v * v).sum::<f64>() + outside)
+    }
+
+    /// Put a loaded model on probation: its next [`PROBATION_PUTTS`] putts check it.
+    pub fn start_session(&mut self) {
+        self.session_from = self.seen.len();
+        if !self.seen.is_empty() {
+            self.probation = PROBATION_PUTTS;
+            self.probation_chi2 = 0.0;
+            self.probation_n = 0;
         }
     }
 
@@ -210,8 +548,10 @@ impl GreenModel {
     /// The strike scatter learned so far, and the mean launch direction error (radians, left
     /// positive) and launch speed ratio.
     pub fn strike(&self) -> (Scatter, f64, f64) {
-        let (bias, ds) = Self::spread(&self.dir_errors, 0.0, PRIOR_DIRECTION_SIGMA_RAD);
-        let (ratio, ss) = Self::spread(&self.speed_ratios, 1.0, PRIOR_SPEED_SIGMA);
+        let dirs: Vec<f64> = self.seen.iter().filter_map(|s| s.direction_error_rad).collect();
+        let ratios: Vec<f64> = self.seen.iter().filter_map(|s| s.speed_ratio).collect();
+        let (bias, ds) = Self::spread(&dirs, 0.0, PRIOR_DIRECTION_SIGMA_RAD);
+        let (ratio, ss) = Self::spread(&ratios, 1.0, PRIOR_SPEED_SIGMA);
         (
             Scatter {
                 direction_sigma_rad: ds,
@@ -248,17 +588,61 @@ impl GreenModel {
             cup_radius_mm,
         }
     }
+
+    /// Where the model rolls a launch from `from` (green frame), ignoring any cup.
+    pub fn predict_rest(&self, from: [f64; 2], launch: Launch) -> [f64; 2] {
+        let reach = 2.0 * launch.speed_mm_s.powi(2) / (2.0 * self.rolling_mm_s2()) + 1_000.0;
+        let area = [from[0] - reach, from[0] + reach, from[1] - reach, from[1] + reach];
+        let physics = self.physics(area, 0.0);
+        physics.roll(from, [f64::INFINITY; 2], launch).rest_mm
+    }
 }
 
-/// Solve the symmetric positive definite system `a x = b` (n × n, row-major).
-fn cholesky_solve(a: &[f64], b: &[f64], n: usize) -> Option<Vec<f64>> {
+/// A Cholesky factor of the posterior precision over the active weights.
+struct Factor {
+    act: Vec<usize>,
+    /// Row of each weight in `act` (`usize::MAX` when inactive).
+    index: Vec<usize>,
+    /// Lower triangle, row-major m × m.
+    l: Vec<f64>,
+}
+
+impl Factor {
+    /// `L⁻¹ b`.
+    fn forward(&self, b: &[f64]) -> Vec<f64> {
+        let m = self.act.len();
+        let mut y = vec![0.0; m];
+        for i in 0..m {
+            let row = &self.l[i * m..i * m + i];
+            let s = b[i] - row.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>();
+            y[i] = s / self.l[i * m + i];
+        }
+        y
+    }
+
+    /// `A⁻¹ b`.
+    fn solve(&self, b: &[f64]) -> Vec<f64> {
+        let m = self.act.len();
+        let y = self.forward(b);
+        let mut x = vec![0.0; m];
+        for i in (0..m).rev() {
+            let mut s = y[i];
+            for k in i + 1..m {
+                s -= self.l[k * m + i] * x[k];
+            }
+            x[i] = s / self.l[i * m + i];
+        }
+        x
+    }
+}
+
+/// The Cholesky factor `L` (row-major lower triangle) of a symmetric positive definite `a`.
+fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
     let mut l = vec![0.0; n * n];
     for i in 0..n {
         for j in 0..=i {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= l[i * n + k] * l[j * n + k];
-            }
+            let (ri, rj) = (&l[i * n..i * n + j], &l[j * n..j * n + j]);
+            let s = a[i * n + j] - ri.iter().zip(rj).map(|(x, y)| x * y).sum::<f64>();
             if i == j {
                 if s.is_nan() || s <= 0.0 {
                     return None;
@@ -269,23 +653,18 @@ fn cholesky_solve(a: &[f64], b: &[f64], n: usize) -> Option<Vec<f64>> {
             }
         }
     }
-    let mut y = vec![0.0; n];
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * y[k];
-        }
-        y[i] = s / l[i * n + i];
-    }
-    let mut x = vec![0.0; n];
-    for i in (0..n).rev() {
-        let mut s = y[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * x[k];
-        }
-        x[i] = s / l[i * n + i];
-    }
-    Some(x)
+    Some(l)
+}
+
+#[cfg(test)]
+fn cholesky_solve(a: &[f64], b: &[f64], n: usize) -> Option<Vec<f64>> {
+    let l = cholesky(a, n)?;
+    let f = Factor {
+        act: (0..n).collect(),
+        index: (0..n).collect(),
+        l,
+    };
+    Some(f.solve(b))
 }
 
 /// The putter table's launch relation: the launch speed of `pitch` at `speed` code, from the
@@ -402,43 +781,105 @@ mod tests {
         assert!((2.0 * x[0] + 3.0 * x[1] - 1.0).abs() < 1e-12);
     }
 
-    #[test]
-    fn a_tilted_plane_is_learned_from_grade_samples() {
-        use crate::putt_log::{FilteredSample, Roll};
-        let mut m = GreenModel::new(10.0);
-        // Falls towards +X at 1 %: grade downhill +0.01 in x, so dz/dx = −0.01.
-        let path: Vec<FilteredSample> = (0..40)
-            .map(|k| FilteredSample {
-                t_s: k as f64 * 0.05,
-                x_mm: 0.0,
-                y_mm: 500.0 + 80.0 * k as f64,
-                z_mm: 0.0,
-                sigma_mm: 1.0,
-                speed_mm_s: 1_500.0,
-                decel_mm_s2: 500.0,
-                grade_x: 0.01,
-                grade_y: 0.0,
-            })
-            .collect();
-        let roll = Roll {
+    /// A ball rolled on a plane of gradient `g` at rolling resistance `a`, from the origin
+    /// along `dir` at `v0` (already rolling), sampled every 0.05 s as the putt log keeps it,
+    /// with a deterministic millimetre of position noise.
+    fn rolled_on_plane(g: [f64; 2], a: f64, v0: f64, dir: f64) -> Roll {
+        use crate::putt_log::FilteredSample;
+        let k = ROLL_SHARE * G_MM_S2;
+        let (mut p, mut v) = ([0.0f64; 2], [v0 * dir.cos(), v0 * dir.sin()]);
+        let dt = 1e-4;
+        let mut path = Vec::new();
+        let mut t = 0.0;
+        let mut n = 0usize;
+        loop {
+            let sp = v[0].hypot(v[1]);
+            if n % 500 == 0 {
+                let wobble = ((n / 500) as f64 * 2.3).sin();
+                path.push(FilteredSample {
+                    t_s: t,
+                    x_mm: p[0] + wobble,
+                    y_mm: p[1] - wobble,
+                    z_mm: 0.0,
+                    sigma_mm: 1.0,
+                    speed_mm_s: sp,
+                    decel_mm_s2: 0.0,
+                    grade_x: 0.0,
+                    grade_y: 0.0,
+                });
+            }
+            if sp < 20.0 {
+                break;
+            }
+            let acc = [-a * v[0] / sp - k * g[0], -a * v[1] / sp - k * g[1]];
+            p = [p[0] + v[0] * dt, p[1] + v[1] * dt];
+            v = [v[0] + acc[0] * dt, v[1] + acc[1] * dt];
+            t += dt;
+            n += 1;
+        }
+        Roll {
             end: "still".into(),
             sample_interval_s: 0.05,
+            points: path.len() as u32,
             path,
             launch: None,
             predictions: Vec::new(),
             call: None,
-            points: 40,
             rejected: 0,
-        };
-        let pose = GreenPose {
-            x_mm: 0.0,
-            y_mm: 0.0,
-            heading_rad: 0.0,
-        };
-        for _ in 0..3 {
-            m.learn(&roll, pose, 2_000.0);
         }
-        let g = m.gradient([0.0, 2_000.0]);
-        assert!((g[0] + 0.01).abs() < 0.002 && g[1].abs() < 0.002, "{g:?}");
+    }
+
+    #[test]
+    fn a_tilted_plane_and_its_speed_are_learned_from_a_few_paths() {
+        // Falls at 1 % towards 30°: dz/dx, dz/dy = −0.01·(cos, sin) 30°. The green runs at
+        // Stimp 9 where the operator said 10.
+        let g = [-0.01 * 30f64.to_radians().cos(), -0.01 * 30f64.to_radians().sin()];
+        let a = rolling_resistance_mm_s2(9.0);
+        let pose = GreenPose {
+            x_mm: 300.0,
+            y_mm: -200.0,
+            heading_rad: 0.3,
+        };
+        // Putts from points on a circle across its middle, so that the paths cross: the
+        // along-path slope and the rolling resistance are told apart by the paths' spread of
+        // directions, and the tilt from the undulations where they cross.
+        let learn = |m: &mut GreenModel, putts: usize| {
+            for i in 0..putts {
+                let dir = (i as f64 * 137.5f64).to_radians();
+                let start = [-2_000.0 * dir.cos(), 1_500.0 - 2_000.0 * dir.sin()];
+                let v0 = 1_700.0 + 60.0 * (i % 5) as f64;
+                let mut roll = rolled_on_plane(g, a, v0, dir);
+                for s in &mut roll.path {
+                    let b = pose.to_base([s.x_mm + start[0], s.y_mm + start[1]]);
+                    s.x_mm = b[0];
+                    s.y_mm = b[1];
+                }
+                assert_eq!(m.learn(&roll, pose, None, 0.0), Learned::Added);
+            }
+        };
+        let check = |m: &GreenModel, tol: f64| {
+            for p in [[0.0, 1_500.0], [-300.0, 1_200.0], [400.0, 1_800.0]] {
+                let got = m.gradient(p);
+                let err = (got[0] - g[0]).hypot(got[1] - g[1]);
+                assert!(err < tol * 0.01, "at {p:?}: {got:?} against {g:?}");
+            }
+        };
+        // Told the green is a plane (almost no undulation), six putts pin it to 2 %.
+        let mut m = GreenModel::with_prior(
+            10.0,
+            GreenPrior {
+                tilt: 0.01,
+                undulation: 0.0002,
+                length_mm: 500.0,
+            },
+        );
+        learn(&mut m, 6);
+        check(&m, 0.02);
+        // Under the filter's default priors (half a percent of undulation) it takes more.
+        let mut m = GreenModel::new(10.0);
+        learn(&mut m, 24);
+        check(&m, 0.05);
+        let stimp = m.stimp_learned_ft();
+        assert!((stimp - 9.0).abs() < 0.15, "Stimp {stimp}");
     }
 }
