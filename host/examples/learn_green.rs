@@ -4,10 +4,10 @@
 //!
 //! - the RMS error of the modelled slope (percent) against the true green's, at points along
 //!   every line putted so far (ball to cup), beside the RMS of the true slope there;
-//! - the next putts' predicted-versus-actual rest point: the model rolls each putt from the
-//!   launch the ball filter measured, before learning it, and the RMS distance from where it
-//!   really stopped is reported over the putts since the last line (missed putts only: a holed
-//!   ball's rest is the cup);
+//! - the next putts' predicted-versus-actual rest point: before learning each putt, the model
+//!   rolls it on from its first rolling sample (half a second after the launch, past the skid),
+//!   and the RMS distance from where it really stopped is reported over the putts since the
+//!   last line (missed putts only: a holed ball's rest is the cup);
 //! - first-try holes so far.
 //!
 //! GREEN is `default`, `rough`, `tour`, `flat` or `plane` (a 1 % plane falling at 30°, where
@@ -25,14 +25,13 @@ use host::session::{
 };
 use host::sim::{hole_seed, roll_priors, GreenPreset, SimConfig, SimHole};
 use host::strategy::learned::{GreenModel, GreenPrior};
-use host::strategy::planner::{Launch, PlannerConfig};
+use host::strategy::planner::PlannerConfig;
 
 /// The learned planner, and before each putt is learned, the model's prediction of its rest.
 struct Measured<'m> {
     inner: LearnedPlanner<'m>,
     /// Squared rest errors (mm²) of the putts not yet reported.
     rest_sq: Vec<f64>,
-    truth_plane: Option<([f64; 2], f64)>,
 }
 
 impl PuttPlanner for Measured<'_> {
@@ -47,30 +46,8 @@ impl PuttPlanner for Measured<'_> {
             putt.outcome.rest_mm,
             putt.outcome.holed(),
         ) {
-            if let Some(l) = &roll.launch {
-                let from = pose.to_green([l.x_mm, l.y_mm]);
-                let predicted = self.inner.model.predict_rest(
-                    from,
-                    Launch {
-                        speed_mm_s: l.speed_mm_s,
-                        direction_rad: l.direction_rad + pose.heading_rad,
-                    },
-                );
+            if let Some(predicted) = self.inner.model.predict_rest_of(roll, pose) {
                 let actual = pose.to_green([rest[0], rest[1]]);
-                if let Some((g, a)) = self.truth_plane {
-                    let t = host::strategy::green_model::ModelPhysics::plane(g, a).roll(
-                        from,
-                        [f64::INFINITY; 2],
-                        Launch {
-                            speed_mm_s: l.speed_mm_s,
-                            direction_rad: l.direction_rad + pose.heading_rad,
-                        },
-                    );
-                    eprintln!(
-                        "launch {:.0} mm/s: model rest {predicted:.0?}, true plane rest {:.0?}, actual {actual:.0?}",
-                        l.speed_mm_s, t.rest_mm
-                    );
-                }
                 self.rest_sq.push(
                     (predicted[0] - actual[0]).powi(2) + (predicted[1] - actual[1]).powi(2),
                 );
@@ -147,13 +124,6 @@ fn main() -> anyhow::Result<()> {
                 },
             ),
             rest_sq: Vec::new(),
-            truth_plane: (name == "plane").then(|| {
-                let d = 30f64.to_radians();
-                (
-                    [-0.01 * d.cos(), -0.01 * d.sin()],
-                    sim.world.green.rolling_resistance_mm_s2(),
-                )
-            }),
         };
         let report = h.play_planned(
             &cfg,

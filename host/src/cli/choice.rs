@@ -18,6 +18,8 @@ pub enum Strategy {
     NoFeedback,
     /// Plan every putt on the simulator's true green with the true scatter (simulated rigs).
     Oracle,
+    /// Plan every putt on a green model learned from the session's own tracked putts.
+    Learned,
 }
 
 impl From<Strategy> for Policy {
@@ -26,6 +28,7 @@ impl From<Strategy> for Policy {
             Strategy::Arnie => Policy::Arnie,
             Strategy::NoFeedback => Policy::NoFeedback,
             Strategy::Oracle => Policy::Oracle,
+            Strategy::Learned => Policy::Learned,
         }
     }
 }

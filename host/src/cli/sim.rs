@@ -73,6 +73,11 @@ pub struct Args {
     /// spread over the threads.
     #[arg(long, default_value_t = 1)]
     pub sessions: usize,
+    /// With `--strategy learned --one-green`: the green model to start from if the file
+    /// exists (checked against the first putts, and reset if it is of another green), saved
+    /// there at the end of the session.
+    #[arg(long, value_name = "FILE")]
+    pub green_model: Option<PathBuf>,
 }
 
 #[cfg(feature = "sim")]
@@ -176,6 +181,14 @@ pub fn run(a: Args) -> JobResult {
             "--strategy {} runs on the fast rig only (--sim-rig fast)",
             Policy::from(a.strategy).name()
         )));
+    }
+    if a.green_model.is_some() {
+        if Policy::from(a.strategy) != Policy::Learned || !a.one_green || a.sessions != 1 {
+            return Err(Failure::Config(anyhow!(
+                "--green-model needs --strategy learned --one-green with one session (a model \
+                 is of one green)"
+            )));
+        }
     }
     let (units, player) = if a.one_green {
         let planner_jobs = if a.sessions == 1 { jobs } else { 1 };
@@ -428,6 +441,23 @@ fn session_player(a: &Args, planner_jobs: usize) -> anyhow::Result<HolePlayer> {
     let policy = Policy::from(a.strategy);
     let (sim, cfg) = run_config(a);
     let planners = Planners::new(policy, &sim, &cfg, planner_jobs)?;
+    let green_model = a.green_model.clone();
+    let warm = match &green_model {
+        Some(p) if p.exists() => {
+            let m = crate::strategy::learned::GreenModel::load(
+                p,
+                cfg.roll.filter.stimp_ft,
+                crate::strategy::learned::GreenPrior::from_filter(&cfg.roll.filter),
+            )?;
+            eprintln!(
+                "arnie sim: green model {} loaded: {} putts",
+                p.display(),
+                m.putts()
+            );
+            Some(m)
+        }
+        _ => None,
+    };
     let holes = a.holes;
     let ids: Vec<String> = (0..a.sessions)
         .map(|k| one_green_session_id(a, k))
@@ -438,6 +468,9 @@ fn session_player(a: &Args, planner_jobs: usize) -> anyhow::Result<HolePlayer> {
         cfg.session_id = ids.get(k).cloned().unwrap_or_else(|| ids[0].clone());
         let mut records: Vec<PuttRecord> = Vec::new();
         let mut session = planners.session();
+        if let Some(m) = &warm {
+            session.model = m.clone();
+        }
         for i in 0..holes {
             if super::output::interrupted() {
                 break;
@@ -446,6 +479,18 @@ fn session_player(a: &Args, planner_jobs: usize) -> anyhow::Result<HolePlayer> {
             let seed = crate::sim::hole_seed(green_seed, i);
             let mut h = crate::sim::SimHole::on_green(&sim, green_seed, seed)?;
             session.play(&mut h, &sim, seed, &cfg, hole, &mut records, &stop)?;
+            for n in session.model.notices.drain(..) {
+                eprintln!("arnie sim: hole {hole}: {n}");
+            }
+        }
+        if let Some(p) = &green_model {
+            session.model.save(p)?;
+            eprintln!(
+                "arnie sim: green model {} saved: {} putts, Stimp {:.2} ft as learned",
+                p.display(),
+                session.model.putts(),
+                session.model.stimp_learned_ft()
+            );
         }
         Ok(records)
     }))
@@ -458,6 +503,7 @@ pub(crate) struct Planners {
     launches: Option<Arc<crate::sim::oracle::LaunchTable>>,
     planner: crate::strategy::planner::PlannerConfig,
     stimp_ft: f64,
+    prior: crate::strategy::learned::GreenPrior,
 }
 
 #[cfg(feature = "sim")]
@@ -483,6 +529,7 @@ impl Planners {
         Ok(Planners {
             policy,
             stimp_ft: cfg.roll.filter.stimp_ft,
+            prior: crate::strategy::learned::GreenPrior::from_filter(&cfg.roll.filter),
             launches,
             planner: crate::strategy::planner::PlannerConfig {
                 jobs: jobs.max(1),
@@ -495,7 +542,7 @@ impl Planners {
     pub(crate) fn session(&self) -> SessionPlanning<'_> {
         SessionPlanning {
             shared: self,
-            model: crate::strategy::learned::GreenModel::new(self.stimp_ft),
+            model: crate::strategy::learned::GreenModel::with_prior(self.stimp_ft, self.prior),
         }
     }
 }

@@ -94,9 +94,17 @@ impl ModelPhysics {
         let v0 = l.speed_mm_s.max(0.0);
         // The skid: straight on at μg until the ball rolls at 5/7 of its speed.
         let skid = 12.0 / 49.0 * v0 * v0 / mu_g;
-        let mut p = [from[0] + c * skid, from[1] + s * skid];
-        let mut v = [c * v0 * 5.0 / 7.0, s * v0 * 5.0 / 7.0];
-        let mut closest = seg_dist(from, p, cup);
+        let p = [from[0] + c * skid, from[1] + s * skid];
+        let v = [c * v0 * 5.0 / 7.0, s * v0 * 5.0 / 7.0];
+        self.roll_on(p, v, cup, seg_dist(from, p, cup))
+    }
+
+    /// Roll a ball already rolling at `p` with velocity `v` (mm/s) on, to rest or the cup.
+    pub fn roll_rolling(&self, p: [f64; 2], v: [f64; 2], cup: [f64; 2]) -> Rolled {
+        self.roll_on(p, v, cup, (p[0] - cup[0]).hypot(p[1] - cup[1]))
+    }
+
+    fn roll_on(&self, mut p: [f64; 2], mut v: [f64; 2], cup: [f64; 2], mut closest: f64) -> Rolled {
         let t_fall = (2.0 * BALL_RADIUS_MM / G_MM_S2).sqrt();
         let r = self.cup_radius_mm;
         let accel = |p: [f64; 2], v: [f64; 2]| {

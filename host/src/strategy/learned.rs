@@ -133,6 +133,23 @@ pub struct PuttSeen {
     pub speed_ratio: Option<f64>,
 }
 
+/// The end of the skid by 2·v₀ / (7·μ·g) at a low sliding friction, s after the launch.
+fn roll_starts_s(launch_mm_s: f64) -> f64 {
+    if launch_mm_s > 0.0 {
+        2.0 * launch_mm_s / (7.0 * SKID_MU_LOW * G_MM_S2)
+    } else {
+        0.5
+    }
+}
+
+/// The first sample of a logged path surely rolling and still fast, with a sample either side.
+fn early_rolling(path: &[crate::putt_log::FilteredSample], launch_mm_s: f64) -> Option<usize> {
+    let t = roll_starts_s(launch_mm_s);
+    (1..path.len().saturating_sub(1))
+        .find(|&k| path[k].t_s >= t)
+        .filter(|&k| path[k].speed_mm_s >= 2.0 * MIN_SPEED_MM_S && path[k].speed_mm_s.is_finite())
+}
+
 /// One window of a path: the second difference and the samples it integrates over.
 #[derive(Debug, Clone, PartialEq)]
 struct Window {
@@ -156,11 +173,7 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
         return Vec::new();
     }
     let h = ((WINDOW_HALF_S / dt).round() as usize).max(1);
-    let t_roll = if seen.launch_mm_s > 0.0 {
-        2.0 * seen.launch_mm_s / (7.0 * SKID_MU_LOW * G_MM_S2)
-    } else {
-        0.5
-    };
+    let t_roll = roll_starts_s(seen.launch_mm_s);
     let regular = |k: usize| (path[k + 1][0] - path[k][0] - dt).abs() < 1e-3 * dt;
     let near_cup = |p: &[f64; 5]| {
         seen.cup_mm
@@ -233,6 +246,8 @@ pub struct GreenModel {
     probation_n: usize,
     /// The putts of this session (since the model was made or loaded).
     session_from: usize,
+    /// Messages for the operator not yet shown (a reset).
+    pub notices: Vec<String>,
 }
 
 /// What learning a putt found.
@@ -289,6 +304,7 @@ impl GreenModel {
             probation_chi2: 0.0,
             probation_n: 0,
             session_from: 0,
+            notices: Vec::new(),
         }
     }
 
@@ -400,14 +416,30 @@ impl GreenModel {
             })
             .collect();
         let launch = roll.launch.as_ref();
+        let launch_mm_s = launch.map_or(0.0, |l| l.speed_mm_s);
+        // The launch speed the roll shows: the first rolling sample's speed taken back through
+        // the rolling resistance to the end of the skid, and through the skid (a rolling ball
+        // keeps 5/7 of its launch speed). The rolling speed is measured over many frames, far
+        // better than the launch itself, which the filter extrapolates back from the first
+        // few.
+        let shown = early_rolling(&roll.path, launch_mm_s).map(|k| {
+            let (t, v) = (roll.path[k].t_s, roll.path[k].speed_mm_s);
+            let a = self.rolling_mm_s2();
+            let mut v0 = 1.4 * v;
+            for _ in 0..4 {
+                let t_skid = 2.0 * v0 / (7.0 * SKID_MU * G_MM_S2);
+                v0 = 1.4 * (v + a * (t - t_skid).max(0.0));
+            }
+            v0
+        });
         let seen = PuttSeen {
             path,
-            launch_mm_s: launch.map_or(0.0, |l| l.speed_mm_s),
+            launch_mm_s,
             cup_mm: cup_mm.map(|c| pose.to_green(c)),
             direction_error_rad: launch.map(|l| wrap(l.direction_rad - FRAC_PI_2)),
-            speed_ratio: launch
-                .filter(|l| predicted_launch_mm_s > 0.0 && l.speed_mm_s > 0.0)
-                .map(|l| l.speed_mm_s / predicted_launch_mm_s),
+            speed_ratio: shown
+                .filter(|v| predicted_launch_mm_s > 0.0 && *v > 0.0)
+                .map(|v| v / predicted_launch_mm_s),
         };
         self.learn_seen(seen)
     }
@@ -435,11 +467,14 @@ impl GreenModel {
                     mean.sqrt()
                 );
                 let session: Vec<PuttSeen> = self.seen[self.session_from..].to_vec();
+                let notices = std::mem::take(&mut self.notices);
                 *self = Self::with_prior(self.stimp_ft, self.prior);
+                self.notices = notices;
                 for s in session {
                     self.add(s);
                 }
                 self.solve();
+                self.notices.push(message.clone());
                 reset = Some(message);
             }
         }
@@ -589,12 +624,163 @@ impl GreenModel {
         }
     }
 
+    /// Where the model rolls a logged putt on from its first rolling sample (position and
+    /// velocity, base frame of `pose`), ignoring any cup: what the green model alone predicts
+    /// of the rest of the roll.
+    pub fn predict_rest_of(&self, roll: &Roll, pose: GreenPose) -> Option<[f64; 2]> {
+        let launch = roll.launch.as_ref().map_or(0.0, |l| l.speed_mm_s);
+        let k = early_rolling(&roll.path, launch)?;
+        let (a, b) = (roll.path[k - 1], roll.path[k + 1]);
+        let dt = b.t_s - a.t_s;
+        if dt <= 0.0 {
+            return None;
+        }
+        let p = pose.to_green([roll.path[k].x_mm, roll.path[k].y_mm]);
+        let d = [
+            pose.to_green([b.x_mm, b.y_mm]),
+            pose.to_green([a.x_mm, a.y_mm]),
+        ];
+        let v = [(d[0][0] - d[1][0]) / dt, (d[0][1] - d[1][1]) / dt];
+        let reach = v[0].hypot(v[1]).powi(2) / (2.0 * self.rolling_mm_s2()) + 1_000.0;
+        let area = [p[0] - reach, p[0] + reach, p[1] - reach, p[1] + reach];
+        Some(
+            self.physics(area, 0.0)
+                .roll_rolling(p, v, [f64::INFINITY; 2])
+                .rest_mm,
+        )
+    }
+
     /// Where the model rolls a launch from `from` (green frame), ignoring any cup.
     pub fn predict_rest(&self, from: [f64; 2], launch: Launch) -> [f64; 2] {
         let reach = 2.0 * launch.speed_mm_s.powi(2) / (2.0 * self.rolling_mm_s2()) + 1_000.0;
         let area = [from[0] - reach, from[0] + reach, from[1] - reach, from[1] + reach];
         let physics = self.physics(area, 0.0);
         physics.roll(from, [f64::INFINITY; 2], launch).rest_mm
+    }
+}
+
+/// The green model file's format name and the version this build writes (and the newest it
+/// reads).
+pub const MODEL_FORMAT: &str = "arnie-green-model";
+pub const MODEL_VERSION: u32 = 1;
+
+/// A green model file: the putts it was learned from (the model is refitted from them on
+/// loading, under the session's own Stimp reading and priors).
+#[derive(Debug, Serialize, Deserialize)]
+struct ModelFile {
+    format: String,
+    version: u32,
+    /// The Stimp reading and priors it was learned under (for the operator's information).
+    stimp_ft: f64,
+    prior: GreenPrior,
+    putts: Vec<PuttSeen>,
+}
+
+/// Why a green model file could not be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ModelFileError {
+    #[error("reading green model {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("green model {path} is not a green model file: {reason}")]
+    Format { path: String, reason: String },
+    #[error(
+        "green model {path} is version {found}; this build reads versions up to {MODEL_VERSION}"
+    )]
+    Version { path: String, found: u32 },
+    #[error("writing green model {path}: {source}")]
+    Write {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+impl GreenModel {
+    /// Load the putts of a model file and refit them under `stimp_ft` and `prior`; the model
+    /// starts a session on probation ([`GreenModel::start_session`]).
+    pub fn load(
+        path: &std::path::Path,
+        stimp_ft: f64,
+        prior: GreenPrior,
+    ) -> Result<GreenModel, ModelFileError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ModelFileError::Io {
+            path: shown.clone(),
+            source,
+        })?;
+        let bad = |reason: String| ModelFileError::Format {
+            path: shown.clone(),
+            reason,
+        };
+        let head: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        if head.get("format").and_then(|f| f.as_str()) != Some(MODEL_FORMAT) {
+            return Err(bad(format!("no \"format\": \"{MODEL_FORMAT}\"")));
+        }
+        let version = head
+            .get("version")
+            .and_then(|v| v.as_u64())
+            .ok_or_else(|| bad("no version".into()))?;
+        if version > u64::from(MODEL_VERSION) || version == 0 {
+            return Err(ModelFileError::Version {
+                path: shown.clone(),
+                found: u32::try_from(version).unwrap_or(u32::MAX),
+            });
+        }
+        let file: ModelFile = serde_json::from_value(head).map_err(|e| bad(e.to_string()))?;
+        let mut m = GreenModel::with_prior(stimp_ft, prior);
+        for (k, p) in file.putts.into_iter().enumerate() {
+            let finite = p.path.iter().flatten().all(|v| v.is_finite())
+                && p.launch_mm_s.is_finite()
+                && p.cup_mm.is_none_or(|c| c.iter().all(|v| v.is_finite()))
+                && p.direction_error_rad.is_none_or(f64::is_finite)
+                && p.speed_ratio.is_none_or(f64::is_finite);
+            if !finite {
+                return Err(bad(format!("putt {} holds a number that is not finite", k + 1)));
+            }
+            m.add(p);
+        }
+        m.solve();
+        m.start_session();
+        Ok(m)
+    }
+
+    /// Save the model's putts to `path`: written to a temporary file beside it and renamed
+    /// over it, so a failure never leaves a half-written file or loses the old one.
+    pub fn save(&self, path: &std::path::Path) -> Result<(), ModelFileError> {
+        let shown = path.display().to_string();
+        let err = |source| ModelFileError::Write {
+            path: shown.clone(),
+            source,
+        };
+        let file = ModelFile {
+            format: MODEL_FORMAT.into(),
+            version: MODEL_VERSION,
+            stimp_ft: self.stimp_ft,
+            prior: self.prior,
+            putts: self.seen.clone(),
+        };
+        let text = serde_json::to_string(&file)
+            .map_err(|e| err(std::io::Error::other(e.to_string())))?;
+        let mut name = path.file_name().unwrap_or_default().to_os_string();
+        name.push(format!(".{}.partial", std::process::id()));
+        let tmp = path.with_file_name(name);
+        let written = (|| {
+            use std::io::Write;
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(text.as_bytes())?;
+            f.sync_all()?;
+            std::fs::rename(&tmp, path)
+        })();
+        if let Err(e) = written {
+            // The old file, if any, is untouched; the partial one is removed.
+            let _ = std::fs::remove_file(&tmp);
+            return Err(err(e));
+        }
+        Ok(())
     }
 }
 
@@ -881,5 +1067,99 @@ mod tests {
         check(&m, 0.05);
         let stimp = m.stimp_learned_ft();
         assert!((stimp - 9.0).abs() < 0.15, "Stimp {stimp}");
+    }
+
+    /// `putts` putts rolled on the plane `g`, learned into `m`; the results of learning.
+    fn learn_plane(m: &mut GreenModel, g: [f64; 2], putts: usize) -> Vec<Learned> {
+        let a = rolling_resistance_mm_s2(10.0);
+        let pose = GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        };
+        (0..putts)
+            .map(|i| {
+                let dir = (i as f64 * 137.5f64).to_radians();
+                let start = [-2_000.0 * dir.cos(), 1_500.0 - 2_000.0 * dir.sin()];
+                let mut roll = rolled_on_plane(g, a, 1_750.0, dir);
+                for s in &mut roll.path {
+                    s.x_mm += start[0];
+                    s.y_mm += start[1];
+                }
+                m.learn(&roll, pose, None, 0.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_saved_model_loads_warm_and_a_model_of_another_green_is_reset() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("green.json");
+        let fall = |deg: f64| {
+            let d = deg.to_radians();
+            [-0.01 * d.cos(), -0.01 * d.sin()]
+        };
+        let mut m = GreenModel::new(10.0);
+        learn_plane(&mut m, fall(30.0), 16);
+        m.save(&path).unwrap();
+        let loaded = GreenModel::load(&path, 10.0, GreenPrior::default()).unwrap();
+        assert_eq!(loaded.putts(), 16);
+        let (a, b) = (m.gradient([0.0, 1_500.0]), loaded.gradient([0.0, 1_500.0]));
+        assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
+        // The same green: its putts agree with the loaded model, which keeps them.
+        let mut same = loaded.clone();
+        let r = learn_plane(&mut same, fall(30.0), PROBATION_PUTTS + 1);
+        assert!(r.iter().all(|r| *r == Learned::Added), "{r:?}");
+        assert_eq!(same.putts(), 16 + PROBATION_PUTTS + 1);
+        // Another green, falling the other way: reset to this session's putts alone.
+        let mut other = loaded.clone();
+        let r = learn_plane(&mut other, fall(210.0), PROBATION_PUTTS);
+        assert!(r.iter().any(|r| matches!(r, Learned::Reset(_))), "{r:?}");
+        assert!(other.putts() <= PROBATION_PUTTS, "{}", other.putts());
+        assert_eq!(other.notices.len(), 1);
+        // A model made fresh (not loaded) is never on probation.
+        let mut fresh = GreenModel::new(10.0);
+        learn_plane(&mut fresh, fall(30.0), 4);
+        let r = learn_plane(&mut fresh, fall(210.0), 2);
+        assert!(r.iter().all(|r| *r == Learned::Added));
+    }
+
+    #[test]
+    fn bad_model_files_are_refused_and_a_failed_save_keeps_the_old_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("green.json");
+        let load = |text: &str| {
+            std::fs::write(&path, text).unwrap();
+            GreenModel::load(&path, 10.0, GreenPrior::default())
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(load("not json").contains("not a green model file"));
+        assert!(load(r#"{"format": "something else", "version": 1}"#).contains("format"));
+        let e = load(r#"{"format": "arnie-green-model", "version": 99}"#);
+        assert!(e.contains("version 99"), "{e}");
+        let e = load(
+            r#"{"format": "arnie-green-model", "version": 1, "stimp_ft": 10, "prior":
+            {"tilt": 0.01, "undulation": 0.005, "length_mm": 500}, "putts": [{"path":
+            [[0, 1e999, 0, 1, 100]], "launch_mm_s": 0, "cup_mm": null,
+            "direction_error_rad": null, "speed_ratio": null}]}"#,
+        );
+        assert!(e.contains("not finite") || e.contains("not a green model"), "{e}");
+        let missing = dir.path().join("none.json");
+        assert!(GreenModel::load(&missing, 10.0, GreenPrior::default())
+            .unwrap_err()
+            .to_string()
+            .contains("reading green model"));
+        // Saving into a directory that is not there fails and writes nothing.
+        let m = GreenModel::new(10.0);
+        assert!(m.save(&dir.path().join("no/such/dir/g.json")).is_err());
+        // A good file stays whole when a later save fails: the target is a directory.
+        m.save(&path).unwrap();
+        let before = std::fs::read(&path).unwrap();
+        let blocked = dir.path().join("blocked");
+        std::fs::create_dir(&blocked).unwrap();
+        assert!(m.save(&blocked).is_err());
+        assert_eq!(std::fs::read(&path).unwrap(), before);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
     }
 }
