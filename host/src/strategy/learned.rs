@@ -56,7 +56,7 @@ pub const AREA_MM: [f64; 4] = [-5_000.0, 5_000.0, -2_500.0, 11_000.0];
 const MIN_SPACING_MM: f64 = 250.0;
 /// Half-width Δ of a path window, s: about 0.3 m of roll at a metre a second, short enough to
 /// see hills of half a metre.
-pub const WINDOW_HALF_S: f64 = 0.3;
+pub const WINDOW_HALF_S: f64 = 0.6;
 /// The skid ends by 2·v₀ / (7·μ·g) (slip falls at 7/2·μg from v₀); windows start after it
 /// at this low a sliding friction, so that no skid is in them at any friction a green has
 /// (Penner 2002 gives μ = 0.2–0.3).
@@ -70,6 +70,18 @@ const CUP_CLEARANCE_MM: f64 = 40.0;
 /// shorter than the lattice resolves, the smoother's own bending): the measured spread of
 /// windows against the simulator's true field, above the positions' own noise.
 const WINDOW_MODEL_SIGMA_MM: f64 = 1.5;
+/// Share of the undulations' pull over a window that the smoothed path does not show
+/// faithfully (see [`GreenModel::window_rows`]): measured on the simulator's rough green.
+const UNDULATION_SHARE: f64 = 1.2;
+/// The gate on a window: χ² of two degrees of freedom at p = 0.001.
+const GATE_CHI2: f64 = 13.8;
+/// No green's slope is steeper than this where a ball is putted (the steepest the tour preset
+/// has, at its false front, is 5 %).
+const MAX_GRADE: f64 = 0.08;
+/// The smoothed path's worst-direction 1 σ overstates the error of a window's combination of
+/// three positions: on a plane (the simulator's, where the truth is known) the windows'
+/// spread about the true field is half of what those σ give.
+const POSITION_SIGMA_SHARE: f64 = 0.5;
 /// Prior 1 σ of the friction error as a grade (0.02: about ±25 % of a Stimp 10 green's
 /// rolling resistance).
 const PRIOR_FRICTION: f64 = 0.02;
@@ -131,6 +143,9 @@ pub struct PuttSeen {
     /// prediction.
     pub direction_error_rad: Option<f64>,
     pub speed_ratio: Option<f64>,
+    /// Windows of the path the gate refused when the putt was learned (their indices).
+    #[serde(default)]
+    pub rejected: Vec<usize>,
 }
 
 /// The end of the skid by 2·v₀ / (7·μ·g) at a low sliding friction, s after the launch.
@@ -161,58 +176,79 @@ struct Window {
     samples: Vec<([f64; 2], [f64; 2], f64)>,
 }
 
-/// The windows of one putt's rolling phase.
+/// The windows of one putt's rolling phase. The logged path is decimated from the camera's
+/// frames, so its samples are not evenly spaced: a window is the samples `a < m < b` nearest
+/// `t − Δ`, `t`, `t + Δ`, and with `h₁ = t_m − t_a`, `h₂ = t_b − t_m` the combination
+/// `(h₂·P_a + h₁·P_b − (h₁ + h₂)·P_m) / ((h₁ + h₂)/2)` is exactly the acceleration integrated
+/// against a tent that rises from `t_a` to `t_m` and falls to `t_b` (for even spacing, the
+/// second difference against the triangle `Δ − |s − t|`).
 fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
     let path = &seen.path;
     if path.len() < 3 {
         return Vec::new();
     }
-    // The decimated path is regular but for its last sample.
-    let dt = path[1][0] - path[0][0];
-    if !(dt.is_finite() && dt > 0.0) {
-        return Vec::new();
-    }
-    let h = ((WINDOW_HALF_S / dt).round() as usize).max(1);
     let t_roll = roll_starts_s(seen.launch_mm_s);
-    let regular = |k: usize| (path[k + 1][0] - path[k][0] - dt).abs() < 1e-3 * dt;
     let near_cup = |p: &[f64; 5]| {
         seen.cup_mm
             .is_some_and(|c| (p[1] - c[0]).hypot(p[2] - c[1]) < cup_radius_mm + CUP_CLEARANCE_MM)
     };
+    let usable = |p: &[f64; 5]| {
+        p[4] >= MIN_SPEED_MM_S && p.iter().all(|v| v.is_finite()) && !near_cup(p)
+    };
+    // The sample nearest time `t` at or after index `from`.
+    let nearest = |t: f64, from: usize| -> usize {
+        let mut k = from;
+        while k + 1 < path.len() && (path[k + 1][0] - t).abs() <= (path[k][0] - t).abs() {
+            k += 1;
+        }
+        k
+    };
     let mut out = Vec::new();
-    let mut m = h;
-    while m + h < path.len() {
-        let (a, b) = (m - h, m + h);
-        let ok = path[a][0] >= t_roll
-            && (a..b).all(regular)
-            && path[a..=b]
-                .iter()
-                .all(|p| p[4] >= MIN_SPEED_MM_S && p.iter().all(|v| v.is_finite()) && !near_cup(p));
+    let Some(mut a) = path.iter().position(|p| p[0] >= t_roll) else {
+        return out;
+    };
+    loop {
+        let m = nearest(path[a][0] + WINDOW_HALF_S, a + 1);
+        let b = nearest(path[m][0] + WINDOW_HALF_S, m + 1);
+        if !(a < m && m < b && b < path.len()) {
+            break;
+        }
+        let (ta, tm, tb) = (path[a][0], path[m][0], path[b][0]);
+        let (h1, h2) = (tm - ta, tb - tm);
+        let ok = h1 > 0.0
+            && h2 > 0.0
+            && h1.max(h2) < 2.0 * h1.min(h2)
+            && path[a..=b].iter().all(usable);
         if ok {
             let (pa, pb, pm) = (path[a], path[b], path[m]);
+            let norm = 2.0 / (h1 + h2);
             let y = [
-                pa[1] + pb[1] - 2.0 * pm[1],
-                pa[2] + pb[2] - 2.0 * pm[2],
+                norm * (h2 * pa[1] + h1 * pb[1] - (h1 + h2) * pm[1]),
+                norm * (h2 * pa[2] + h1 * pb[2] - (h1 + h2) * pm[2]),
             ];
-            let var = pa[3] * pa[3]
-                + pb[3] * pb[3]
-                + 4.0 * pm[3] * pm[3]
+            let var = POSITION_SIGMA_SHARE
+                * POSITION_SIGMA_SHARE
+                * norm
+                * norm
+                * (h2 * h2 * pa[3] * pa[3]
+                    + h1 * h1 * pb[3] * pb[3]
+                    + (h1 + h2) * (h1 + h2) * pm[3] * pm[3])
                 + WINDOW_MODEL_SIGMA_MM * WINDOW_MODEL_SIGMA_MM;
-            let half = h as f64 * dt;
             let samples = (a..=b)
                 .map(|k| {
                     let (lo, hi) = (k.saturating_sub(1).max(a), (k + 1).min(b));
                     let d = [path[hi][1] - path[lo][1], path[hi][2] - path[lo][2]];
                     let l = d[0].hypot(d[1]).max(1e-9);
-                    let kernel = half - (path[k][0] - pm[0]).abs();
-                    // Trapezoid weights: the ends count half.
-                    let w = if k == a || k == b { 0.5 } else { 1.0 } * dt * kernel.max(0.0);
-                    ([path[k][1], path[k][2]], [d[0] / l, d[1] / l], w)
+                    let t = path[k][0];
+                    let tent = if t <= tm { h2 * (t - ta) } else { h1 * (tb - t) };
+                    // Trapezoid weights over uneven samples.
+                    let span = 0.5 * (path[hi][0] - path[lo][0]);
+                    ([path[k][1], path[k][2]], [d[0] / l, d[1] / l], norm * tent * span)
                 })
                 .collect();
             out.push(Window { y, var, samples });
         }
-        m += h;
+        a = m;
     }
     out
 }
@@ -234,6 +270,10 @@ pub struct GreenModel {
     ata: Vec<f64>,
     atb: Vec<f64>,
     weights: Vec<f64>,
+    /// The factor of the last fit (for the gate and the probation).
+    factor: Option<Factor>,
+    /// Windows the gate refused.
+    pub rejected: usize,
     /// Weights some window has touched (the others keep their prior and play no part).
     touched: Vec<bool>,
     /// Every putt learned, in order (what a saved model holds).
@@ -298,6 +338,8 @@ impl GreenModel {
             atb: vec![0.0; n],
             weights: vec![0.0; n],
             touched: (0..n).map(|k| k < 3).collect(),
+            factor: None,
+            rejected: 0,
             seen: Vec::new(),
             samples: 0,
             probation: 0,
@@ -395,7 +437,11 @@ impl GreenModel {
         }
         let rx = acc.iter().map(|(i, v)| (*i, v[0])).collect();
         let ry = acc.iter().map(|(i, v)| (*i, v[1])).collect();
-        ([rx, ry], z, w.var / (k * k))
+        // What the smoothed path cannot follow of the undulations: on the simulator's hilly
+        // green the windows stray from the true field's by about the undulations' whole pull
+        // over a window (25–35 mm at Δ = 0.6 s on the rough green, 5 mm on a plane).
+        let floor = UNDULATION_SHARE * self.prior.undulation * WINDOW_HALF_S * WINDOW_HALF_S;
+        ([rx, ry], z, w.var / (k * k) + floor * floor)
     }
 
     /// Learn one tracked putt: its filtered path (base frame of the putt, `pose` on the green),
@@ -440,15 +486,60 @@ impl GreenModel {
             speed_ratio: shown
                 .filter(|v| predicted_launch_mm_s > 0.0 && *v > 0.0)
                 .map(|v| v / predicted_launch_mm_s),
+            rejected: Vec::new(),
         };
         self.learn_seen(seen)
+    }
+
+    #[doc(hidden)]
+    pub fn diag_windows(
+        &self,
+        roll: &Roll,
+        pose: GreenPose,
+        cup_mm: Option<[f64; 2]>,
+        truth: &dyn Fn([f64; 2]) -> [f64; 2],
+        a_true: f64,
+    ) -> Vec<[f64; 6]> {
+        let seen = PuttSeen {
+            path: roll
+                .path
+                .iter()
+                .map(|s| {
+                    let p = pose.to_green([s.x_mm, s.y_mm]);
+                    [s.t_s, p[0], p[1], s.sigma_mm, s.speed_mm_s]
+                })
+                .collect(),
+            launch_mm_s: roll.launch.as_ref().map_or(0.0, |l| l.speed_mm_s),
+            cup_mm: cup_mm.map(|c| pose.to_green(c)),
+            direction_error_rad: None,
+            speed_ratio: None,
+            rejected: Vec::new(),
+        };
+        let k = ROLL_SHARE * G_MM_S2;
+        windows(&seen, protocol::golf::CUP_RADIUS_MM)
+            .iter()
+            .map(|w| {
+                let mut t = [0.0; 2];
+                let mut m = [0.0; 2];
+                for &(p, v, c) in &w.samples {
+                    let g = truth(p);
+                    t[0] += c * (-a_true * v[0] - k * g[0]);
+                    t[1] += c * (-a_true * v[1] - k * g[1]);
+                    let gm = self.gradient(p);
+                    let am = self.rolling_mm_s2();
+                    m[0] += c * (-am * v[0] - k * gm[0]);
+                    m[1] += c * (-am * v[1] - k * gm[1]);
+                }
+                [w.y[0] - t[0], w.y[1] - t[1], w.var.sqrt(), w.y[0] - m[0], w.y[1] - m[1], w.samples[0].0[1]]
+            })
+            .collect()
     }
 
     /// Learn one putt already in the green frame.
     pub fn learn_seen(&mut self, seen: PuttSeen) -> Learned {
         let ws = windows(&seen, protocol::golf::CUP_RADIUS_MM);
         let mut reset = None;
-        if let (true, Some(f)) = (self.probation > 0, self.factor()) {
+        if let (true, Some(f)) = (self.probation > 0, self.factor.take()) {
             self.probation -= 1;
             for w in &ws {
                 let (rows, z, var) = self.window_rows(w);
@@ -458,6 +549,7 @@ impl GreenModel {
                     self.probation_n += 1;
                 }
             }
+            self.factor = Some(f);
             let mean = self.probation_chi2 / self.probation_n.max(1) as f64;
             if self.probation_n >= 20 && mean > PROBATION_LIMIT {
                 let message = format!(
@@ -471,14 +563,14 @@ impl GreenModel {
                 *self = Self::with_prior(self.stimp_ft, self.prior);
                 self.notices = notices;
                 for s in session {
-                    self.add(s);
+                    self.add(s, false);
                 }
                 self.solve();
                 self.notices.push(message.clone());
                 reset = Some(message);
             }
         }
-        self.add(seen);
+        self.add(seen, true);
         self.solve();
         match reset {
             Some(m) => Learned::Reset(m),
@@ -486,11 +578,40 @@ impl GreenModel {
         }
     }
 
-    /// Accumulate a putt's windows into the normal equations (no solve).
-    fn add(&mut self, seen: PuttSeen) {
+    /// Accumulate a putt's windows into the normal equations (no solve). A new putt's
+    /// windows pass a gate first: one that bends further from the fit so far than its own
+    /// variance and the fit's allow (χ² of two degrees of freedom beyond [`GATE_CHI2`]) or
+    /// than any green's slope could ([`MAX_GRADE`]) is a tracking fault, not the green; a
+    /// putt learned before keeps the gate's verdict it had then.
+    fn add(&mut self, mut seen: PuttSeen, gate: bool) {
         let n = self.n();
-        for w in windows(&seen, protocol::golf::CUP_RADIUS_MM) {
-            let (rows, z, var) = self.window_rows(&w);
+        let k = ROLL_SHARE * G_MM_S2;
+        let factor = if gate { self.factor.take() } else { None };
+        for (wi, w) in windows(&seen, protocol::golf::CUP_RADIUS_MM).iter().enumerate() {
+            let (rows, z, var) = self.window_rows(w);
+            if gate {
+                let weight: f64 = w.samples.iter().map(|s| s.2).sum();
+                let implied = (z[0].hypot(z[1]) / weight.max(1e-9)) / 1.0;
+                let mut refuse = implied > MAX_GRADE + rolling_resistance_mm_s2(self.stimp_ft) / k;
+                if let (false, Some(f)) = (refuse, &factor) {
+                    let chi2: f64 = rows
+                        .iter()
+                        .zip(z)
+                        .map(|(row, zz)| {
+                            let (mean, pvar) = self.predict_row(f, row);
+                            (zz - mean).powi(2) / (var + pvar)
+                        })
+                        .sum();
+                    refuse = chi2 > GATE_CHI2;
+                }
+                if refuse {
+                    seen.rejected.push(wi);
+                }
+            }
+            if seen.rejected.contains(&wi) {
+                self.rejected += 1;
+                continue;
+            }
             let iw = 1.0 / var;
             for (row, y) in rows.iter().zip(z) {
                 for &(i, vi) in row {
@@ -536,6 +657,7 @@ impl GreenModel {
         for (r, &i) in f.act.iter().enumerate() {
             self.weights[i] = x[r];
         }
+        self.factor = Some(f);
     }
 
     /// Mean and posterior variance of a sparse row's value.
@@ -741,7 +863,7 @@ impl GreenModel {
             if !finite {
                 return Err(bad(format!("putt {} holds a number that is not finite", k + 1)));
             }
-            m.add(p);
+            m.add(p, false);
         }
         m.solve();
         m.start_session();
@@ -785,6 +907,7 @@ impl GreenModel {
 }
 
 /// A Cholesky factor of the posterior precision over the active weights.
+#[derive(Debug, Clone, PartialEq)]
 struct Factor {
     act: Vec<usize>,
     /// Row of each weight in `act` (`usize::MAX` when inactive).
