@@ -48,9 +48,8 @@ impl PuttPlanner for Measured<'_> {
         ) {
             if let Some(predicted) = self.inner.model.predict_rest_of(roll, pose) {
                 let actual = pose.to_green([rest[0], rest[1]]);
-                self.rest_sq.push(
-                    (predicted[0] - actual[0]).powi(2) + (predicted[1] - actual[1]).powi(2),
-                );
+                self.rest_sq
+                    .push((predicted[0] - actual[0]).powi(2) + (predicted[1] - actual[1]).powi(2));
             }
         }
         self.inner.learn(s, planned, putt);

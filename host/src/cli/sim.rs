@@ -182,13 +182,13 @@ pub fn run(a: Args) -> JobResult {
             Policy::from(a.strategy).name()
         )));
     }
-    if a.green_model.is_some() {
-        if Policy::from(a.strategy) != Policy::Learned || !a.one_green || a.sessions != 1 {
-            return Err(Failure::Config(anyhow!(
-                "--green-model needs --strategy learned --one-green with one session (a model \
-                 is of one green)"
-            )));
-        }
+    if a.green_model.is_some()
+        && (Policy::from(a.strategy) != Policy::Learned || !a.one_green || a.sessions != 1)
+    {
+        return Err(Failure::Config(anyhow!(
+            "--green-model needs --strategy learned --one-green with one session (a model \
+             is of one green)"
+        )));
     }
     let (units, player) = if a.one_green {
         let planner_jobs = if a.sessions == 1 { jobs } else { 1 };

@@ -165,6 +165,9 @@ fn early_rolling(path: &[crate::putt_log::FilteredSample], launch_mm_s: f64) -> 
         .filter(|&k| path[k].speed_mm_s >= 2.0 * MIN_SPEED_MM_S && path[k].speed_mm_s.is_finite())
 }
 
+/// A window's two sparse rows (x and y; index, value), its observation and its variance.
+type WindowRows = ([Vec<(usize, f64)>; 2], [f64; 2], f64);
+
 /// One window of a path: the second difference and the samples it integrates over.
 #[derive(Debug, Clone, PartialEq)]
 struct Window {
@@ -192,9 +195,8 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
         seen.cup_mm
             .is_some_and(|c| (p[1] - c[0]).hypot(p[2] - c[1]) < cup_radius_mm + CUP_CLEARANCE_MM)
     };
-    let usable = |p: &[f64; 5]| {
-        p[4] >= MIN_SPEED_MM_S && p.iter().all(|v| v.is_finite()) && !near_cup(p)
-    };
+    let usable =
+        |p: &[f64; 5]| p[4] >= MIN_SPEED_MM_S && p.iter().all(|v| v.is_finite()) && !near_cup(p);
     // The sample nearest time `t` at or after index `from`.
     let nearest = |t: f64, from: usize| -> usize {
         let mut k = from;
@@ -215,10 +217,8 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
         }
         let (ta, tm, tb) = (path[a][0], path[m][0], path[b][0]);
         let (h1, h2) = (tm - ta, tb - tm);
-        let ok = h1 > 0.0
-            && h2 > 0.0
-            && h1.max(h2) < 2.0 * h1.min(h2)
-            && path[a..=b].iter().all(usable);
+        let ok =
+            h1 > 0.0 && h2 > 0.0 && h1.max(h2) < 2.0 * h1.min(h2) && path[a..=b].iter().all(usable);
         if ok {
             let (pa, pb, pm) = (path[a], path[b], path[m]);
             let norm = 2.0 / (h1 + h2);
@@ -240,10 +240,18 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
                     let d = [path[hi][1] - path[lo][1], path[hi][2] - path[lo][2]];
                     let l = d[0].hypot(d[1]).max(1e-9);
                     let t = path[k][0];
-                    let tent = if t <= tm { h2 * (t - ta) } else { h1 * (tb - t) };
+                    let tent = if t <= tm {
+                        h2 * (t - ta)
+                    } else {
+                        h1 * (tb - t)
+                    };
                     // Trapezoid weights over uneven samples.
                     let span = 0.5 * (path[hi][0] - path[lo][0]);
-                    ([path[k][1], path[k][2]], [d[0] / l, d[1] / l], norm * tent * span)
+                    (
+                        [path[k][1], path[k][2]],
+                        [d[0] / l, d[1] / l],
+                        norm * tent * span,
+                    )
                 })
                 .collect();
             out.push(Window { y, var, samples });
@@ -396,7 +404,10 @@ impl GreenModel {
         let mut b = Vec::new();
         self.basis(p, &mut b);
         b.iter().fold([0.0; 2], |g, (k, d)| {
-            [g[0] + d[0] * self.weights[*k], g[1] + d[1] * self.weights[*k]]
+            [
+                g[0] + d[0] * self.weights[*k],
+                g[1] + d[1] * self.weights[*k],
+            ]
         })
     }
 
@@ -416,7 +427,7 @@ impl GreenModel {
     /// divided by 5/7·g so that the weights are in grade units: the window's second difference
     /// with the operator's rolling resistance added back, against
     /// `−Σ w_k·(tilt + ε·v̂_k + ∇bumps(p_k))`.
-    fn window_rows(&self, w: &Window) -> ([Vec<(usize, f64)>; 2], [f64; 2], f64) {
+    fn window_rows(&self, w: &Window) -> WindowRows {
         let k = ROLL_SHARE * G_MM_S2;
         let a0 = rolling_resistance_mm_s2(self.stimp_ft);
         let mut acc: std::collections::BTreeMap<usize, [f64; 2]> = Default::default();
@@ -491,8 +502,13 @@ impl GreenModel {
         self.learn_seen(seen)
     }
 
-    #[doc(hidden)]
-    pub fn diag_windows(
+    /// The windows of a logged putt against a known field (the simulator's true green, say):
+    /// for each, `[x, y]` of the observed window less what `truth` (gradient) and `a_true`
+    /// (rolling resistance, mm/s²) give along the observed path, the window's assumed 1 σ
+    /// (positions only, mm), `[x, y]` of the observed less this model's, and the window's first
+    /// sample's y (green frame, mm). On a plane the first stays within the σ; where it does not,
+    /// the smoothed path does not show the roll faithfully.
+    pub fn window_residuals(
         &self,
         roll: &Roll,
         pose: GreenPose,
@@ -530,7 +546,14 @@ impl GreenModel {
                     m[0] += c * (-am * v[0] - k * gm[0]);
                     m[1] += c * (-am * v[1] - k * gm[1]);
                 }
-                [w.y[0] - t[0], w.y[1] - t[1], w.var.sqrt(), w.y[0] - m[0], w.y[1] - m[1], w.samples[0].0[1]]
+                [
+                    w.y[0] - t[0],
+                    w.y[1] - t[1],
+                    w.var.sqrt(),
+                    w.y[0] - m[0],
+                    w.y[1] - m[1],
+                    w.samples[0].0[1],
+                ]
             })
             .collect()
     }
@@ -587,7 +610,10 @@ impl GreenModel {
         let n = self.n();
         let k = ROLL_SHARE * G_MM_S2;
         let factor = if gate { self.factor.take() } else { None };
-        for (wi, w) in windows(&seen, protocol::golf::CUP_RADIUS_MM).iter().enumerate() {
+        for (wi, w) in windows(&seen, protocol::golf::CUP_RADIUS_MM)
+            .iter()
+            .enumerate()
+        {
             let (rows, z, var) = self.window_rows(w);
             if gate {
                 let weight: f64 = w.samples.iter().map(|s| s.2).sum();
@@ -705,7 +731,11 @@ impl GreenModel {
     /// The strike scatter learned so far, and the mean launch direction error (radians, left
     /// positive) and launch speed ratio.
     pub fn strike(&self) -> (Scatter, f64, f64) {
-        let dirs: Vec<f64> = self.seen.iter().filter_map(|s| s.direction_error_rad).collect();
+        let dirs: Vec<f64> = self
+            .seen
+            .iter()
+            .filter_map(|s| s.direction_error_rad)
+            .collect();
         let ratios: Vec<f64> = self.seen.iter().filter_map(|s| s.speed_ratio).collect();
         let (bias, ds) = Self::spread(&dirs, 0.0, PRIOR_DIRECTION_SIGMA_RAD);
         let (ratio, ss) = Self::spread(&ratios, 1.0, PRIOR_SPEED_SIGMA);
@@ -775,7 +805,12 @@ impl GreenModel {
     /// Where the model rolls a launch from `from` (green frame), ignoring any cup.
     pub fn predict_rest(&self, from: [f64; 2], launch: Launch) -> [f64; 2] {
         let reach = 2.0 * launch.speed_mm_s.powi(2) / (2.0 * self.rolling_mm_s2()) + 1_000.0;
-        let area = [from[0] - reach, from[0] + reach, from[1] - reach, from[1] + reach];
+        let area = [
+            from[0] - reach,
+            from[0] + reach,
+            from[1] - reach,
+            from[1] + reach,
+        ];
         let physics = self.physics(area, 0.0);
         physics.roll(from, [f64::INFINITY; 2], launch).rest_mm
     }
@@ -861,7 +896,10 @@ impl GreenModel {
                 && p.direction_error_rad.is_none_or(f64::is_finite)
                 && p.speed_ratio.is_none_or(f64::is_finite);
             if !finite {
-                return Err(bad(format!("putt {} holds a number that is not finite", k + 1)));
+                return Err(bad(format!(
+                    "putt {} holds a number that is not finite",
+                    k + 1
+                )));
             }
             m.add(p, false);
         }
@@ -885,8 +923,8 @@ impl GreenModel {
             prior: self.prior,
             putts: self.seen.clone(),
         };
-        let text = serde_json::to_string(&file)
-            .map_err(|e| err(std::io::Error::other(e.to_string())))?;
+        let text =
+            serde_json::to_string(&file).map_err(|e| err(std::io::Error::other(e.to_string())))?;
         let mut name = path.file_name().unwrap_or_default().to_os_string();
         name.push(format!(".{}.partial", std::process::id()));
         let tmp = path.with_file_name(name);
@@ -935,10 +973,7 @@ impl Factor {
         let y = self.forward(b);
         let mut x = vec![0.0; m];
         for i in (0..m).rev() {
-            let mut s = y[i];
-            for k in i + 1..m {
-                s -= self.l[k * m + i] * x[k];
-            }
+            let s = y[i] - (i + 1..m).map(|k| self.l[k * m + i] * x[k]).sum::<f64>();
             x[i] = s / self.l[i * m + i];
         }
         x
@@ -1103,7 +1138,7 @@ mod tests {
         let mut n = 0usize;
         loop {
             let sp = v[0].hypot(v[1]);
-            if n % 500 == 0 {
+            if n.is_multiple_of(500) {
                 let wobble = ((n / 500) as f64 * 2.3).sin();
                 path.push(FilteredSample {
                     t_s: t,
@@ -1142,7 +1177,10 @@ mod tests {
     fn a_tilted_plane_and_its_speed_are_learned_from_a_few_paths() {
         // Falls at 1 % towards 30°: dz/dx, dz/dy = −0.01·(cos, sin) 30°. The green runs at
         // Stimp 9 where the operator said 10.
-        let g = [-0.01 * 30f64.to_radians().cos(), -0.01 * 30f64.to_radians().sin()];
+        let g = [
+            -0.01 * 30f64.to_radians().cos(),
+            -0.01 * 30f64.to_radians().sin(),
+        ];
         let a = rolling_resistance_mm_s2(9.0);
         let pose = GreenPose {
             x_mm: 300.0,
@@ -1267,7 +1305,10 @@ mod tests {
             [[0, 1e999, 0, 1, 100]], "launch_mm_s": 0, "cup_mm": null,
             "direction_error_rad": null, "speed_ratio": null}]}"#,
         );
-        assert!(e.contains("not finite") || e.contains("not a green model"), "{e}");
+        assert!(
+            e.contains("not finite") || e.contains("not a green model"),
+            "{e}"
+        );
         let missing = dir.path().join("none.json");
         assert!(GreenModel::load(&missing, 10.0, GreenPrior::default())
             .unwrap_err()
