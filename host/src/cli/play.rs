@@ -426,7 +426,8 @@ fn ends_session(reason: AbortReason) -> bool {
         AbortReason::CupNotFound
         | AbortReason::BallNeverSeen
         | AbortReason::LeftGreen
-        | AbortReason::Unreachable => false,
+        | AbortReason::Unreachable
+        | AbortReason::BallLost => false,
         AbortReason::Fault
         | AbortReason::LinkLost
         | AbortReason::CameraLost

@@ -227,6 +227,10 @@ pub enum AbortReason {
     /// Playing the ball where it lies: the robot could not drive to it, find it again, or
     /// bring it to address.
     Unreachable,
+    /// Playing the ball where it lies: after a stroke the ball was not seen to drop and could
+    /// not be found on the green (nowhere in the search views, nor lying near the cup it was
+    /// last seen heading for).
+    BallLost,
 }
 
 impl AbortReason {
@@ -241,6 +245,7 @@ impl AbortReason {
             AbortReason::OperatorStop => "operator_stop",
             AbortReason::LeftGreen => "left_green",
             AbortReason::Unreachable => "unreachable",
+            AbortReason::BallLost => "ball_lost",
         }
     }
 }

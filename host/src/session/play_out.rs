@@ -28,7 +28,7 @@ use crate::navigation::{address_pose, plan_drive, sighting_pose, DrivePlan, Leg,
 use crate::navigation::{Obstacle, Pose};
 use crate::putt_log::{AbortReason, PlayedFrom, PuttEvent, PuttSink};
 use crate::strategy::{aim, plan_stroke, rotate_frame, MM_PER_IN};
-use crate::tracking::outcome::{analyse, HoleGeometry};
+use crate::tracking::outcome::{analyse, HoleGeometry, PuttOutcome, PuttResult};
 use crate::tracking::{BallTrack, PathPoint};
 
 use super::{
@@ -60,6 +60,20 @@ pub struct PlayOutConfig {
     /// The steepest angle of a sideways correction to the heading, radians: shallow, so the
     /// turns are small (a turn's error grows with its size).
     pub sideways_angle_rad: f64,
+    /// Looking for a ball the stroke's tracking did not see come to rest: the robot stands
+    /// where its cameras see the cup this far ahead of the address point, on the stroke's
+    /// line, mm. With the simulated rig's cameras (550 mm up, tipped 16° down, ±14.8° by
+    /// ±19.4° of view: `firmware-sim`'s camera rig) the ground is in view from about 1 m
+    /// ahead of the base out to metres beyond, and about ±0.5 m either side at the cup: the
+    /// cup and the green from ~0.8 m short of it on out.
+    pub search_back_mm: f64,
+    /// A ball nowhere in the search view, with the cup in it, is in the cup only if it was
+    /// last seen within this of the cup's centre, mm; else it is lost.
+    pub drop_radius_mm: f64,
+    /// A ball not in view from the sighting pose is looked for with the base turned this far
+    /// either way, radians (a little under the cameras' half-width of view, so the views
+    /// overlap).
+    pub scan_rad: f64,
 }
 
 impl Default for PlayOutConfig {
@@ -73,6 +87,9 @@ impl Default for PlayOutConfig {
             max_corrections: 4,
             accept_mm: 10.0,
             sideways_angle_rad: 20f64.to_radians(),
+            search_back_mm: 1500.0,
+            drop_radius_mm: 300.0,
+            scan_rad: 15f64.to_radians(),
         }
     }
 }
@@ -96,6 +113,13 @@ pub enum NavStage {
     Addressed { pose: Pose },
     /// Aimed at the cup from address: the pose the stroke is played from.
     Aimed { pose: Pose },
+    /// Looked for a ball the stroke's tracking did not see come to rest: from `pose`, the
+    /// ball seen there (base frame, mm) if it was, and whether the cup was.
+    Searched {
+        pose: Pose,
+        ball_mm: Option<[f64; 3]>,
+        cup_seen: bool,
+    },
 }
 
 fn unreachable(message: String) -> HoleEnd {
@@ -135,11 +159,52 @@ fn drive_legs(run: &mut HoleRun<'_, '_>, pose: &mut Pose, legs: &[Leg]) -> Resul
 type Sight = ([f64; 3], [f64; 3], CupSighting);
 
 fn sight(run: &mut HoleRun<'_, '_>) -> Result<Option<Sight>, HoleEnd> {
+    let Some(ball) = find_ball(run)? else {
+        return Ok(None);
+    };
+    let (cup, seen) = run.measure_cup()?;
+    Ok(Some((ball, cup, seen)))
+}
+
+/// The ball in both cameras, triangulated (base frame), if they see it.
+fn find_ball(run: &mut HoleRun<'_, '_>) -> Result<Option<[f64; 3]>, HoleEnd> {
     run.check_stop()?;
     let Some((l, r)) = run.rig.eyes.find_ball()? else {
         return Ok(None);
     };
-    let ball = run.rig.stereo.triangulate(l, r)?;
+    Ok(Some(run.rig.stereo.triangulate(l, r)?))
+}
+
+/// [`sight`], and when the ball is not in view, look for it with the base turned
+/// [`PlayOutConfig::scan_rad`] left, then right: a ball found so is put in the frame of the
+/// heading the search began from, which the base turns back to (the cup lies ahead there) to
+/// measure the cup.
+fn sight_or_scan(
+    run: &mut HoleRun<'_, '_>,
+    po: &PlayOutConfig,
+    pose: &mut Pose,
+) -> Result<Option<Sight>, HoleEnd> {
+    if let Some(s) = sight(run)? {
+        return Ok(Some(s));
+    }
+    let start = *pose;
+    let mut found = None;
+    for t in [po.scan_rad, -2.0 * po.scan_rad] {
+        turn(run, pose, t)?;
+        if let Some(b) = find_ball(run)? {
+            let p = start.to_local(pose.to_frame([b[0], b[1]]));
+            found = Some([p[0], p[1], b[2]]);
+            break;
+        }
+    }
+    turn(
+        run,
+        pose,
+        crate::navigation::wrap(start.heading_rad - pose.heading_rad),
+    )?;
+    let Some(ball) = found else {
+        return Ok(None);
+    };
     let (cup, seen) = run.measure_cup()?;
     Ok(Some((ball, cup, seen)))
 }
@@ -225,7 +290,7 @@ fn approach(
 
     let mut corrections = 0;
     loop {
-        let Some((b, c, seen)) = sight(run)? else {
+        let Some((b, c, seen)) = sight_or_scan(run, po, pose)? else {
             let at = pose.to_local(ball);
             return Err(unreachable(format!(
                 "the ball is not in both cameras' view: expected {:.0} mm ahead, {:.0} mm right \
@@ -362,37 +427,152 @@ pub fn drive_to_address(
     }
 }
 
-/// A stroke whose ball never crossed the trigger line stopped short of the cameras' view (or
-/// dropped into a cup that close): back up by the sighting distance, which brings the whole
-/// stretch from the address point to the trigger line into view, and look. The ball seen
-/// there is where it lies; a ball nowhere in view can only be in the cup. The track returned
-/// runs from address to that rest point (or towards the cup, vanished), in the stroke's base
-/// frame.
-fn look_short(
+/// Where a ball the stroke's tracking did not see come to rest turned out to be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Found {
+    /// Seen lying here (the stroke's base frame, mm).
+    Lies([f64; 3]),
+    /// Nowhere on the green in view about the cup it was last seen near: in the cup.
+    InCup,
+}
+
+/// Look for the ball after a stroke whose tracking did not see it come to rest: one that never
+/// crossed the trigger line (`short`: it stopped under the cameras' bottom row, or dropped
+/// into a cup that close) or one that vanished from view without heading into the cup.
+/// `last_seen` and `cup` are in the stroke's base frame, `stroke_pose` is that frame in the
+/// hole frame.
+///
+/// The views, in order: for a short ball, backing up by the sighting distance, which brings
+/// the whole stretch from the address point to the trigger line into view; then the cup view,
+/// the pose on the stroke's line from which the cameras see the cup
+/// [`PlayOutConfig::search_back_mm`] beyond the address point (the green from short of the
+/// cup to metres past it). A ball seen in a view lies where it is seen. A ball in none of
+/// them is in the cup only when the cup view saw the cup and the ball was last seen within
+/// [`PlayOutConfig::drop_radius_mm`] of it; otherwise it is lost (`ball_lost`) — never counted
+/// holed for not being seen.
+#[allow(clippy::too_many_arguments)]
+fn search(
     run: &mut HoleRun<'_, '_>,
     po: &PlayOutConfig,
     pose: &mut Pose,
-    start: [f64; 3],
-    cup: [f64; 3],
-) -> Result<BallTrack, HoleEnd> {
-    let back = po.nav.sighting_back_mm;
-    drive(run, pose, -back)?;
-    run.check_stop()?;
-    let seen = run.rig.eyes.find_ball()?;
-    let (rest, end) = match seen {
-        Some((l, r)) => {
-            let b = run.rig.stereo.triangulate(l, r)?;
-            (Some([b[0], b[1] + back, b[2]]), [b[0], b[1] + back, b[2]])
-        }
-        None => (None, cup),
+    stroke_pose: Pose,
+    (last_seen, cup): ([f64; 3], [f64; 3]),
+    short: bool,
+    stroke: u32,
+    observer: &mut dyn SessionObserver,
+) -> Result<Found, HoleEnd> {
+    let in_stroke_frame = |pose: &Pose, b: [f64; 3]| {
+        let p = stroke_pose.to_local(pose.to_frame([b[0], b[1]]));
+        [p[0], p[1], b[2]]
     };
-    let point = |t_s: f64, p_mm: [f64; 3]| PathPoint { t_s, p_mm };
-    BallTrack::from_path(
-        vec![point(0.0, start), point(1.0, end)],
-        rest.map(|p| point(1.0, p)),
-        rest.is_none(),
+    if short {
+        drive(run, pose, -po.nav.sighting_back_mm)?;
+        let seen = find_ball(run)?;
+        let cup_seen = seen.is_none() && cup_in_view(run)?;
+        observer.navigated(
+            run.hole,
+            stroke,
+            &NavStage::Searched {
+                pose: *pose,
+                ball_mm: seen,
+                cup_seen,
+            },
+        );
+        if let Some(b) = seen {
+            return Ok(Found::Lies(in_stroke_frame(pose, b)));
+        }
+        // The trigger line is nearer the stroke pose than the sighting distance (from the
+        // sighting pose the cameras see the ball that far ahead), so a ball that never
+        // crossed it and is nowhere from the address point to beyond the cup has dropped —
+        // when the cup itself is short of that distance and in view.
+        let reach = run.cfg.ball_address_mm[1] + po.nav.sighting_back_mm;
+        if cup_seen && cup[1] <= reach {
+            return Ok(Found::InCup);
+        }
+    }
+    // The cup view: a ball lying at the cup, putted along the stroke's line, seen from
+    // `search_back_mm` behind its address pose.
+    let cup_h = stroke_pose.to_frame([cup[0], cup[1]]);
+    let start_h = stroke_pose.to_frame(run.cfg.ball_address_mm);
+    let line = [cup_h[0] - start_h[0], cup_h[1] - start_h[1]];
+    let len = line[0].hypot(line[1]);
+    let dir = if len > 1.0 {
+        [line[0] / len, line[1] / len]
+    } else {
+        stroke_pose.forward()
+    };
+    let seen_h = stroke_pose.to_frame([last_seen[0], last_seen[1]]);
+    let view = address_pose(
+        cup_h,
+        [cup_h[0] + dir[0], cup_h[1] + dir[1]],
+        run.cfg.ball_address_mm,
     )
-    .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)).into())
+    .map(|a| sighting_pose(a, po.search_back_mm))
+    .ok_or_else(|| unreachable("no line to look along for the ball".into()))?;
+    let obstacles = [
+        Obstacle {
+            what: "cup",
+            centre_mm: cup_h,
+            radius_mm: po.nav.cup_radius_mm,
+        },
+        Obstacle {
+            what: "ball",
+            centre_mm: seen_h,
+            radius_mm: po.nav.ball_radius_mm,
+        },
+    ];
+    let lost = |why: String| HoleEnd::Aborted(AbortReason::BallLost, why);
+    let plan = plan_drive(*pose, view, &obstacles, &po.nav).map_err(|e| {
+        lost(format!(
+            "the ball was not seen to stop, and cannot look for it: {e}"
+        ))
+    })?;
+    drive_legs(run, pose, &plan.legs)?;
+    let seen = find_ball(run)?;
+    let cup_seen = seen.is_none() && cup_in_view(run)?;
+    observer.navigated(
+        run.hole,
+        stroke,
+        &NavStage::Searched {
+            pose: *pose,
+            ball_mm: seen,
+            cup_seen,
+        },
+    );
+    if let Some(b) = seen {
+        return Ok(Found::Lies(in_stroke_frame(pose, b)));
+    }
+    let from_cup = (last_seen[0] - cup[0]).hypot(last_seen[1] - cup[1]);
+    if cup_seen && from_cup <= po.drop_radius_mm {
+        return Ok(Found::InCup);
+    }
+    Err(lost(format!(
+        "the ball was last seen {:.0} mm from the cup and is nowhere in view of it{}",
+        from_cup,
+        if cup_seen { "" } else { " (nor is the cup)" }
+    )))
+}
+
+/// Whether both cameras find the cup from here.
+fn cup_in_view(run: &mut HoleRun<'_, '_>) -> Result<bool, HoleEnd> {
+    match run.measure_cup() {
+        Ok(_) => Ok(true),
+        Err(HardwareError::CupNotFound(_)) => Ok(false),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// The outcome of a stroke whose ball was found in the cup by [`search`].
+fn found_in_cup(cup: [f64; 3]) -> PuttOutcome {
+    PuttOutcome {
+        result: PuttResult::Holed,
+        closest_mm: cup,
+        closest_distance_mm: 0.0,
+        rest_mm: Some(cup),
+        rest_distance_mm: Some(0.0),
+        lateral_mm: 0.0,
+        along_mm: Some(0.0),
+    }
 }
 
 /// Play the hole out: the first stroke from address, every further one from where the ball
@@ -453,14 +633,78 @@ pub(super) fn play_strokes(
             CaptureMode::Continuous => track_roll(run, &plan, observer, stroke, &geometry)
                 .map(|roll| (roll.track.clone(), Some(roll))),
         };
-        let (track, roll) = match tracked {
-            Ok(t) => t,
-            Err(HoleEnd::Hardware(HardwareError::BallNeverSeen(BallMiss::NotSeen(_)))) => {
-                (look_short(run, po, &mut pose, ball_at_address, cup)?, None)
+        // A ball the tracking did not see come to rest is looked for; what is found decides
+        // the stroke's outcome.
+        let point = |p_mm: [f64; 3]| PathPoint { t_s: 0.0, p_mm };
+        let (track, roll, outcome) = match tracked {
+            Ok((track, roll)) => {
+                let outcome = analyse(&track, &geometry);
+                if outcome.result == PuttResult::Lost {
+                    let last = track.points.last().map_or(ball_at_address, |p| p.p_mm);
+                    let found = search(
+                        run,
+                        po,
+                        &mut pose,
+                        stroke_pose,
+                        (last, cup),
+                        false,
+                        stroke,
+                        observer,
+                    )?;
+                    match found {
+                        Found::InCup => (track, roll, found_in_cup(cup)),
+                        Found::Lies(p) => {
+                            let mut points = track.points.clone();
+                            let t_s = points.last().map_or(0.0, |q| q.t_s) + 1.0;
+                            points.push(PathPoint { t_s, p_mm: p });
+                            let track = BallTrack::from_path(
+                                points,
+                                Some(PathPoint { t_s, p_mm: p }),
+                                false,
+                            )
+                            .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
+                            let outcome = analyse(&track, &geometry);
+                            (track, roll, outcome)
+                        }
+                    }
+                } else {
+                    (track, roll, outcome)
+                }
+            }
+            // Never seen crossing the trigger line, or seen in too few frames to track.
+            Err(HoleEnd::Hardware(HardwareError::BallNeverSeen(_))) => {
+                let found = search(
+                    run,
+                    po,
+                    &mut pose,
+                    stroke_pose,
+                    (ball_at_address, cup),
+                    true,
+                    stroke,
+                    observer,
+                )?;
+                let (track, outcome) = match found {
+                    Found::InCup => {
+                        let track = BallTrack::from_path(vec![point(ball_at_address)], None, false)
+                            .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
+                        (track, found_in_cup(cup))
+                    }
+                    Found::Lies(p) => {
+                        let rest = PathPoint { t_s: 1.0, p_mm: p };
+                        let track = BallTrack::from_path(
+                            vec![point(ball_at_address), rest],
+                            Some(rest),
+                            false,
+                        )
+                        .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
+                        let outcome = analyse(&track, &geometry);
+                        (track, outcome)
+                    }
+                };
+                (track, None, outcome)
             }
             Err(e) => return Err(e),
         };
-        let outcome = analyse(&track, &geometry);
         let roll = roll.map(|r| report::roll_log(&r, &outcome));
         let holed = outcome.holed();
         let putt = PuttReport {
