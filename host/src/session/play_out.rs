@@ -74,6 +74,8 @@ pub struct PlayOutConfig {
     /// either way, radians (a little under the cameras' half-width of view, so the views
     /// overlap).
     pub scan_rad: f64,
+    /// How far the base backs up to look for a ball not in view from the sighting pose, mm.
+    pub scan_back_mm: f64,
 }
 
 impl Default for PlayOutConfig {
@@ -90,6 +92,7 @@ impl Default for PlayOutConfig {
             search_back_mm: 1500.0,
             drop_radius_mm: 300.0,
             scan_rad: 15f64.to_radians(),
+            scan_back_mm: 500.0,
         }
     }
 }
@@ -175,15 +178,21 @@ fn find_ball(run: &mut HoleRun<'_, '_>) -> Result<Option<[f64; 3]>, HoleEnd> {
     Ok(Some(run.rig.stereo.triangulate(l, r)?))
 }
 
-/// [`sight`], and when the ball is not in view, look for it with the base turned
-/// [`PlayOutConfig::scan_rad`] left, then right: a ball found so is put in the frame of the
-/// heading the search began from, which the base turns back to (the cup lies ahead there) to
-/// measure the cup.
+/// [`sight`], and when the ball is not in view, look for it: backed up by
+/// [`PlayOutConfig::scan_back_mm`] (a ball short of where it was believed to lie — a long
+/// roll's rest point is off by a tenth of a metre or more — is under the cameras' bottom
+/// row), then from there with the base turned [`PlayOutConfig::scan_rad`] left and right. A
+/// ball found turned is put in the frame of the heading the turns began from, which the base
+/// turns back to (the cup lies ahead there) to measure the cup.
 fn sight_or_scan(
     run: &mut HoleRun<'_, '_>,
     po: &PlayOutConfig,
     pose: &mut Pose,
 ) -> Result<Option<Sight>, HoleEnd> {
+    if let Some(s) = sight(run)? {
+        return Ok(Some(s));
+    }
+    drive(run, pose, -po.scan_back_mm)?;
     if let Some(s) = sight(run)? {
         return Ok(Some(s));
     }
@@ -197,11 +206,8 @@ fn sight_or_scan(
             break;
         }
     }
-    turn(
-        run,
-        pose,
-        crate::navigation::wrap(start.heading_rad - pose.heading_rad),
-    )?;
+    let back = crate::navigation::wrap(start.heading_rad - pose.heading_rad);
+    turn(run, pose, back)?;
     let Some(ball) = found else {
         return Ok(None);
     };
