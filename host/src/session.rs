@@ -242,6 +242,10 @@ pub struct PuttSituation {
     pub turned_rad: f64,
     /// The ball at address, base frame, mm.
     pub ball_address_mm: [f64; 2],
+    /// The base's pose in the hole frame (its pose when the hole began), by odometry: where
+    /// a hole played out has driven it, and `(0, 0, turned_rad)` when the ball is returned to
+    /// address.
+    pub base_pose: crate::navigation::Pose,
 }
 
 /// A planned try: the turn to make, then the stroke.
@@ -397,6 +401,7 @@ pub fn play_hole_planned(
             log,
             observer,
             &calibration_id,
+            planner,
         ),
     };
     if let Err(e) = result {
@@ -497,6 +502,7 @@ fn play_tries(
             cup_mm: cup,
             turned_rad,
             ball_address_mm: cfg.ball_address_mm,
+            base_pose: crate::navigation::Pose::new(0.0, 0.0, turned_rad),
         };
         let planned = match planner.as_deref_mut() {
             Some(p) => {

@@ -165,12 +165,6 @@ pub fn run(a: Args) -> JobResult {
         )));
     }
     let planned = matches!(Policy::from(a.strategy), Policy::Oracle | Policy::Learned);
-    if planned && play_out.is_some() {
-        return Err(Failure::Config(anyhow!(
-            "--strategy {} does not play out yet: use --strategy arnie with --play-out",
-            Policy::from(a.strategy).name()
-        )));
-    }
     if planned && SimRigKind::from(a.sim_rig) != SimRigKind::Fast {
         return Err(Failure::Config(anyhow!(
             "--strategy {} runs on the fast rig only (--sim-rig fast)",

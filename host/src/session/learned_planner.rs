@@ -33,7 +33,14 @@ impl<'m> LearnedPlanner<'m> {
 
 impl PuttPlanner for LearnedPlanner<'_> {
     fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
-        let now = self.pose.turned(s.turned_rad);
+        // Where the base stands now on the green: its pose in the hole frame from the pose
+        // the hole began in.
+        let [x_mm, y_mm] = self.pose.to_green(s.base_pose.position());
+        let now = GreenPose {
+            x_mm,
+            y_mm,
+            heading_rad: self.pose.heading_rad + s.base_pose.heading_rad,
+        };
         let cup = now.to_green([s.cup_mm[0], s.cup_mm[1]]);
         let p = plan_learned(
             self.model,

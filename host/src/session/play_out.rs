@@ -27,13 +27,14 @@
 use crate::navigation::{address_pose, plan_drive, sighting_pose, DrivePlan, Leg, NavConfig};
 use crate::navigation::{Obstacle, Pose};
 use crate::putt_log::{AbortReason, PlayedFrom, PuttEvent, PuttSink};
-use crate::strategy::{aim, plan_stroke, rotate_frame, MM_PER_IN};
+use crate::strategy::{aim, plan_stroke, rotate_frame, StrokePlan, MM_PER_IN};
 use crate::tracking::outcome::{analyse, HoleGeometry, PuttOutcome, PuttResult};
 use crate::tracking::{BallTrack, PathPoint};
 
 use super::{
     aim_at_cup, report, track_roll, track_snaps, AbortState, BallMiss, CaptureMode, CupMiss,
-    CupSighting, HardwareError, HoleEnd, HoleReport, HoleRun, PuttReport, Refusal, SessionObserver,
+    CupSighting, HardwareError, HoleEnd, HoleReport, HoleRun, PlannedTry, PuttPlanner, PuttReport,
+    PuttSituation, Refusal, SessionObserver,
 };
 
 /// How a hole is played out.
@@ -224,19 +225,20 @@ struct Approached {
 }
 
 /// Where the ball will lie against the address point (across, along the stroke; mm) if the
-/// base, now seeing `ball` and `cup` (base frame), rolls straight ahead by `step_mm` and then
-/// turns by the seed's aim at the cup.
+/// base, now seeing `ball` and `cup` (base frame), rolls straight ahead by `step_mm`, turns by
+/// the seed's aim at the cup, and then by `extra_rad` (a planner's line off the cup).
 fn predicted_offset(
     ball: [f64; 3],
     cup: [f64; 3],
     step_mm: f64,
     address: [f64; 2],
     offset_mm: f64,
+    extra_rad: f64,
 ) -> Option<[f64; 2]> {
     let at = Pose::default().driven(step_mm);
     let c = at.to_local([cup[0], cup[1]]);
     let turn = aim([c[0], c[1], cup[2]], offset_mm).ok()?.theta3_rad;
-    let b = at.turned(turn).to_local([ball[0], ball[1]]);
+    let b = at.turned(turn + extra_rad).to_local([ball[0], ball[1]]);
     Some([b[0] - address[0], b[1] - address[1]])
 }
 
@@ -246,14 +248,30 @@ fn step_in(
     cup: [f64; 3],
     address: [f64; 2],
     offset_mm: f64,
+    extra_rad: f64,
 ) -> Option<(f64, [f64; 2])> {
     let mut step = ball[1] - address[1];
-    let mut off = predicted_offset(ball, cup, step, address, offset_mm)?;
+    let mut off = predicted_offset(ball, cup, step, address, offset_mm, extra_rad)?;
     for _ in 0..3 {
         step += off[1];
-        off = predicted_offset(ball, cup, step, address, offset_mm)?;
+        off = predicted_offset(ball, cup, step, address, offset_mm, extra_rad)?;
     }
     Some((step, off))
+}
+
+/// The pose to stand in before the aim at the cup so that, aimed and then turned `extra_rad`
+/// more, the base has the ball at address: the seed's address pose for a cup rotated
+/// `extra_rad` about the ball, turned back by `extra_rad` about the base centre.
+fn wanted_address(
+    ball: [f64; 2],
+    cup: [f64; 2],
+    address: [f64; 2],
+    extra_rad: f64,
+) -> Option<Pose> {
+    let (s, c) = extra_rad.sin_cos();
+    let d = [cup[0] - ball[0], cup[1] - ball[1]];
+    let turned = [ball[0] + c * d[0] - s * d[1], ball[1] + s * d[0] + c * d[1]];
+    address_pose(ball, turned, address).map(|p| p.turned(-extra_rad))
 }
 
 /// Drive from `pose` to address the ball believed at `ball` (hole frame), cup at `cup`, and
@@ -264,6 +282,7 @@ fn approach(
     pose: &mut Pose,
     stroke: u32,
     (ball, cup): ([f64; 2], [f64; 2]),
+    extra_rad: f64,
     observer: &mut dyn SessionObserver,
 ) -> Result<Approached, HoleEnd> {
     let cfg = run.cfg;
@@ -282,7 +301,7 @@ fn approach(
             },
         ]
     };
-    let addr = address_pose(ball, cup, address).ok_or_else(|| {
+    let addr = wanted_address(ball, cup, address, extra_rad).ok_or_else(|| {
         unreachable(format!(
             "the ball at ({:.0}, {:.0}) mm lies on the cup's centre",
             ball[0], ball[1]
@@ -293,7 +312,36 @@ fn approach(
         .map_err(|e| unreachable(format!("cannot drive to the ball: {e}")))?;
     drive_legs(run, pose, &plan.legs)?;
     observer.navigated(run.hole, stroke, &NavStage::Drove { plan, pose: *pose });
+    settle(run, po, pose, stroke, ball, extra_rad, observer)
+}
 
+/// From near the sighting pose of the ball believed at `ball` (hole frame): find the ball and
+/// the cup, correct until the ball is predicted at address, and step in.
+fn settle(
+    run: &mut HoleRun<'_, '_>,
+    po: &PlayOutConfig,
+    pose: &mut Pose,
+    stroke: u32,
+    ball: [f64; 2],
+    extra_rad: f64,
+    observer: &mut dyn SessionObserver,
+) -> Result<Approached, HoleEnd> {
+    let cfg = run.cfg;
+    let address = cfg.ball_address_mm;
+    let obstacles = |ball: [f64; 2], cup: [f64; 2]| {
+        [
+            Obstacle {
+                what: "ball",
+                centre_mm: ball,
+                radius_mm: po.nav.ball_radius_mm,
+            },
+            Obstacle {
+                what: "cup",
+                centre_mm: cup,
+                radius_mm: po.nav.cup_radius_mm,
+            },
+        ]
+    };
     let mut corrections = 0;
     loop {
         let Some((b, c, seen)) = sight_or_scan(run, po, pose)? else {
@@ -305,12 +353,13 @@ fn approach(
             )));
         };
         let seen_ball = pose.to_frame([b[0], b[1]]);
-        let (step, off) = step_in(b, c, address, cfg.putter_offset_mm).ok_or_else(|| {
-            unreachable(format!(
-                "the cup at ({:.0}, {:.0}) mm cannot be aimed at from the ball",
-                c[0], c[1]
-            ))
-        })?;
+        let (step, off) =
+            step_in(b, c, address, cfg.putter_offset_mm, extra_rad).ok_or_else(|| {
+                unreachable(format!(
+                    "the cup at ({:.0}, {:.0}) mm cannot be aimed at from the ball",
+                    c[0], c[1]
+                ))
+            })?;
         observer.navigated(
             run.hole,
             stroke,
@@ -342,7 +391,7 @@ fn approach(
         }
         corrections += 1;
         // The sighting pose as now seen, in the base frame.
-        let want = address_pose([b[0], b[1]], [c[0], c[1]], address)
+        let want = wanted_address([b[0], b[1]], [c[0], c[1]], address, extra_rad)
             .map(|a| sighting_pose(a, po.nav.sighting_back_mm))
             .ok_or_else(|| unreachable("the ball lies on the cup's centre".into()))?;
         let (s, co) = want.heading_rad.sin_cos();
@@ -372,19 +421,27 @@ fn approach(
     }
 }
 
-/// Drive to the ball lying at `lie` (ball, cup; hole frame), check it, step in and aim at the
-/// cup. Returns the cup (base frame, after aiming), its sighting, and the ball as last seen
+/// Drive to the ball lying at `lie` (ball, cup; hole frame) — or with `resettle`, look for it
+/// from where the base stands, near its sighting pose — check it, step in and aim at the cup,
+/// foreseeing a further turn of `extra_rad` after the aim. Returns the cup (base frame, after aiming), its sighting, and the ball as last seen
 /// (hole frame).
+#[allow(clippy::too_many_arguments)]
 fn address_ball(
     run: &mut HoleRun<'_, '_>,
     po: &PlayOutConfig,
     pose: &mut Pose,
     stroke: u32,
     lie: ([f64; 2], [f64; 2]),
+    extra_rad: f64,
+    resettle: bool,
     state: &mut AbortState,
     observer: &mut dyn SessionObserver,
 ) -> Result<([f64; 3], CupSighting, [f64; 2], f64), HoleEnd> {
-    let a = approach(run, po, pose, stroke, lie, observer)?;
+    let a = if resettle {
+        settle(run, po, pose, stroke, lie.0, extra_rad, observer)?
+    } else {
+        approach(run, po, pose, stroke, lie, extra_rad, observer)?
+    };
     let (cup, sighting, theta3) = match aim_at_cup(run, state, observer) {
         Ok(aimed) => aimed,
         // From address a cup closer than the cameras' bottom row is out of their view: aim at
@@ -425,7 +482,8 @@ pub fn drive_to_address(
         stop,
     };
     let mut state = AbortState::default();
-    match address_ball(&mut run, po, pose, 2, (ball, cup), &mut state, observer) {
+    let lie = (ball, cup);
+    match address_ball(&mut run, po, pose, 2, lie, 0.0, false, &mut state, observer) {
         Ok(_) => Ok(()),
         Err(HoleEnd::Hardware(e)) => Err((e.abort_reason(), e.to_string())),
         Err(HoleEnd::Aborted(r, m)) => Err((r, m)),
@@ -591,6 +649,7 @@ pub(super) fn play_strokes(
     log: &mut dyn PuttSink,
     observer: &mut dyn SessionObserver,
     calibration_id: &str,
+    mut planner: Option<&mut dyn PuttPlanner>,
 ) -> Result<(), HoleEnd> {
     let cfg = run.cfg;
     run.check_stop()?;
@@ -608,25 +667,78 @@ pub(super) fn play_strokes(
 
     for stroke in 1..=po.max_strokes {
         state.try_number = stroke;
-        // On the first stroke the ball is put at address after aiming, as the seed does.
-        let (cup, sighting, ball_frame, theta3) = match lie {
+        // On the first stroke the ball is put at address after aiming (and the planner's
+        // turn), as the seed does.
+        let (mut cup, mut sighting, mut ball_frame, mut theta3) = match lie {
             None => {
                 let (cup, sighting, theta3) = aim_at_cup(run, state, observer)?;
                 pose = pose.turned(theta3);
-                run.check_stop()?;
-                run.rig.feeder.place_ball()?;
                 (cup, sighting, pose.to_frame(address), theta3)
             }
-            Some(l) => address_ball(run, po, &mut pose, stroke, l, state, observer)?,
+            Some(l) => address_ball(run, po, &mut pose, stroke, l, 0.0, false, state, observer)?,
         };
+        // A planner plans the stroke from where the base stands at address; its turn off the
+        // seed's aim moves the address point over the green, so a turn that would take it off
+        // the ball sends the base back to the sighting pose to address the ball again with
+        // that turn foreseen, and the stroke is planned again from there.
+        let mut planned: Option<(PuttSituation, PlannedTry)> = None;
+        if let Some(p) = planner.as_deref_mut() {
+            let lever = address[0].hypot(address[1]);
+            let mut foreseen = 0.0;
+            for pass in 0..2 {
+                run.check_stop()?;
+                let situation = PuttSituation {
+                    hole: run.hole,
+                    try_number: stroke,
+                    cup_mm: cup,
+                    turned_rad: pose.heading_rad,
+                    ball_address_mm: address,
+                    base_pose: pose,
+                };
+                let t = p
+                    .plan(&situation, cfg)
+                    .map_err(|e| HardwareError::Refused(Refusal::NoPlan(e)))?;
+                let off_mm = (t.turn_rad - foreseen).abs() * lever;
+                if let (Some(l), 0) = (lie, pass) {
+                    if off_mm > po.address_tolerance_mm {
+                        foreseen = t.turn_rad;
+                        drive(run, &mut pose, -po.nav.sighting_back_mm)?;
+                        let lie = (ball_frame, l.1);
+                        (cup, sighting, ball_frame, theta3) = address_ball(
+                            run, po, &mut pose, stroke, lie, foreseen, true, state, observer,
+                        )?;
+                        continue;
+                    }
+                }
+                turn(run, &mut pose, t.turn_rad)?;
+                cup = rotate_frame(cup, t.turn_rad);
+                state.cup_mm = Some(cup);
+                planned = Some((situation, t));
+                break;
+            }
+        }
+        if lie.is_none() {
+            run.check_stop()?;
+            run.rig.feeder.place_ball()?;
+            ball_frame = pose.to_frame(address);
+        }
         let distance_in = cup[0].hypot(cup[1]) / MM_PER_IN;
         if stroke == 1 {
             hole_report.distance_in = Some(distance_in);
         }
         let roll_in = (cup[0] - address[0]).hypot(cup[1] - address[1]) / MM_PER_IN;
         let strategy = cfg.stroke.initial_strategy(distance_in);
-        let plan = plan_stroke(distance_in, strategy, 0.0, &cfg.table, &cfg.stroke)
-            .map_err(|e| HardwareError::Refused(Refusal::NoSafeStroke(e)))?;
+        let plan = match &planned {
+            Some((_, t)) => StrokePlan {
+                strategy,
+                distance_in,
+                target_in: t.target_in,
+                speed: t.speed,
+                pitch_steps: t.pitch_steps,
+            },
+            None => plan_stroke(distance_in, strategy, 0.0, &cfg.table, &cfg.stroke)
+                .map_err(|e| HardwareError::Refused(Refusal::NoSafeStroke(e)))?,
+        };
         run.stroke(&plan)?;
         let geometry = HoleGeometry {
             start_mm: ball_at_address,
@@ -720,7 +832,7 @@ pub(super) fn play_strokes(
             roll_in,
             plan,
             theta3_rad: theta3,
-            adjustment_rad: 0.0,
+            adjustment_rad: planned.as_ref().map_or(0.0, |(_, t)| t.turn_rad),
             cup_mm: cup,
             outcome: outcome.clone(),
             next: None,
@@ -747,6 +859,9 @@ pub(super) fn play_strokes(
             });
         }
         log.record(&record)?;
+        if let (Some(p), Some((situation, t))) = (planner.as_deref_mut(), &planned) {
+            p.learn(situation, t, &putt);
+        }
         observer.putt(&putt);
         hole_report.putts.push(putt);
         if holed {
