@@ -1078,6 +1078,96 @@ mod tests {
         assert!(drives > 0);
     }
 
+    /// Look for a ball after a stroke on a hole whose cup is 3 m ahead, the ball at `ball`
+    /// (hole frame) or off the green, last seen at `last_seen` (the stroke's frame, which is
+    /// the hole's). Returns what the search concluded, or the reason it ended the hole.
+    fn search_on(
+        ball: Option<[f64; 2]>,
+        last_seen: [f64; 2],
+        short: bool,
+    ) -> Result<Found, (AbortReason, String)> {
+        let sim = SimConfig::new(GreenPreset::Default);
+        let cfg = play_out_cfg(&sim);
+        let po = cfg.play_out.clone().unwrap();
+        let stop = AtomicBool::new(false);
+        let mut hole = SimHole::with_cup(&sim, 7, 3000.0 / MM_PER_IN, 0.0).unwrap();
+        let cup = hole.world.lock().cup_robot_mm().unwrap();
+        {
+            let mut w = hole.world.lock();
+            match ball {
+                Some(b) => w.place_ball(b[0], b[1]).unwrap(),
+                None => w.remove_ball(),
+            }
+        }
+        let mut rig = hole.rig();
+        let mut run = HoleRun {
+            rig: &mut rig,
+            cfg: &cfg,
+            hole: 1,
+            stop: &stop,
+        };
+        let mut pose = Pose::default();
+        let seen = [last_seen[0], last_seen[1], 0.0];
+        let found = search(
+            &mut run,
+            &po,
+            &mut pose,
+            Pose::default(),
+            (seen, cup),
+            short,
+            1,
+            &mut Quiet,
+        );
+        match found {
+            Ok(f) => Ok(f),
+            Err(HoleEnd::Aborted(r, m)) => Err((r, m)),
+            Err(HoleEnd::Hardware(e)) => Err((e.abort_reason(), e.to_string())),
+            Err(HoleEnd::Log(e)) => Err((AbortReason::Fault, e.to_string())),
+        }
+    }
+
+    /// A ball the stroke's tracking did not see stop is found where it lies; one nowhere on
+    /// the green is holed only when it was last seen near the cup (or never crossed the
+    /// trigger line short of a cup that close), and lost otherwise: never holed for not being
+    /// seen.
+    #[test]
+    fn a_ball_not_seen_to_stop_is_found_holed_near_the_cup_or_lost() {
+        let cup = [0.0, 3000.0];
+        // Rolled past the cup and out of the tracking's sight: found there.
+        let lies = [cup[0] + 150.0, cup[1] + 400.0];
+        match search_on(Some(lies), [cup[0] + 40.0, cup[1] - 300.0], false) {
+            Ok(Found::Lies(p)) => {
+                let e = (p[0] - lies[0]).hypot(p[1] - lies[1]);
+                assert!(e < 60.0, "found {e:.0} mm from where it lies");
+            }
+            other => panic!("{other:?}"),
+        }
+        // Vanished 150 mm from the cup and nowhere on the green: in the cup.
+        assert_eq!(
+            search_on(None, [cup[0] + 100.0, cup[1] - 110.0], false),
+            Ok(Found::InCup)
+        );
+        // Vanished a metre from the cup and nowhere in view: lost, not holed.
+        match search_on(None, [cup[0] - 300.0, cup[1] - 1000.0], false) {
+            Err((AbortReason::BallLost, m)) => assert!(m.contains("nowhere"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+        // Struck but never across the trigger line (a whiff): found at address.
+        let address = SessionConfig::default().ball_address_mm;
+        match search_on(Some(address), address, true) {
+            Ok(Found::Lies(p)) => {
+                let e = (p[0] - address[0]).hypot(p[1] - address[1]);
+                assert!(e < 30.0, "found {e:.0} mm from address");
+            }
+            other => panic!("{other:?}"),
+        }
+        // Never across the trigger line with the cup 3 m off, and nowhere: lost.
+        assert!(matches!(
+            search_on(None, address, true),
+            Err((AbortReason::BallLost, _))
+        ));
+    }
+
     /// A few drives of 0.3–2.5 m to a ball laid on the green, round the cup where it is in
     /// the way: each ends with the ball in the putter's strike zone, the base within a few
     /// centimetres (the step in rolls 1 % long or short) and a fraction of a degree of the
