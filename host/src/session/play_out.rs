@@ -19,10 +19,26 @@
 //!    cup as on the first stroke, and putts.
 //!
 //! The last check of the ball is from the sighting pose: at address the ball is under the
-//! cameras' bottom row (the trigger line), out of their view. A ball the cameras cannot find,
-//! a drive with no clear way, or a ball still off address after the corrections ends the hole
-//! (`unreachable`). The seed's feedback turns are for a putt repeated from the same spot; each
-//! stroke here is a new putt from a new spot, planned from its own distance.
+//! cameras' bottom row (the trigger line), out of their view. A ball not in view there is
+//! looked for backed up and turned either way; a ball the cameras still cannot find, a drive
+//! with no clear way, or a ball still off address after the corrections ends the hole
+//! (`unreachable`).
+//!
+//! A stroke is holed only when the ball is seen to drop (it vanishes heading into the cup) or
+//! is found in the cup: a ball the tracking did not see come to rest — it never crossed the
+//! trigger line, or it left the view away from the cup — is looked for (backed up over the
+//! stretch short of the trigger line, and from a view of the cup and the green beyond it). A
+//! ball seen there is played from where it lies; one nowhere in view is in the cup only when
+//! the cup is in view and the ball was last seen near it (or never crossed the trigger line
+//! short of a cup that close); otherwise the hole ends `ball_lost`.
+//!
+//! Each stroke is a new putt from a new spot: with the seed's strategy it is planned from its
+//! own distance (the seed's feedback turns are for a putt repeated from the same spot); with a
+//! [`PuttPlanner`] (oracle, learned) the planner plans it from the base's pose at address (in
+//! [`PuttSituation::base_pose`]). A planner's turn off the seed's aim would move the address
+//! point off the ball, so when it would move it by more than the address tolerance the base
+//! backs out to the sighting pose and addresses the ball again with that turn foreseen, and
+//! the planner plans again from there.
 
 use crate::navigation::{address_pose, plan_drive, sighting_pose, DrivePlan, Leg, NavConfig};
 use crate::navigation::{Obstacle, Pose};
@@ -259,19 +275,31 @@ fn step_in(
     Some((step, off))
 }
 
-/// The pose to stand in before the aim at the cup so that, aimed and then turned `extra_rad`
-/// more, the base has the ball at address: the seed's address pose for a cup rotated
-/// `extra_rad` about the ball, turned back by `extra_rad` about the base centre.
+/// The pose to stand in before the aim at the cup so that, aimed (by the seed's aim, with the
+/// putter `offset_mm` right of the base centre) and then turned `extra_rad` more, the base has
+/// the ball at address: facing the heading the aim will leave it at, from where that heading
+/// and the extra turn put the address point on the ball. With no extra turn this is the
+/// seed's address pose on the ball–cup line; else it is found by fixed-point iteration from
+/// there (the aim's heading moves by a fraction of the extra turn).
 fn wanted_address(
     ball: [f64; 2],
     cup: [f64; 2],
     address: [f64; 2],
+    offset_mm: f64,
     extra_rad: f64,
 ) -> Option<Pose> {
-    let (s, c) = extra_rad.sin_cos();
-    let d = [cup[0] - ball[0], cup[1] - ball[1]];
-    let turned = [ball[0] + c * d[0] - s * d[1], ball[1] + s * d[0] + c * d[1]];
-    address_pose(ball, turned, address).map(|p| p.turned(-extra_rad))
+    let mut p = address_pose(ball, cup, address)?;
+    if extra_rad == 0.0 {
+        return Some(p);
+    }
+    for _ in 0..8 {
+        let a = Pose::new(0.0, 0.0, p.heading_rad + extra_rad).to_frame(address);
+        let at = Pose::new(ball[0] - a[0], ball[1] - a[1], p.heading_rad);
+        let c = at.to_local(cup);
+        let t = aim([c[0], c[1], 0.0], offset_mm).ok()?.theta3_rad;
+        p = at.turned(t);
+    }
+    Some(p)
 }
 
 /// Drive from `pose` to address the ball believed at `ball` (hole frame), cup at `cup`, and
@@ -301,12 +329,13 @@ fn approach(
             },
         ]
     };
-    let addr = wanted_address(ball, cup, address, extra_rad).ok_or_else(|| {
-        unreachable(format!(
-            "the ball at ({:.0}, {:.0}) mm lies on the cup's centre",
-            ball[0], ball[1]
-        ))
-    })?;
+    let addr =
+        wanted_address(ball, cup, address, cfg.putter_offset_mm, extra_rad).ok_or_else(|| {
+            unreachable(format!(
+                "the ball at ({:.0}, {:.0}) mm lies on the cup's centre",
+                ball[0], ball[1]
+            ))
+        })?;
     let goal = sighting_pose(addr, po.nav.sighting_back_mm);
     let plan = plan_drive(*pose, goal, &obstacles(ball, cup), &po.nav)
         .map_err(|e| unreachable(format!("cannot drive to the ball: {e}")))?;
@@ -391,9 +420,15 @@ fn settle(
         }
         corrections += 1;
         // The sighting pose as now seen, in the base frame.
-        let want = wanted_address([b[0], b[1]], [c[0], c[1]], address, extra_rad)
-            .map(|a| sighting_pose(a, po.nav.sighting_back_mm))
-            .ok_or_else(|| unreachable("the ball lies on the cup's centre".into()))?;
+        let want = wanted_address(
+            [b[0], b[1]],
+            [c[0], c[1]],
+            address,
+            cfg.putter_offset_mm,
+            extra_rad,
+        )
+        .map(|a| sighting_pose(a, po.nav.sighting_back_mm))
+        .ok_or_else(|| unreachable("the ball lies on the cup's centre".into()))?;
         let (s, co) = want.heading_rad.sin_cos();
         // Signed distance of the base centre from the wanted line (+ = right of it), and
         // where along it the base stands.
@@ -994,7 +1029,7 @@ impl PlayOutTally {
         let needed: usize = self
             .aborted
             .iter()
-            .filter(|(k, _)| k.as_str() == "unreachable" || k.as_str() == "left_green")
+            .filter(|(k, _)| matches!(k.as_str(), "unreachable" | "left_green" | "ball_lost"))
             .map(|(_, n)| n)
             .sum();
         let all = self.strokes_after_drive + needed as u64;
