@@ -676,6 +676,7 @@ fn found_in_cup(cup: [f64; 3]) -> PuttOutcome {
 
 /// Play the hole out: the first stroke from address, every further one from where the ball
 /// lies, until it is holed, the stroke limit, or the ball cannot be played.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn play_strokes(
     run: &mut HoleRun<'_, '_>,
     po: &PlayOutConfig,
