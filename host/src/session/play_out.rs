@@ -19,21 +19,38 @@
 //!    cup as on the first stroke, and putts.
 //!
 //! The last check of the ball is from the sighting pose: at address the ball is under the
-//! cameras' bottom row (the trigger line), out of their view. A ball the cameras cannot find,
-//! a drive with no clear way, or a ball still off address after the corrections ends the hole
-//! (`unreachable`). The seed's feedback turns are for a putt repeated from the same spot; each
-//! stroke here is a new putt from a new spot, planned from its own distance.
+//! cameras' bottom row (the trigger line), out of their view. A ball not in view there is
+//! looked for backed up and turned either way; a ball the cameras still cannot find, a drive
+//! with no clear way, or a ball still off address after the corrections ends the hole
+//! (`unreachable`).
+//!
+//! A stroke is holed only when the ball is seen to drop (it vanishes heading into the cup) or
+//! is found in the cup: a ball the tracking did not see come to rest — it never crossed the
+//! trigger line, or it left the view away from the cup — is looked for (backed up over the
+//! stretch short of the trigger line, and from a view of the cup and the green beyond it). A
+//! ball seen there is played from where it lies; one nowhere in view is in the cup only when
+//! the cup is in view and the ball was last seen near it (or never crossed the trigger line
+//! short of a cup that close); otherwise the hole ends `ball_lost`.
+//!
+//! Each stroke is a new putt from a new spot: with the seed's strategy it is planned from its
+//! own distance (the seed's feedback turns are for a putt repeated from the same spot); with a
+//! [`PuttPlanner`] (oracle, learned) the planner plans it from the base's pose at address (in
+//! [`PuttSituation::base_pose`]). A planner's turn off the seed's aim would move the address
+//! point off the ball, so when it would move it by more than the address tolerance the base
+//! backs out to the sighting pose and addresses the ball again with that turn foreseen, and
+//! the planner plans again from there.
 
 use crate::navigation::{address_pose, plan_drive, sighting_pose, DrivePlan, Leg, NavConfig};
 use crate::navigation::{Obstacle, Pose};
 use crate::putt_log::{AbortReason, PlayedFrom, PuttEvent, PuttSink};
-use crate::strategy::{aim, plan_stroke, rotate_frame, MM_PER_IN};
-use crate::tracking::outcome::{analyse, HoleGeometry};
+use crate::strategy::{aim, plan_stroke, rotate_frame, StrokePlan, MM_PER_IN};
+use crate::tracking::outcome::{analyse, HoleGeometry, PuttOutcome, PuttResult};
 use crate::tracking::{BallTrack, PathPoint};
 
 use super::{
     aim_at_cup, report, track_roll, track_snaps, AbortState, BallMiss, CaptureMode, CupMiss,
-    CupSighting, HardwareError, HoleEnd, HoleReport, HoleRun, PuttReport, Refusal, SessionObserver,
+    CupSighting, HardwareError, HoleEnd, HoleReport, HoleRun, PlannedTry, PuttPlanner, PuttReport,
+    PuttSituation, Refusal, SessionObserver,
 };
 
 /// How a hole is played out.
@@ -60,6 +77,22 @@ pub struct PlayOutConfig {
     /// The steepest angle of a sideways correction to the heading, radians: shallow, so the
     /// turns are small (a turn's error grows with its size).
     pub sideways_angle_rad: f64,
+    /// Looking for a ball the stroke's tracking did not see come to rest: the robot stands
+    /// where its cameras see the cup this far ahead of the address point, on the stroke's
+    /// line, mm. With the simulated rig's cameras (550 mm up, tipped 16° down, ±14.8° by
+    /// ±19.4° of view: `firmware-sim`'s camera rig) the ground is in view from about 1 m
+    /// ahead of the base out to metres beyond, and about ±0.5 m either side at the cup: the
+    /// cup and the green from ~0.8 m short of it on out.
+    pub search_back_mm: f64,
+    /// A ball nowhere in the search view, with the cup in it, is in the cup only if it was
+    /// last seen within this of the cup's centre, mm; else it is lost.
+    pub drop_radius_mm: f64,
+    /// A ball not in view from the sighting pose is looked for with the base turned this far
+    /// either way, radians (a little under the cameras' half-width of view, so the views
+    /// overlap).
+    pub scan_rad: f64,
+    /// How far the base backs up to look for a ball not in view from the sighting pose, mm.
+    pub scan_back_mm: f64,
 }
 
 impl Default for PlayOutConfig {
@@ -73,6 +106,10 @@ impl Default for PlayOutConfig {
             max_corrections: 4,
             accept_mm: 10.0,
             sideways_angle_rad: 20f64.to_radians(),
+            search_back_mm: 1500.0,
+            drop_radius_mm: 300.0,
+            scan_rad: 15f64.to_radians(),
+            scan_back_mm: 500.0,
         }
     }
 }
@@ -96,6 +133,13 @@ pub enum NavStage {
     Addressed { pose: Pose },
     /// Aimed at the cup from address: the pose the stroke is played from.
     Aimed { pose: Pose },
+    /// Looked for a ball the stroke's tracking did not see come to rest: from `pose`, the
+    /// ball seen there (base frame, mm) if it was, and whether the cup was.
+    Searched {
+        pose: Pose,
+        ball_mm: Option<[f64; 3]>,
+        cup_seen: bool,
+    },
 }
 
 fn unreachable(message: String) -> HoleEnd {
@@ -135,11 +179,55 @@ fn drive_legs(run: &mut HoleRun<'_, '_>, pose: &mut Pose, legs: &[Leg]) -> Resul
 type Sight = ([f64; 3], [f64; 3], CupSighting);
 
 fn sight(run: &mut HoleRun<'_, '_>) -> Result<Option<Sight>, HoleEnd> {
+    let Some(ball) = find_ball(run)? else {
+        return Ok(None);
+    };
+    let (cup, seen) = run.measure_cup()?;
+    Ok(Some((ball, cup, seen)))
+}
+
+/// The ball in both cameras, triangulated (base frame), if they see it.
+fn find_ball(run: &mut HoleRun<'_, '_>) -> Result<Option<[f64; 3]>, HoleEnd> {
     run.check_stop()?;
     let Some((l, r)) = run.rig.eyes.find_ball()? else {
         return Ok(None);
     };
-    let ball = run.rig.stereo.triangulate(l, r)?;
+    Ok(Some(run.rig.stereo.triangulate(l, r)?))
+}
+
+/// [`sight`], and when the ball is not in view, look for it: backed up by
+/// [`PlayOutConfig::scan_back_mm`] (a ball short of where it was believed to lie — a long
+/// roll's rest point is off by a tenth of a metre or more — is under the cameras' bottom
+/// row), then from there with the base turned [`PlayOutConfig::scan_rad`] left and right. A
+/// ball found turned is put in the frame of the heading the turns began from, which the base
+/// turns back to (the cup lies ahead there) to measure the cup.
+fn sight_or_scan(
+    run: &mut HoleRun<'_, '_>,
+    po: &PlayOutConfig,
+    pose: &mut Pose,
+) -> Result<Option<Sight>, HoleEnd> {
+    if let Some(s) = sight(run)? {
+        return Ok(Some(s));
+    }
+    drive(run, pose, -po.scan_back_mm)?;
+    if let Some(s) = sight(run)? {
+        return Ok(Some(s));
+    }
+    let start = *pose;
+    let mut found = None;
+    for t in [po.scan_rad, -2.0 * po.scan_rad] {
+        turn(run, pose, t)?;
+        if let Some(b) = find_ball(run)? {
+            let p = start.to_local(pose.to_frame([b[0], b[1]]));
+            found = Some([p[0], p[1], b[2]]);
+            break;
+        }
+    }
+    let back = crate::navigation::wrap(start.heading_rad - pose.heading_rad);
+    turn(run, pose, back)?;
+    let Some(ball) = found else {
+        return Ok(None);
+    };
     let (cup, seen) = run.measure_cup()?;
     Ok(Some((ball, cup, seen)))
 }
@@ -153,19 +241,20 @@ struct Approached {
 }
 
 /// Where the ball will lie against the address point (across, along the stroke; mm) if the
-/// base, now seeing `ball` and `cup` (base frame), rolls straight ahead by `step_mm` and then
-/// turns by the seed's aim at the cup.
+/// base, now seeing `ball` and `cup` (base frame), rolls straight ahead by `step_mm`, turns by
+/// the seed's aim at the cup, and then by `extra_rad` (a planner's line off the cup).
 fn predicted_offset(
     ball: [f64; 3],
     cup: [f64; 3],
     step_mm: f64,
     address: [f64; 2],
     offset_mm: f64,
+    extra_rad: f64,
 ) -> Option<[f64; 2]> {
     let at = Pose::default().driven(step_mm);
     let c = at.to_local([cup[0], cup[1]]);
     let turn = aim([c[0], c[1], cup[2]], offset_mm).ok()?.theta3_rad;
-    let b = at.turned(turn).to_local([ball[0], ball[1]]);
+    let b = at.turned(turn + extra_rad).to_local([ball[0], ball[1]]);
     Some([b[0] - address[0], b[1] - address[1]])
 }
 
@@ -175,14 +264,42 @@ fn step_in(
     cup: [f64; 3],
     address: [f64; 2],
     offset_mm: f64,
+    extra_rad: f64,
 ) -> Option<(f64, [f64; 2])> {
     let mut step = ball[1] - address[1];
-    let mut off = predicted_offset(ball, cup, step, address, offset_mm)?;
+    let mut off = predicted_offset(ball, cup, step, address, offset_mm, extra_rad)?;
     for _ in 0..3 {
         step += off[1];
-        off = predicted_offset(ball, cup, step, address, offset_mm)?;
+        off = predicted_offset(ball, cup, step, address, offset_mm, extra_rad)?;
     }
     Some((step, off))
+}
+
+/// The pose to stand in before the aim at the cup so that, aimed (by the seed's aim, with the
+/// putter `offset_mm` right of the base centre) and then turned `extra_rad` more, the base has
+/// the ball at address: facing the heading the aim will leave it at, from where that heading
+/// and the extra turn put the address point on the ball. With no extra turn this is the
+/// seed's address pose on the ball–cup line; else it is found by fixed-point iteration from
+/// there (the aim's heading moves by a fraction of the extra turn).
+fn wanted_address(
+    ball: [f64; 2],
+    cup: [f64; 2],
+    address: [f64; 2],
+    offset_mm: f64,
+    extra_rad: f64,
+) -> Option<Pose> {
+    let mut p = address_pose(ball, cup, address)?;
+    if extra_rad == 0.0 {
+        return Some(p);
+    }
+    for _ in 0..8 {
+        let a = Pose::new(0.0, 0.0, p.heading_rad + extra_rad).to_frame(address);
+        let at = Pose::new(ball[0] - a[0], ball[1] - a[1], p.heading_rad);
+        let c = at.to_local(cup);
+        let t = aim([c[0], c[1], 0.0], offset_mm).ok()?.theta3_rad;
+        p = at.turned(t);
+    }
+    Some(p)
 }
 
 /// Drive from `pose` to address the ball believed at `ball` (hole frame), cup at `cup`, and
@@ -193,6 +310,7 @@ fn approach(
     pose: &mut Pose,
     stroke: u32,
     (ball, cup): ([f64; 2], [f64; 2]),
+    extra_rad: f64,
     observer: &mut dyn SessionObserver,
 ) -> Result<Approached, HoleEnd> {
     let cfg = run.cfg;
@@ -211,21 +329,51 @@ fn approach(
             },
         ]
     };
-    let addr = address_pose(ball, cup, address).ok_or_else(|| {
-        unreachable(format!(
-            "the ball at ({:.0}, {:.0}) mm lies on the cup's centre",
-            ball[0], ball[1]
-        ))
-    })?;
+    let addr =
+        wanted_address(ball, cup, address, cfg.putter_offset_mm, extra_rad).ok_or_else(|| {
+            unreachable(format!(
+                "the ball at ({:.0}, {:.0}) mm lies on the cup's centre",
+                ball[0], ball[1]
+            ))
+        })?;
     let goal = sighting_pose(addr, po.nav.sighting_back_mm);
     let plan = plan_drive(*pose, goal, &obstacles(ball, cup), &po.nav)
         .map_err(|e| unreachable(format!("cannot drive to the ball: {e}")))?;
     drive_legs(run, pose, &plan.legs)?;
     observer.navigated(run.hole, stroke, &NavStage::Drove { plan, pose: *pose });
+    settle(run, po, pose, stroke, ball, extra_rad, observer)
+}
 
+/// From near the sighting pose of the ball believed at `ball` (hole frame): find the ball and
+/// the cup, correct until the ball is predicted at address, and step in.
+fn settle(
+    run: &mut HoleRun<'_, '_>,
+    po: &PlayOutConfig,
+    pose: &mut Pose,
+    stroke: u32,
+    ball: [f64; 2],
+    extra_rad: f64,
+    observer: &mut dyn SessionObserver,
+) -> Result<Approached, HoleEnd> {
+    let cfg = run.cfg;
+    let address = cfg.ball_address_mm;
+    let obstacles = |ball: [f64; 2], cup: [f64; 2]| {
+        [
+            Obstacle {
+                what: "ball",
+                centre_mm: ball,
+                radius_mm: po.nav.ball_radius_mm,
+            },
+            Obstacle {
+                what: "cup",
+                centre_mm: cup,
+                radius_mm: po.nav.cup_radius_mm,
+            },
+        ]
+    };
     let mut corrections = 0;
     loop {
-        let Some((b, c, seen)) = sight(run)? else {
+        let Some((b, c, seen)) = sight_or_scan(run, po, pose)? else {
             let at = pose.to_local(ball);
             return Err(unreachable(format!(
                 "the ball is not in both cameras' view: expected {:.0} mm ahead, {:.0} mm right \
@@ -234,12 +382,13 @@ fn approach(
             )));
         };
         let seen_ball = pose.to_frame([b[0], b[1]]);
-        let (step, off) = step_in(b, c, address, cfg.putter_offset_mm).ok_or_else(|| {
-            unreachable(format!(
-                "the cup at ({:.0}, {:.0}) mm cannot be aimed at from the ball",
-                c[0], c[1]
-            ))
-        })?;
+        let (step, off) =
+            step_in(b, c, address, cfg.putter_offset_mm, extra_rad).ok_or_else(|| {
+                unreachable(format!(
+                    "the cup at ({:.0}, {:.0}) mm cannot be aimed at from the ball",
+                    c[0], c[1]
+                ))
+            })?;
         observer.navigated(
             run.hole,
             stroke,
@@ -271,9 +420,15 @@ fn approach(
         }
         corrections += 1;
         // The sighting pose as now seen, in the base frame.
-        let want = address_pose([b[0], b[1]], [c[0], c[1]], address)
-            .map(|a| sighting_pose(a, po.nav.sighting_back_mm))
-            .ok_or_else(|| unreachable("the ball lies on the cup's centre".into()))?;
+        let want = wanted_address(
+            [b[0], b[1]],
+            [c[0], c[1]],
+            address,
+            cfg.putter_offset_mm,
+            extra_rad,
+        )
+        .map(|a| sighting_pose(a, po.nav.sighting_back_mm))
+        .ok_or_else(|| unreachable("the ball lies on the cup's centre".into()))?;
         let (s, co) = want.heading_rad.sin_cos();
         // Signed distance of the base centre from the wanted line (+ = right of it), and
         // where along it the base stands.
@@ -301,19 +456,27 @@ fn approach(
     }
 }
 
-/// Drive to the ball lying at `lie` (ball, cup; hole frame), check it, step in and aim at the
-/// cup. Returns the cup (base frame, after aiming), its sighting, and the ball as last seen
+/// Drive to the ball lying at `lie` (ball, cup; hole frame) — or with `resettle`, look for it
+/// from where the base stands, near its sighting pose — check it, step in and aim at the cup,
+/// foreseeing a further turn of `extra_rad` after the aim. Returns the cup (base frame, after aiming), its sighting, and the ball as last seen
 /// (hole frame).
+#[allow(clippy::too_many_arguments)]
 fn address_ball(
     run: &mut HoleRun<'_, '_>,
     po: &PlayOutConfig,
     pose: &mut Pose,
     stroke: u32,
     lie: ([f64; 2], [f64; 2]),
+    extra_rad: f64,
+    resettle: bool,
     state: &mut AbortState,
     observer: &mut dyn SessionObserver,
 ) -> Result<([f64; 3], CupSighting, [f64; 2], f64), HoleEnd> {
-    let a = approach(run, po, pose, stroke, lie, observer)?;
+    let a = if resettle {
+        settle(run, po, pose, stroke, lie.0, extra_rad, observer)?
+    } else {
+        approach(run, po, pose, stroke, lie, extra_rad, observer)?
+    };
     let (cup, sighting, theta3) = match aim_at_cup(run, state, observer) {
         Ok(aimed) => aimed,
         // From address a cup closer than the cameras' bottom row is out of their view: aim at
@@ -354,7 +517,8 @@ pub fn drive_to_address(
         stop,
     };
     let mut state = AbortState::default();
-    match address_ball(&mut run, po, pose, 2, (ball, cup), &mut state, observer) {
+    let lie = (ball, cup);
+    match address_ball(&mut run, po, pose, 2, lie, 0.0, false, &mut state, observer) {
         Ok(_) => Ok(()),
         Err(HoleEnd::Hardware(e)) => Err((e.abort_reason(), e.to_string())),
         Err(HoleEnd::Aborted(r, m)) => Err((r, m)),
@@ -362,41 +526,157 @@ pub fn drive_to_address(
     }
 }
 
-/// A stroke whose ball never crossed the trigger line stopped short of the cameras' view (or
-/// dropped into a cup that close): back up by the sighting distance, which brings the whole
-/// stretch from the address point to the trigger line into view, and look. The ball seen
-/// there is where it lies; a ball nowhere in view can only be in the cup. The track returned
-/// runs from address to that rest point (or towards the cup, vanished), in the stroke's base
-/// frame.
-fn look_short(
+/// Where a ball the stroke's tracking did not see come to rest turned out to be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Found {
+    /// Seen lying here (the stroke's base frame, mm).
+    Lies([f64; 3]),
+    /// Nowhere on the green in view about the cup it was last seen near: in the cup.
+    InCup,
+}
+
+/// Look for the ball after a stroke whose tracking did not see it come to rest: one that never
+/// crossed the trigger line (`short`: it stopped under the cameras' bottom row, or dropped
+/// into a cup that close) or one that vanished from view without heading into the cup.
+/// `last_seen` and `cup` are in the stroke's base frame, `stroke_pose` is that frame in the
+/// hole frame.
+///
+/// The views, in order: for a short ball, backing up by the sighting distance, which brings
+/// the whole stretch from the address point to the trigger line into view; then the cup view,
+/// the pose on the stroke's line from which the cameras see the cup
+/// [`PlayOutConfig::search_back_mm`] beyond the address point (the green from short of the
+/// cup to metres past it). A ball seen in a view lies where it is seen. A ball in none of
+/// them is in the cup only when the cup view saw the cup and the ball was last seen within
+/// [`PlayOutConfig::drop_radius_mm`] of it; otherwise it is lost (`ball_lost`) — never counted
+/// holed for not being seen.
+#[allow(clippy::too_many_arguments)]
+fn search(
     run: &mut HoleRun<'_, '_>,
     po: &PlayOutConfig,
     pose: &mut Pose,
-    start: [f64; 3],
-    cup: [f64; 3],
-) -> Result<BallTrack, HoleEnd> {
-    let back = po.nav.sighting_back_mm;
-    drive(run, pose, -back)?;
-    run.check_stop()?;
-    let seen = run.rig.eyes.find_ball()?;
-    let (rest, end) = match seen {
-        Some((l, r)) => {
-            let b = run.rig.stereo.triangulate(l, r)?;
-            (Some([b[0], b[1] + back, b[2]]), [b[0], b[1] + back, b[2]])
-        }
-        None => (None, cup),
+    stroke_pose: Pose,
+    (last_seen, cup): ([f64; 3], [f64; 3]),
+    short: bool,
+    stroke: u32,
+    observer: &mut dyn SessionObserver,
+) -> Result<Found, HoleEnd> {
+    let in_stroke_frame = |pose: &Pose, b: [f64; 3]| {
+        let p = stroke_pose.to_local(pose.to_frame([b[0], b[1]]));
+        [p[0], p[1], b[2]]
     };
-    let point = |t_s: f64, p_mm: [f64; 3]| PathPoint { t_s, p_mm };
-    BallTrack::from_path(
-        vec![point(0.0, start), point(1.0, end)],
-        rest.map(|p| point(1.0, p)),
-        rest.is_none(),
+    if short {
+        drive(run, pose, -po.nav.sighting_back_mm)?;
+        let seen = find_ball(run)?;
+        let cup_seen = seen.is_none() && cup_in_view(run)?;
+        observer.navigated(
+            run.hole,
+            stroke,
+            &NavStage::Searched {
+                pose: *pose,
+                ball_mm: seen,
+                cup_seen,
+            },
+        );
+        if let Some(b) = seen {
+            return Ok(Found::Lies(in_stroke_frame(pose, b)));
+        }
+        // The trigger line is nearer the stroke pose than the sighting distance (from the
+        // sighting pose the cameras see the ball that far ahead), so a ball that never
+        // crossed it and is nowhere from the address point to beyond the cup has dropped —
+        // when the cup itself is short of that distance and in view.
+        let reach = run.cfg.ball_address_mm[1] + po.nav.sighting_back_mm;
+        if cup_seen && cup[1] <= reach {
+            return Ok(Found::InCup);
+        }
+    }
+    // The cup view: a ball lying at the cup, putted along the stroke's line, seen from
+    // `search_back_mm` behind its address pose.
+    let cup_h = stroke_pose.to_frame([cup[0], cup[1]]);
+    let start_h = stroke_pose.to_frame(run.cfg.ball_address_mm);
+    let line = [cup_h[0] - start_h[0], cup_h[1] - start_h[1]];
+    let len = line[0].hypot(line[1]);
+    let dir = if len > 1.0 {
+        [line[0] / len, line[1] / len]
+    } else {
+        stroke_pose.forward()
+    };
+    let seen_h = stroke_pose.to_frame([last_seen[0], last_seen[1]]);
+    let view = address_pose(
+        cup_h,
+        [cup_h[0] + dir[0], cup_h[1] + dir[1]],
+        run.cfg.ball_address_mm,
     )
-    .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)).into())
+    .map(|a| sighting_pose(a, po.search_back_mm))
+    .ok_or_else(|| unreachable("no line to look along for the ball".into()))?;
+    let obstacles = [
+        Obstacle {
+            what: "cup",
+            centre_mm: cup_h,
+            radius_mm: po.nav.cup_radius_mm,
+        },
+        Obstacle {
+            what: "ball",
+            centre_mm: seen_h,
+            radius_mm: po.nav.ball_radius_mm,
+        },
+    ];
+    let lost = |why: String| HoleEnd::Aborted(AbortReason::BallLost, why);
+    let plan = plan_drive(*pose, view, &obstacles, &po.nav).map_err(|e| {
+        lost(format!(
+            "the ball was not seen to stop, and cannot look for it: {e}"
+        ))
+    })?;
+    drive_legs(run, pose, &plan.legs)?;
+    let seen = find_ball(run)?;
+    let cup_seen = seen.is_none() && cup_in_view(run)?;
+    observer.navigated(
+        run.hole,
+        stroke,
+        &NavStage::Searched {
+            pose: *pose,
+            ball_mm: seen,
+            cup_seen,
+        },
+    );
+    if let Some(b) = seen {
+        return Ok(Found::Lies(in_stroke_frame(pose, b)));
+    }
+    let from_cup = (last_seen[0] - cup[0]).hypot(last_seen[1] - cup[1]);
+    if cup_seen && from_cup <= po.drop_radius_mm {
+        return Ok(Found::InCup);
+    }
+    Err(lost(format!(
+        "the ball was last seen {:.0} mm from the cup and is nowhere in view of it{}",
+        from_cup,
+        if cup_seen { "" } else { " (nor is the cup)" }
+    )))
+}
+
+/// Whether both cameras find the cup from here.
+fn cup_in_view(run: &mut HoleRun<'_, '_>) -> Result<bool, HoleEnd> {
+    match run.measure_cup() {
+        Ok(_) => Ok(true),
+        Err(HardwareError::CupNotFound(_)) => Ok(false),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// The outcome of a stroke whose ball was found in the cup by [`search`].
+fn found_in_cup(cup: [f64; 3]) -> PuttOutcome {
+    PuttOutcome {
+        result: PuttResult::Holed,
+        closest_mm: cup,
+        closest_distance_mm: 0.0,
+        rest_mm: Some(cup),
+        rest_distance_mm: Some(0.0),
+        lateral_mm: 0.0,
+        along_mm: Some(0.0),
+    }
 }
 
 /// Play the hole out: the first stroke from address, every further one from where the ball
 /// lies, until it is holed, the stroke limit, or the ball cannot be played.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn play_strokes(
     run: &mut HoleRun<'_, '_>,
     po: &PlayOutConfig,
@@ -405,6 +685,7 @@ pub(super) fn play_strokes(
     log: &mut dyn PuttSink,
     observer: &mut dyn SessionObserver,
     calibration_id: &str,
+    mut planner: Option<&mut dyn PuttPlanner>,
 ) -> Result<(), HoleEnd> {
     let cfg = run.cfg;
     run.check_stop()?;
@@ -422,25 +703,78 @@ pub(super) fn play_strokes(
 
     for stroke in 1..=po.max_strokes {
         state.try_number = stroke;
-        // On the first stroke the ball is put at address after aiming, as the seed does.
-        let (cup, sighting, ball_frame, theta3) = match lie {
+        // On the first stroke the ball is put at address after aiming (and the planner's
+        // turn), as the seed does.
+        let (mut cup, mut sighting, mut ball_frame, mut theta3) = match lie {
             None => {
                 let (cup, sighting, theta3) = aim_at_cup(run, state, observer)?;
                 pose = pose.turned(theta3);
-                run.check_stop()?;
-                run.rig.feeder.place_ball()?;
                 (cup, sighting, pose.to_frame(address), theta3)
             }
-            Some(l) => address_ball(run, po, &mut pose, stroke, l, state, observer)?,
+            Some(l) => address_ball(run, po, &mut pose, stroke, l, 0.0, false, state, observer)?,
         };
+        // A planner plans the stroke from where the base stands at address; its turn off the
+        // seed's aim moves the address point over the green, so a turn that would take it off
+        // the ball sends the base back to the sighting pose to address the ball again with
+        // that turn foreseen, and the stroke is planned again from there.
+        let mut planned: Option<(PuttSituation, PlannedTry)> = None;
+        if let Some(p) = planner.as_deref_mut() {
+            let lever = address[0].hypot(address[1]);
+            let mut foreseen = 0.0;
+            for pass in 0..2 {
+                run.check_stop()?;
+                let situation = PuttSituation {
+                    hole: run.hole,
+                    try_number: stroke,
+                    cup_mm: cup,
+                    turned_rad: pose.heading_rad,
+                    ball_address_mm: address,
+                    base_pose: pose,
+                };
+                let t = p
+                    .plan(&situation, cfg)
+                    .map_err(|e| HardwareError::Refused(Refusal::NoPlan(e)))?;
+                let off_mm = (t.turn_rad - foreseen).abs() * lever;
+                if let (Some(l), 0) = (lie, pass) {
+                    if off_mm > po.address_tolerance_mm {
+                        foreseen = t.turn_rad;
+                        drive(run, &mut pose, -po.nav.sighting_back_mm)?;
+                        let lie = (ball_frame, l.1);
+                        (cup, sighting, ball_frame, theta3) = address_ball(
+                            run, po, &mut pose, stroke, lie, foreseen, true, state, observer,
+                        )?;
+                        continue;
+                    }
+                }
+                turn(run, &mut pose, t.turn_rad)?;
+                cup = rotate_frame(cup, t.turn_rad);
+                state.cup_mm = Some(cup);
+                planned = Some((situation, t));
+                break;
+            }
+        }
+        if lie.is_none() {
+            run.check_stop()?;
+            run.rig.feeder.place_ball()?;
+            ball_frame = pose.to_frame(address);
+        }
         let distance_in = cup[0].hypot(cup[1]) / MM_PER_IN;
         if stroke == 1 {
             hole_report.distance_in = Some(distance_in);
         }
         let roll_in = (cup[0] - address[0]).hypot(cup[1] - address[1]) / MM_PER_IN;
         let strategy = cfg.stroke.initial_strategy(distance_in);
-        let plan = plan_stroke(distance_in, strategy, 0.0, &cfg.table, &cfg.stroke)
-            .map_err(|e| HardwareError::Refused(Refusal::NoSafeStroke(e)))?;
+        let plan = match &planned {
+            Some((_, t)) => StrokePlan {
+                strategy,
+                distance_in,
+                target_in: t.target_in,
+                speed: t.speed,
+                pitch_steps: t.pitch_steps,
+            },
+            None => plan_stroke(distance_in, strategy, 0.0, &cfg.table, &cfg.stroke)
+                .map_err(|e| HardwareError::Refused(Refusal::NoSafeStroke(e)))?,
+        };
         run.stroke(&plan)?;
         let geometry = HoleGeometry {
             start_mm: ball_at_address,
@@ -456,14 +790,78 @@ pub(super) fn play_strokes(
             CaptureMode::Continuous => track_roll(run, &plan, observer, stroke, &geometry)
                 .map(|roll| (roll.track.clone(), Some(roll))),
         };
-        let (track, roll) = match tracked {
-            Ok(t) => t,
-            Err(HoleEnd::Hardware(HardwareError::BallNeverSeen(BallMiss::NotSeen(_)))) => {
-                (look_short(run, po, &mut pose, ball_at_address, cup)?, None)
+        // A ball the tracking did not see come to rest is looked for; what is found decides
+        // the stroke's outcome.
+        let point = |p_mm: [f64; 3]| PathPoint { t_s: 0.0, p_mm };
+        let (track, roll, outcome) = match tracked {
+            Ok((track, roll)) => {
+                let outcome = analyse(&track, &geometry);
+                if outcome.result == PuttResult::Lost {
+                    let last = track.points.last().map_or(ball_at_address, |p| p.p_mm);
+                    let found = search(
+                        run,
+                        po,
+                        &mut pose,
+                        stroke_pose,
+                        (last, cup),
+                        false,
+                        stroke,
+                        observer,
+                    )?;
+                    match found {
+                        Found::InCup => (track, roll, found_in_cup(cup)),
+                        Found::Lies(p) => {
+                            let mut points = track.points.clone();
+                            let t_s = points.last().map_or(0.0, |q| q.t_s) + 1.0;
+                            points.push(PathPoint { t_s, p_mm: p });
+                            let track = BallTrack::from_path(
+                                points,
+                                Some(PathPoint { t_s, p_mm: p }),
+                                false,
+                            )
+                            .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
+                            let outcome = analyse(&track, &geometry);
+                            (track, roll, outcome)
+                        }
+                    }
+                } else {
+                    (track, roll, outcome)
+                }
+            }
+            // Never seen crossing the trigger line, or seen in too few frames to track.
+            Err(HoleEnd::Hardware(HardwareError::BallNeverSeen(_))) => {
+                let found = search(
+                    run,
+                    po,
+                    &mut pose,
+                    stroke_pose,
+                    (ball_at_address, cup),
+                    true,
+                    stroke,
+                    observer,
+                )?;
+                let (track, outcome) = match found {
+                    Found::InCup => {
+                        let track = BallTrack::from_path(vec![point(ball_at_address)], None, false)
+                            .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
+                        (track, found_in_cup(cup))
+                    }
+                    Found::Lies(p) => {
+                        let rest = PathPoint { t_s: 1.0, p_mm: p };
+                        let track = BallTrack::from_path(
+                            vec![point(ball_at_address), rest],
+                            Some(rest),
+                            false,
+                        )
+                        .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
+                        let outcome = analyse(&track, &geometry);
+                        (track, outcome)
+                    }
+                };
+                (track, None, outcome)
             }
             Err(e) => return Err(e),
         };
-        let outcome = analyse(&track, &geometry);
         let roll = roll.map(|r| report::roll_log(&r, &outcome));
         let holed = outcome.holed();
         let putt = PuttReport {
@@ -473,7 +871,7 @@ pub(super) fn play_strokes(
             roll_in,
             plan,
             theta3_rad: theta3,
-            adjustment_rad: 0.0,
+            adjustment_rad: planned.as_ref().map_or(0.0, |(_, t)| t.turn_rad),
             cup_mm: cup,
             outcome: outcome.clone(),
             next: None,
@@ -500,6 +898,9 @@ pub(super) fn play_strokes(
             });
         }
         log.record(&record)?;
+        if let (Some(p), Some((situation, t))) = (planner.as_deref_mut(), &planned) {
+            p.learn(situation, t, &putt);
+        }
         observer.putt(&putt);
         hole_report.putts.push(putt);
         if holed {
@@ -632,7 +1033,7 @@ impl PlayOutTally {
         let needed: usize = self
             .aborted
             .iter()
-            .filter(|(k, _)| k.as_str() == "unreachable" || k.as_str() == "left_green")
+            .filter(|(k, _)| matches!(k.as_str(), "unreachable" | "left_green" | "ball_lost"))
             .map(|(_, n)| n)
             .sum();
         let all = self.strokes_after_drive + needed as u64;
@@ -714,6 +1115,96 @@ mod tests {
             }
         }
         assert!(drives > 0);
+    }
+
+    /// Look for a ball after a stroke on a hole whose cup is 3 m ahead, the ball at `ball`
+    /// (hole frame) or off the green, last seen at `last_seen` (the stroke's frame, which is
+    /// the hole's). Returns what the search concluded, or the reason it ended the hole.
+    fn search_on(
+        ball: Option<[f64; 2]>,
+        last_seen: [f64; 2],
+        short: bool,
+    ) -> Result<Found, (AbortReason, String)> {
+        let sim = SimConfig::new(GreenPreset::Default);
+        let cfg = play_out_cfg(&sim);
+        let po = cfg.play_out.clone().unwrap();
+        let stop = AtomicBool::new(false);
+        let mut hole = SimHole::with_cup(&sim, 7, 3000.0 / MM_PER_IN, 0.0).unwrap();
+        let cup = hole.world.lock().cup_robot_mm().unwrap();
+        {
+            let mut w = hole.world.lock();
+            match ball {
+                Some(b) => w.place_ball(b[0], b[1]).unwrap(),
+                None => w.remove_ball(),
+            }
+        }
+        let mut rig = hole.rig();
+        let mut run = HoleRun {
+            rig: &mut rig,
+            cfg: &cfg,
+            hole: 1,
+            stop: &stop,
+        };
+        let mut pose = Pose::default();
+        let seen = [last_seen[0], last_seen[1], 0.0];
+        let found = search(
+            &mut run,
+            &po,
+            &mut pose,
+            Pose::default(),
+            (seen, cup),
+            short,
+            1,
+            &mut Quiet,
+        );
+        match found {
+            Ok(f) => Ok(f),
+            Err(HoleEnd::Aborted(r, m)) => Err((r, m)),
+            Err(HoleEnd::Hardware(e)) => Err((e.abort_reason(), e.to_string())),
+            Err(HoleEnd::Log(e)) => Err((AbortReason::Fault, e.to_string())),
+        }
+    }
+
+    /// A ball the stroke's tracking did not see stop is found where it lies; one nowhere on
+    /// the green is holed only when it was last seen near the cup (or never crossed the
+    /// trigger line short of a cup that close), and lost otherwise: never holed for not being
+    /// seen.
+    #[test]
+    fn a_ball_not_seen_to_stop_is_found_holed_near_the_cup_or_lost() {
+        let cup = [0.0, 3000.0];
+        // Rolled past the cup and out of the tracking's sight: found there.
+        let lies = [cup[0] + 150.0, cup[1] + 400.0];
+        match search_on(Some(lies), [cup[0] + 40.0, cup[1] - 300.0], false) {
+            Ok(Found::Lies(p)) => {
+                let e = (p[0] - lies[0]).hypot(p[1] - lies[1]);
+                assert!(e < 60.0, "found {e:.0} mm from where it lies");
+            }
+            other => panic!("{other:?}"),
+        }
+        // Vanished 150 mm from the cup and nowhere on the green: in the cup.
+        assert_eq!(
+            search_on(None, [cup[0] + 100.0, cup[1] - 110.0], false),
+            Ok(Found::InCup)
+        );
+        // Vanished a metre from the cup and nowhere in view: lost, not holed.
+        match search_on(None, [cup[0] - 300.0, cup[1] - 1000.0], false) {
+            Err((AbortReason::BallLost, m)) => assert!(m.contains("nowhere"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+        // Struck but never across the trigger line (a whiff): found at address.
+        let address = SessionConfig::default().ball_address_mm;
+        match search_on(Some(address), address, true) {
+            Ok(Found::Lies(p)) => {
+                let e = (p[0] - address[0]).hypot(p[1] - address[1]);
+                assert!(e < 30.0, "found {e:.0} mm from address");
+            }
+            other => panic!("{other:?}"),
+        }
+        // Never across the trigger line with the cup 3 m off, and nowhere: lost.
+        assert!(matches!(
+            search_on(None, address, true),
+            Err((AbortReason::BallLost, _))
+        ));
     }
 
     /// A few drives of 0.3–2.5 m to a ball laid on the green, round the cup where it is in
