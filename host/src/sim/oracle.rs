@@ -11,13 +11,16 @@ use firmware_sim::world::ball::{BallConfig, Hole};
 use firmware_sim::world::batch::Candidate;
 use firmware_sim::world::cup::CupConfig;
 use firmware_sim::world::green::{Green, GreenConfig, G_MM_S2};
+use firmware_sim::world::putter::PutterConfig;
+use firmware_sim::world::robot::RobotConfig;
 use firmware_sim::world::roll::{PuttResult, PuttRoller};
 use firmware_sim::world::{scripted, World, WorldConfig};
 
 use super::projected::SharedWorld;
 use crate::session::{PlannedTry, PuttPlanner, PuttSituation, SessionConfig};
 use crate::strategy::planner::{
-    flat_speed_for, plan_from_pose, GreenPose, Launch, PlannerConfig, PuttPhysics, Rolled, Scatter,
+    flat_speed_for, heading_for, plan_from_pose, wrap, GreenPose, Launch, PlannedLaunch,
+    PlannerConfig, PuttPhysics, Rolled, Scatter,
 };
 use crate::strategy::{PutterTable, MM_PER_IN};
 
@@ -119,6 +122,37 @@ impl LaunchTable {
     }
 }
 
+/// What the oracle decided for one try, and everything it assumed: the inputs it read from the
+/// world and the launch it planned, before the stroke is chosen from the launch table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OracleDecision {
+    /// The base's true pose when the try was planned (before its turn).
+    pub pose: GreenPose,
+    /// The true cup centre, green frame, mm.
+    pub cup_mm: [f64; 2],
+    /// Where the ball will sit at address after the turn, green frame, mm.
+    pub ball_mm: [f64; 2],
+    /// The counter-clockwise base turn to the planned line, radians.
+    pub turn_rad: f64,
+    /// The launch chosen and what the true green does with it.
+    pub plan: PlannedLaunch,
+    /// The stroke that realises it: speed code, pitch steps and its perfect-strike launch speed.
+    pub stroke: (u8, i32, f64),
+}
+
+/// The true scatter of a launch that follows a base turn of `turn_rad`: the putter's face
+/// angle and contact errors, and the base's rotation error (a proportional error of the turn
+/// and a settling error when it stops, both drawn afresh every turn), independent normal
+/// errors whose variances add.
+pub fn true_scatter(putter: &PutterConfig, robot: &RobotConfig, turn_rad: f64) -> Scatter {
+    let turn = robot.rotation_scale_sigma * turn_rad.abs();
+    let settle = robot.rotation_settle_sigma_rad;
+    Scatter {
+        direction_sigma_rad: (putter.face_sigma_rad.powi(2) + settle * settle + turn * turn).sqrt(),
+        speed_sigma: putter.contact_sigma,
+    }
+}
+
 /// The oracle planner for one hole of a simulated world.
 #[derive(Debug)]
 pub struct OraclePlanner {
@@ -127,12 +161,14 @@ pub struct OraclePlanner {
     pub planner: PlannerConfig,
 }
 
-impl PuttPlanner for OraclePlanner {
-    fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
-        let (physics, pose, cup, putter, ball) = {
+impl OraclePlanner {
+    /// Plan the next try from the world as it truly stands.
+    pub fn decide(&self) -> Result<OracleDecision, String> {
+        let (physics, pose, cup, putter, robot, ball, address) = {
             let w = self.world.lock();
             let cup = w.cup_world_mm().ok_or("no cup on the green")?;
             let p = w.robot().position_mm();
+            let (address, _) = w.robot().address_in_robot(&w.config().putter);
             (
                 TrueGreen {
                     green: w.green_shared(),
@@ -146,16 +182,19 @@ impl PuttPlanner for OraclePlanner {
                 },
                 [cup[0], cup[1]],
                 w.config().putter,
+                w.config().robot,
                 w.config().ball,
+                address,
             )
         };
-        let scatter = Scatter {
-            direction_sigma_rad: putter.face_sigma_rad,
-            speed_sigma: putter.contact_sigma,
-        };
+        // The turn to the straight line, for the base's rotation error: the line the plan
+        // takes is within degrees of it, and the error is a percent of the turn.
+        let ball0 = pose.to_green(address);
+        let straight = (cup[1] - ball0[1]).atan2(cup[0] - ball0[0]);
+        let turn0 = wrap(heading_for(straight) - pose.heading_rad);
+        let scatter = true_scatter(&putter, &robot, turn0);
         let a = physics.green.rolling_resistance_mm_s2();
         let mu_g = ball.skid_friction * G_MM_S2;
-        let address = [putter.offset_mm, putter.ball_ahead_mm];
         let (plan, turn, ball_at) = plan_from_pose(
             &physics,
             pose,
@@ -166,11 +205,26 @@ impl PuttPlanner for OraclePlanner {
             &self.planner,
         )
         .map_err(|e| e.to_string())?;
-        let (speed, pitch, v) = self.launches.nearest(plan.launch.speed_mm_s);
-        let _ = s;
-        let dist = (cup[0] - ball_at[0]).hypot(cup[1] - ball_at[1]);
-        Ok(PlannedTry {
+        let stroke = self.launches.nearest(plan.launch.speed_mm_s);
+        Ok(OracleDecision {
+            pose,
+            cup_mm: cup,
+            ball_mm: ball_at,
             turn_rad: turn,
+            plan,
+            stroke,
+        })
+    }
+}
+
+impl OracleDecision {
+    /// The try to make: the turn and the stroke, with the operator's line.
+    pub fn planned_try(&self, cfg: &SessionConfig) -> PlannedTry {
+        let (plan, cup) = (&self.plan, self.cup_mm);
+        let (speed, pitch, v) = self.stroke;
+        let dist = (cup[0] - self.ball_mm[0]).hypot(cup[1] - self.ball_mm[1]);
+        PlannedTry {
+            turn_rad: self.turn_rad,
             speed,
             pitch_steps: pitch,
             target_in: cfg
@@ -189,6 +243,12 @@ impl PuttPlanner for OraclePlanner {
                     / MM_PER_IN,
                 if plan.nominal.holed { "(holed)" } else { "from the cup" },
             ),
-        })
+        }
+    }
+}
+
+impl PuttPlanner for OraclePlanner {
+    fn plan(&mut self, _s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
+        Ok(self.decide()?.planned_try(cfg))
     }
 }
