@@ -252,3 +252,138 @@ impl PuttPlanner for OraclePlanner {
         Ok(self.decide()?.planned_try(cfg))
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::putt_log::PuttRecord;
+    use crate::session::{Policy, PuttReport, Quiet};
+    use crate::sim::{GreenPreset, SimConfig, SimHole};
+    use firmware_sim::world::robot::RobotConfig;
+
+    #[test]
+    fn the_scatter_adds_the_base_rotation_error_to_the_face() {
+        let putter = PutterConfig::default();
+        let robot = RobotConfig::default();
+        let still = true_scatter(&putter, &robot, 0.0);
+        let face = putter.face_sigma_rad;
+        let settle = robot.rotation_settle_sigma_rad;
+        assert!((still.direction_sigma_rad - face.hypot(settle)).abs() < 1e-12);
+        let turned = true_scatter(&putter, &robot, -0.2);
+        let scale = robot.rotation_scale_sigma * 0.2;
+        assert!(
+            (turned.direction_sigma_rad - (face * face + settle * settle + scale * scale).sqrt())
+                .abs()
+                < 1e-12
+        );
+        assert_eq!(turned.speed_sigma, putter.contact_sigma);
+        let exact = true_scatter(&putter.ideal(), &robot.ideal(), 0.3);
+        assert_eq!(exact.direction_sigma_rad, 0.0);
+    }
+
+    /// Records each decision and, after the putt, the world's truth.
+    struct Recorder {
+        inner: OraclePlanner,
+        seen: Vec<(OracleDecision, firmware_sim::world::PuttTruth)>,
+        last: Option<OracleDecision>,
+    }
+
+    impl PuttPlanner for Recorder {
+        fn plan(&mut self, _s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
+            let d = self.inner.decide()?;
+            let t = d.planned_try(cfg);
+            self.last = Some(d);
+            Ok(t)
+        }
+
+        fn learn(&mut self, _s: &PuttSituation, _p: &PlannedTry, _putt: &PuttReport) {
+            let truth = self.inner.world.lock().putt().cloned().unwrap();
+            self.seen.push((self.last.take().unwrap(), truth));
+        }
+    }
+
+    /// With exact turns and perfect strikes, what the oracle assumes is what the world does:
+    /// the ball sits where it planned it, leaves along the planned line at the stroke's
+    /// measured speed, and the batch physics given that launch stops it where the world does.
+    #[test]
+    fn with_exact_turns_and_strikes_the_world_does_what_the_oracle_assumed() {
+        let mut sim = SimConfig::new(GreenPreset::Rough);
+        sim.world.putter = sim.world.putter.ideal();
+        sim.world.robot = sim.world.robot.ideal();
+        let mut cfg = SessionConfig {
+            policy: Policy::Oracle,
+            ..SessionConfig::default()
+        };
+        crate::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);
+        let launches = Arc::new(
+            LaunchTable::measure(
+                &sim.world,
+                &cfg.table,
+                cfg.stroke.min_pitch_steps,
+                cfg.stroke.max_pitch_steps,
+            )
+            .unwrap(),
+        );
+        let mut h = SimHole::on_green(&sim, 11, 12).unwrap();
+        let mut rec = Recorder {
+            inner: OraclePlanner {
+                world: h.world.clone(),
+                launches,
+                // A small search: this test checks the plan is carried out, not how good it is.
+                planner: PlannerConfig {
+                    speeds: 3,
+                    samples: 4,
+                    neighbours: 1,
+                    ..PlannerConfig::default()
+                },
+            },
+            seen: Vec::new(),
+            last: None,
+        };
+        let mut log: Vec<PuttRecord> = Vec::new();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        h.play_planned(&cfg, 1, &mut log, &mut Quiet, &stop, Some(&mut rec))
+            .unwrap();
+        assert!(!rec.seen.is_empty());
+        let w = h.world.lock();
+        let physics = TrueGreen {
+            green: w.green_shared(),
+            ball: w.config().ball,
+            cup: w.config().cup,
+        };
+        for (d, truth) in &rec.seen {
+            let start = truth.path[0].pos_mm;
+            let off = (start[0] - d.ball_mm[0]).hypot(start[1] - d.ball_mm[1]);
+            assert!(off < 0.05, "ball {off} mm from where it was planned");
+            let v = truth.launch_mm_s;
+            let dir = v[1].atan2(v[0]);
+            assert!(
+                (dir - d.plan.launch.direction_rad).abs() < 1e-5,
+                "launched {dir} rad, planned {}",
+                d.plan.launch.direction_rad
+            );
+            let speed = v[0].hypot(v[1]);
+            assert!(
+                (speed / d.stroke.2 - 1.0).abs() < 1e-3,
+                "launched {speed} mm/s, the stroke's table says {}",
+                d.stroke.2
+            );
+            let mut o = [Rolled::EMPTY];
+            physics.roll_batch(
+                [start[0], start[1]],
+                d.cup_mm,
+                &[Launch {
+                    speed_mm_s: speed,
+                    direction_rad: dir,
+                }],
+                &mut o,
+            );
+            assert_eq!(o[0].holed, truth.dropped);
+            if let Some(r) = truth.rest_mm {
+                let e = (r[0] - o[0].rest_mm[0]).hypot(r[1] - o[0].rest_mm[1]);
+                assert!(e < 1.0, "rest {e} mm from the batch physics' rest");
+            }
+        }
+    }
+}
