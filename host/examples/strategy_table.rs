@@ -243,6 +243,9 @@ fn play_row(row: Row, holes: usize, seed: u64) -> anyhow::Result<Vec<HoleTally>>
     Ok(out)
 }
 
+/// A row's holes and its wall time, seconds.
+type RowResult = anyhow::Result<(Vec<HoleTally>, f64)>;
+
 /// The try (1-based) on which `pick` first holds.
 fn holed_on(t: &HoleTally, pick: impl Fn(&(bool, bool)) -> bool) -> Option<usize> {
     t.tries.iter().position(pick).map(|k| k + 1)
@@ -339,8 +342,7 @@ fn main() -> anyhow::Result<()> {
     }
     rows.retain(|r| filter.is_empty() || filter.iter().any(|f| r.name().contains(f.as_str())));
     let next = AtomicUsize::new(0);
-    let done: Mutex<HashMap<usize, anyhow::Result<(Vec<HoleTally>, f64)>>> =
-        Mutex::new(HashMap::new());
+    let done: Mutex<HashMap<usize, RowResult>> = Mutex::new(HashMap::new());
     std::thread::scope(|s| {
         for _ in 0..jobs.min(rows.len().max(1)) {
             s.spawn(|| loop {
