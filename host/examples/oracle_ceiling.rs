@@ -39,6 +39,7 @@ fn configs() -> Vec<(&'static str, PlannerConfig)> {
     vec![
         ("default", d),
         ("samples 128", PlannerConfig { samples: 128, ..d }),
+        ("speeds 16", PlannerConfig { speeds: 16, ..d }),
         (
             "speeds 16, samples 128",
             PlannerConfig {
