@@ -106,7 +106,11 @@ pub struct PlannerConfig {
 impl Default for PlannerConfig {
     fn default() -> Self {
         PlannerConfig {
-            speeds: 8,
+            // 16 paces 3.6 % apart: with 8 (7.9 % apart, four times the strike's 2 % speed
+            // spread) the oracle's first putts on the rough green hole 82.8 % of the time in
+            // expectation, with 16 87.5 %; 128 samples instead of 32 change nothing
+            // (`examples/oracle_ceiling.rs`, 40 holes, seed 5).
+            speeds: 16,
             speed_range: [0.85, 1.45],
             span_rad: 5f64.to_radians(),
             step_rad: 0.25f64.to_radians(),
