@@ -11,13 +11,16 @@ use firmware_sim::world::ball::{BallConfig, Hole};
 use firmware_sim::world::batch::Candidate;
 use firmware_sim::world::cup::CupConfig;
 use firmware_sim::world::green::{Green, GreenConfig, G_MM_S2};
+use firmware_sim::world::putter::PutterConfig;
+use firmware_sim::world::robot::RobotConfig;
 use firmware_sim::world::roll::{PuttResult, PuttRoller};
 use firmware_sim::world::{scripted, World, WorldConfig};
 
 use super::projected::SharedWorld;
 use crate::session::{PlannedTry, PuttPlanner, PuttSituation, SessionConfig};
 use crate::strategy::planner::{
-    flat_speed_for, plan_from_pose, GreenPose, Launch, PlannerConfig, PuttPhysics, Rolled, Scatter,
+    flat_speed_for, heading_for, plan_from_pose, wrap, GreenPose, Launch, PlannedLaunch,
+    PlannerConfig, PuttPhysics, Rolled, Scatter,
 };
 use crate::strategy::{PutterTable, MM_PER_IN};
 
@@ -119,6 +122,37 @@ impl LaunchTable {
     }
 }
 
+/// What the oracle decided for one try, and everything it assumed: the inputs it read from the
+/// world and the launch it planned, before the stroke is chosen from the launch table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OracleDecision {
+    /// The base's true pose when the try was planned (before its turn).
+    pub pose: GreenPose,
+    /// The true cup centre, green frame, mm.
+    pub cup_mm: [f64; 2],
+    /// Where the ball will sit at address after the turn, green frame, mm.
+    pub ball_mm: [f64; 2],
+    /// The counter-clockwise base turn to the planned line, radians.
+    pub turn_rad: f64,
+    /// The launch chosen and what the true green does with it.
+    pub plan: PlannedLaunch,
+    /// The stroke that realises it: speed code, pitch steps and its perfect-strike launch speed.
+    pub stroke: (u8, i32, f64),
+}
+
+/// The true scatter of a launch that follows a base turn of `turn_rad`: the putter's face
+/// angle and contact errors, and the base's rotation error (a proportional error of the turn
+/// and a settling error when it stops, both drawn afresh every turn), independent normal
+/// errors whose variances add.
+pub fn true_scatter(putter: &PutterConfig, robot: &RobotConfig, turn_rad: f64) -> Scatter {
+    let turn = robot.rotation_scale_sigma * turn_rad.abs();
+    let settle = robot.rotation_settle_sigma_rad;
+    Scatter {
+        direction_sigma_rad: (putter.face_sigma_rad.powi(2) + settle * settle + turn * turn).sqrt(),
+        speed_sigma: putter.contact_sigma,
+    }
+}
+
 /// The oracle planner for one hole of a simulated world.
 #[derive(Debug)]
 pub struct OraclePlanner {
@@ -127,12 +161,14 @@ pub struct OraclePlanner {
     pub planner: PlannerConfig,
 }
 
-impl PuttPlanner for OraclePlanner {
-    fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
-        let (physics, pose, cup, putter, ball) = {
+impl OraclePlanner {
+    /// Plan the next try from the world as it truly stands.
+    pub fn decide(&self) -> Result<OracleDecision, String> {
+        let (physics, pose, cup, putter, robot, ball, address) = {
             let w = self.world.lock();
             let cup = w.cup_world_mm().ok_or("no cup on the green")?;
             let p = w.robot().position_mm();
+            let (address, _) = w.robot().address_in_robot(&w.config().putter);
             (
                 TrueGreen {
                     green: w.green_shared(),
@@ -146,16 +182,19 @@ impl PuttPlanner for OraclePlanner {
                 },
                 [cup[0], cup[1]],
                 w.config().putter,
+                w.config().robot,
                 w.config().ball,
+                address,
             )
         };
-        let scatter = Scatter {
-            direction_sigma_rad: putter.face_sigma_rad,
-            speed_sigma: putter.contact_sigma,
-        };
+        // The turn to the straight line, for the base's rotation error: the line the plan
+        // takes is within degrees of it, and the error is a percent of the turn.
+        let ball0 = pose.to_green(address);
+        let straight = (cup[1] - ball0[1]).atan2(cup[0] - ball0[0]);
+        let turn0 = wrap(heading_for(straight) - pose.heading_rad);
+        let scatter = true_scatter(&putter, &robot, turn0);
         let a = physics.green.rolling_resistance_mm_s2();
         let mu_g = ball.skid_friction * G_MM_S2;
-        let address = [putter.offset_mm, putter.ball_ahead_mm];
         let (plan, turn, ball_at) = plan_from_pose(
             &physics,
             pose,
@@ -166,11 +205,26 @@ impl PuttPlanner for OraclePlanner {
             &self.planner,
         )
         .map_err(|e| e.to_string())?;
-        let (speed, pitch, v) = self.launches.nearest(plan.launch.speed_mm_s);
-        let _ = s;
-        let dist = (cup[0] - ball_at[0]).hypot(cup[1] - ball_at[1]);
-        Ok(PlannedTry {
+        let stroke = self.launches.nearest(plan.launch.speed_mm_s);
+        Ok(OracleDecision {
+            pose,
+            cup_mm: cup,
+            ball_mm: ball_at,
             turn_rad: turn,
+            plan,
+            stroke,
+        })
+    }
+}
+
+impl OracleDecision {
+    /// The try to make: the turn and the stroke, with the operator's line.
+    pub fn planned_try(&self, cfg: &SessionConfig) -> PlannedTry {
+        let (plan, cup) = (&self.plan, self.cup_mm);
+        let (speed, pitch, v) = self.stroke;
+        let dist = (cup[0] - self.ball_mm[0]).hypot(cup[1] - self.ball_mm[1]);
+        PlannedTry {
+            turn_rad: self.turn_rad,
             speed,
             pitch_steps: pitch,
             target_in: cfg
@@ -189,6 +243,147 @@ impl PuttPlanner for OraclePlanner {
                     / MM_PER_IN,
                 if plan.nominal.holed { "(holed)" } else { "from the cup" },
             ),
-        })
+        }
+    }
+}
+
+impl PuttPlanner for OraclePlanner {
+    fn plan(&mut self, _s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
+        Ok(self.decide()?.planned_try(cfg))
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::putt_log::PuttRecord;
+    use crate::session::{Policy, PuttReport, Quiet};
+    use crate::sim::{GreenPreset, SimConfig, SimHole};
+    use firmware_sim::world::robot::RobotConfig;
+
+    #[test]
+    fn the_scatter_adds_the_base_rotation_error_to_the_face() {
+        let putter = PutterConfig::default();
+        let robot = RobotConfig::default();
+        let still = true_scatter(&putter, &robot, 0.0);
+        let face = putter.face_sigma_rad;
+        let settle = robot.rotation_settle_sigma_rad;
+        assert!((still.direction_sigma_rad - face.hypot(settle)).abs() < 1e-12);
+        let turned = true_scatter(&putter, &robot, -0.2);
+        let scale = robot.rotation_scale_sigma * 0.2;
+        assert!(
+            (turned.direction_sigma_rad - (face * face + settle * settle + scale * scale).sqrt())
+                .abs()
+                < 1e-12
+        );
+        assert_eq!(turned.speed_sigma, putter.contact_sigma);
+        let exact = true_scatter(&putter.ideal(), &robot.ideal(), 0.3);
+        assert_eq!(exact.direction_sigma_rad, 0.0);
+    }
+
+    /// Records each decision and, after the putt, the world's truth.
+    struct Recorder {
+        inner: OraclePlanner,
+        seen: Vec<(OracleDecision, firmware_sim::world::PuttTruth)>,
+        last: Option<OracleDecision>,
+    }
+
+    impl PuttPlanner for Recorder {
+        fn plan(&mut self, _s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
+            let d = self.inner.decide()?;
+            let t = d.planned_try(cfg);
+            self.last = Some(d);
+            Ok(t)
+        }
+
+        fn learn(&mut self, _s: &PuttSituation, _p: &PlannedTry, _putt: &PuttReport) {
+            let truth = self.inner.world.lock().putt().cloned().unwrap();
+            self.seen.push((self.last.take().unwrap(), truth));
+        }
+    }
+
+    /// With exact turns and perfect strikes, what the oracle assumes is what the world does:
+    /// the ball sits where it planned it, leaves along the planned line at the stroke's
+    /// measured speed, and the batch physics given that launch stops it where the world does.
+    #[test]
+    fn with_exact_turns_and_strikes_the_world_does_what_the_oracle_assumed() {
+        let mut sim = SimConfig::new(GreenPreset::Rough);
+        sim.world.putter = sim.world.putter.ideal();
+        sim.world.robot = sim.world.robot.ideal();
+        let mut cfg = SessionConfig {
+            policy: Policy::Oracle,
+            ..SessionConfig::default()
+        };
+        crate::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);
+        let launches = Arc::new(
+            LaunchTable::measure(
+                &sim.world,
+                &cfg.table,
+                cfg.stroke.min_pitch_steps,
+                cfg.stroke.max_pitch_steps,
+            )
+            .unwrap(),
+        );
+        let mut h = SimHole::on_green(&sim, 11, 12).unwrap();
+        let mut rec = Recorder {
+            inner: OraclePlanner {
+                world: h.world.clone(),
+                launches,
+                // A small search: this test checks the plan is carried out, not how good it is.
+                planner: PlannerConfig {
+                    speeds: 3,
+                    samples: 4,
+                    neighbours: 1,
+                    ..PlannerConfig::default()
+                },
+            },
+            seen: Vec::new(),
+            last: None,
+        };
+        let mut log: Vec<PuttRecord> = Vec::new();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        h.play_planned(&cfg, 1, &mut log, &mut Quiet, &stop, Some(&mut rec))
+            .unwrap();
+        assert!(!rec.seen.is_empty());
+        let w = h.world.lock();
+        let physics = TrueGreen {
+            green: w.green_shared(),
+            ball: w.config().ball,
+            cup: w.config().cup,
+        };
+        for (d, truth) in &rec.seen {
+            let start = truth.path[0].pos_mm;
+            let off = (start[0] - d.ball_mm[0]).hypot(start[1] - d.ball_mm[1]);
+            assert!(off < 0.05, "ball {off} mm from where it was planned");
+            let v = truth.launch_mm_s;
+            let dir = v[1].atan2(v[0]);
+            assert!(
+                (dir - d.plan.launch.direction_rad).abs() < 1e-5,
+                "launched {dir} rad, planned {}",
+                d.plan.launch.direction_rad
+            );
+            let speed = v[0].hypot(v[1]);
+            assert!(
+                (speed / d.stroke.2 - 1.0).abs() < 1e-3,
+                "launched {speed} mm/s, the stroke's table says {}",
+                d.stroke.2
+            );
+            let mut o = [Rolled::EMPTY];
+            physics.roll_batch(
+                [start[0], start[1]],
+                d.cup_mm,
+                &[Launch {
+                    speed_mm_s: speed,
+                    direction_rad: dir,
+                }],
+                &mut o,
+            );
+            assert_eq!(o[0].holed, truth.dropped);
+            if let Some(r) = truth.rest_mm {
+                let e = (r[0] - o[0].rest_mm[0]).hypot(r[1] - o[0].rest_mm[1]);
+                assert!(e < 1.0, "rest {e} mm from the batch physics' rest");
+            }
+        }
     }
 }
