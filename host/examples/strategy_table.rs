@@ -39,8 +39,8 @@ use host::session::{
 };
 use host::sim::oracle::{LaunchTable, OraclePlanner};
 use host::sim::projected::SharedWorld;
-use host::sim::{hole_seed, roll_priors, GreenPreset, SimConfig, SimHole};
-use host::strategy::learned::GreenModel;
+use host::sim::{hole_seed, rig_seed, roll_priors, GreenPreset, SimCameras, SimConfig, SimHole};
+use host::strategy::learned::{GreenModel, GreenPrior};
 use host::strategy::planner::PlannerConfig;
 
 fn env(k: &str, d: f64) -> f64 {
@@ -176,6 +176,7 @@ fn play_row(row: Row, holes: usize, seed: u64) -> anyhow::Result<Vec<HoleTally>>
         ..SessionConfig::default()
     };
     roll_priors(&sim.world.green, &mut cfg.roll.filter);
+    let prior = GreenPrior::from_filter(&cfg.roll.filter);
     let launches = match row.policy {
         Policy::Oracle => Some(Arc::new(
             LaunchTable::measure(
@@ -191,22 +192,29 @@ fn play_row(row: Row, holes: usize, seed: u64) -> anyhow::Result<Vec<HoleTally>>
     let new_planning = || Planning {
         policy: row.policy,
         launches: launches.clone(),
-        model: GreenModel::new(cfg.roll.filter.stimp_ft),
+        model: GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior),
         planner: PlannerConfig::default(),
     };
     let mut planning = new_planning();
     let stop = AtomicBool::new(false);
     let green_seed = hole_seed(seed, 0);
+    // One robot, calibrated once, as `arnie sim` plays: per run for per-hole greens, per
+    // session for one green.
+    let cameras = if row.one_green {
+        SimCameras::new(&sim, green_seed)?
+    } else {
+        SimCameras::new(&sim, rig_seed(seed))?
+    };
     let mut out = Vec::with_capacity(holes);
     for i in 0..holes {
         let (mut h, hs) = if row.one_green {
             let hs = hole_seed(green_seed, i);
-            (SimHole::on_green(&sim, green_seed, hs)?, hs)
+            (SimHole::on_green_of(&sim, &cameras, green_seed, hs)?, hs)
         } else {
             // Per-hole greens: what is learned lasts one hole.
             planning = new_planning();
             let hs = hole_seed(seed, i);
-            (SimHole::new(&sim, hs)?, hs)
+            (SimHole::on_rig(&sim, &cameras, hs)?, hs)
         };
         let mut truth = Truth {
             world: h.world.clone(),

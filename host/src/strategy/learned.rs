@@ -89,11 +89,23 @@ const PRIOR_FRICTION: f64 = 0.02;
 const PRIOR_DIRECTION_SIGMA_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
 const PRIOR_SPEED_SIGMA: f64 = 0.03;
 const PRIOR_PUTTS: f64 = 3.0;
-/// Putts of a loaded model's probation, and the mean normalised squared residual of their
-/// windows above which it is judged a model of another green (on the right green the mean is
-/// about 1; a χ² mean of 4 over tens of windows is far beyond chance).
+/// Putts of a loaded model's probation. Over them the windows' normalised squared residuals
+/// are summed; a loaded model is judged to be of another green when the sum passes the χ²
+/// quantile of [`PROBATION_Z`] for as many residuals (at least [`PROBATION_MIN_ROWS`]).
 pub const PROBATION_PUTTS: usize = 2;
-const PROBATION_LIMIT: f64 = 4.0;
+/// One-sided standard normal quantile of the probation's test: p = 0.001.
+const PROBATION_Z: f64 = 3.09;
+/// Fewest window residuals the probation decides on.
+const PROBATION_MIN_ROWS: usize = 6;
+
+/// The `z`-quantile of χ² with `n` degrees of freedom, by the Wilson–Hilferty cube-root
+/// normal approximation (Wilson & Hilferty 1931; within about 1 % of the exact quantile from
+/// n = 5 at p = 0.001).
+fn chi2_quantile(n: usize, z: f64) -> f64 {
+    let n = n.max(1) as f64;
+    let c = 2.0 / (9.0 * n);
+    n * (1.0 - c + z * c.sqrt()).powi(3)
+}
 /// Share of gravity that pulls a rolling sphere down a slope (I = 2/5·m·r²).
 const ROLL_SHARE: f64 = 5.0 / 7.0;
 
@@ -574,7 +586,8 @@ impl GreenModel {
             }
             self.factor = Some(f);
             let mean = self.probation_chi2 / self.probation_n.max(1) as f64;
-            if self.probation_n >= 20 && mean > PROBATION_LIMIT {
+            let beyond = self.probation_chi2 > chi2_quantile(self.probation_n, PROBATION_Z);
+            if self.probation_n >= PROBATION_MIN_ROWS && beyond {
                 let message = format!(
                     "the green model disagrees with this green's first putts (their paths \
                      bend {:.1}× as far from its predictions as their uncertainty allows): it \
@@ -1116,6 +1129,7 @@ pub fn plan_learned(
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
 
     #[test]
     fn cholesky_solves_a_small_system() {
@@ -1133,17 +1147,19 @@ mod tests {
         let k = ROLL_SHARE * G_MM_S2;
         let (mut p, mut v) = ([0.0f64; 2], [v0 * dir.cos(), v0 * dir.sin()]);
         let dt = 1e-4;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(v0.to_bits() ^ dir.to_bits());
         let mut path = Vec::new();
         let mut t = 0.0;
         let mut n = 0usize;
         loop {
             let sp = v[0].hypot(v[1]);
             if n.is_multiple_of(500) {
-                let wobble = ((n / 500) as f64 * 2.3).sin();
+                // The smoothed path's error: independent, zero-mean, ±1 mm.
+                let e: [f64; 2] = [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)];
                 path.push(FilteredSample {
                     t_s: t,
-                    x_mm: p[0] + wobble,
-                    y_mm: p[1] - wobble,
+                    x_mm: p[0] + e[0],
+                    y_mm: p[1] + e[1],
                     z_mm: 0.0,
                     sigma_mm: 1.0,
                     speed_mm_s: sp,
@@ -1211,7 +1227,7 @@ mod tests {
                 assert!(err < tol * 0.01, "at {p:?}: {got:?} against {g:?}");
             }
         };
-        // Told the green is a plane (almost no undulation), six putts pin it to 2 %.
+        // Told the green is a plane (almost no undulation), twelve putts pin it to 2 %.
         let mut m = GreenModel::with_prior(
             10.0,
             GreenPrior {
@@ -1220,7 +1236,7 @@ mod tests {
                 length_mm: 500.0,
             },
         );
-        learn(&mut m, 6);
+        learn(&mut m, 12);
         check(&m, 0.02);
         // Under the filter's default priors (half a percent of undulation) it takes more.
         let mut m = GreenModel::new(10.0);
