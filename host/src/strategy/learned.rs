@@ -91,7 +91,7 @@ const PRIOR_SPEED_SIGMA: f64 = 0.03;
 const PRIOR_PUTTS: f64 = 3.0;
 /// Putts of a loaded model's probation. Over them the windows' normalised squared residuals
 /// are summed; a loaded model is judged to be of another green when the sum passes the χ²
-/// quantile of [`PROBATION_Z`] for as many residuals (at least [`PROBATION_MIN_ROWS`]).
+/// quantile at p = 0.001 for as many residuals (at least six).
 pub const PROBATION_PUTTS: usize = 2;
 /// One-sided standard normal quantile of the probation's test: p = 0.001.
 const PROBATION_Z: f64 = 3.09;
