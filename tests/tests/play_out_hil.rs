@@ -8,54 +8,20 @@
 //! a hole-aborted record with its reason).
 #![allow(clippy::unwrap_used)]
 
-use std::io::{BufRead, BufReader};
-use std::path::Path;
-use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use hil_tests::{arnie, binaries};
-
-/// Start `firmware-sim --world` writing its rig file and survey into `dir`, the world running
-/// `time_scale` times real time; returns the process (its stdin held: closing it stops the
-/// simulator) and the rig file's path.
-fn start_sim(dir: &Path, time_scale: &str, world: &[&str]) -> (Child, String) {
-    let bins = binaries().unwrap();
-    let mut sim = Command::new(&bins.firmware_sim)
-        .arg("--world")
-        .args(world)
-        .args(["--time-scale", time_scale, "--survey-noise-px", "0.1"])
-        .arg("--cameras")
-        .arg(dir.join("cameras.sock"))
-        .arg("--rig-dir")
-        .arg(dir)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(sim.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let info: serde_json::Value = serde_json::from_str(&line).unwrap();
-    (sim, info["rig"].as_str().unwrap().to_string())
-}
-
-fn stop(mut sim: Child) {
-    drop(sim.stdin.take());
-    let _ = sim.kill();
-    let _ = sim.wait();
-}
+use hil_tests::{arnie, calibrate, WorldSim};
 
 #[test]
 fn a_hole_is_played_out_through_the_rig_with_a_drive_to_the_ball() {
     let dir = tempfile::tempdir().unwrap();
     // A 210 in putt 5° left on the default green (slope, undulations, strike and base errors)
     // whose first stroke misses (this world seed), the world at four times real time.
-    let (sim, rig) = start_sim(
+    let mut sim = WorldSim::start(
         dir.path(),
-        "4",
         &[
+            "--time-scale",
+            "4",
             "--world-seed",
             "3",
             "--cup-distance-in",
@@ -63,24 +29,10 @@ fn a_hole_is_played_out_through_the_rig_with_a_drive_to_the_ball() {
             "--cup-bearing-deg",
             "5",
         ],
-    );
-    let cal = arnie(
-        &[
-            "calibrate",
-            "cameras",
-            "--points",
-            dir.path().join("survey.csv").to_str().unwrap(),
-            "--out",
-            dir.path().join("calibration.toml").to_str().unwrap(),
-        ],
-        Duration::from_secs(30),
     )
     .unwrap();
-    assert!(
-        cal.status.success(),
-        "calibrate cameras: {}",
-        String::from_utf8_lossy(&cal.stderr)
-    );
+    let rig = sim.rig().to_string();
+    calibrate(dir.path()).unwrap();
     let log = dir.path().join("putts.jsonl");
     let out = arnie(
         &[
@@ -98,7 +50,7 @@ fn a_hole_is_played_out_through_the_rig_with_a_drive_to_the_ball() {
         Duration::from_secs(180),
     )
     .unwrap();
-    stop(sim);
+    sim.kill();
     let stdout = String::from_utf8_lossy(&out.stdout).to_string();
     let stderr = String::from_utf8_lossy(&out.stderr);
     eprintln!("{stdout}\n{stderr}");
@@ -148,7 +100,7 @@ fn a_hole_is_played_out_through_the_rig_with_a_drive_to_the_ball() {
         "hole_aborted" => {
             let reason = last["reason"].as_str().unwrap();
             eprintln!("hole ended: {reason}: {}", last["message"]);
-            ["left_green", "unreachable", "ball_not_found"].contains(&reason)
+            ["left_green", "unreachable", "ball_lost", "ball_never_seen"].contains(&reason)
                 && !last["message"].as_str().unwrap().is_empty()
         }
         other => panic!("unexpected record kind {other}"),
