@@ -302,6 +302,22 @@ fn wanted_address(
     Some(p)
 }
 
+/// What the base must not drive over: the ball and the cup, each with its clearance.
+fn obstacles(po: &PlayOutConfig, ball: [f64; 2], cup: [f64; 2]) -> [Obstacle; 2] {
+    [
+        Obstacle {
+            what: "ball",
+            centre_mm: ball,
+            radius_mm: po.nav.ball_radius_mm,
+        },
+        Obstacle {
+            what: "cup",
+            centre_mm: cup,
+            radius_mm: po.nav.cup_radius_mm,
+        },
+    ]
+}
+
 /// Drive from `pose` to address the ball believed at `ball` (hole frame), cup at `cup`, and
 /// check it there. Returns the ball's position as last seen (hole frame).
 fn approach(
@@ -315,20 +331,6 @@ fn approach(
 ) -> Result<Approached, HoleEnd> {
     let cfg = run.cfg;
     let address = cfg.ball_address_mm;
-    let obstacles = |ball: [f64; 2], cup: [f64; 2]| {
-        [
-            Obstacle {
-                what: "ball",
-                centre_mm: ball,
-                radius_mm: po.nav.ball_radius_mm,
-            },
-            Obstacle {
-                what: "cup",
-                centre_mm: cup,
-                radius_mm: po.nav.cup_radius_mm,
-            },
-        ]
-    };
     let addr =
         wanted_address(ball, cup, address, cfg.putter_offset_mm, extra_rad).ok_or_else(|| {
             unreachable(format!(
@@ -337,7 +339,7 @@ fn approach(
             ))
         })?;
     let goal = sighting_pose(addr, po.nav.sighting_back_mm);
-    let plan = plan_drive(*pose, goal, &obstacles(ball, cup), &po.nav)
+    let plan = plan_drive(*pose, goal, &obstacles(po, ball, cup), &po.nav)
         .map_err(|e| unreachable(format!("cannot drive to the ball: {e}")))?;
     drive_legs(run, pose, &plan.legs)?;
     observer.navigated(run.hole, stroke, &NavStage::Drove { plan, pose: *pose });
@@ -357,20 +359,6 @@ fn settle(
 ) -> Result<Approached, HoleEnd> {
     let cfg = run.cfg;
     let address = cfg.ball_address_mm;
-    let obstacles = |ball: [f64; 2], cup: [f64; 2]| {
-        [
-            Obstacle {
-                what: "ball",
-                centre_mm: ball,
-                radius_mm: po.nav.ball_radius_mm,
-            },
-            Obstacle {
-                what: "cup",
-                centre_mm: cup,
-                radius_mm: po.nav.cup_radius_mm,
-            },
-        ]
-    };
     let mut corrections = 0;
     loop {
         let Some((b, c, seen)) = sight_or_scan(run, po, pose)? else {
@@ -443,7 +431,7 @@ fn settle(
             let local = plan_drive(
                 Pose::default(),
                 target,
-                &obstacles([b[0], b[1]], [c[0], c[1]]),
+                &obstacles(po, [b[0], b[1]], [c[0], c[1]]),
                 &po.nav,
             )
             .map_err(|e| unreachable(format!("cannot correct onto the line: {e}")))?;
