@@ -554,17 +554,7 @@ fn search(
     };
     if short {
         drive(run, pose, -po.nav.sighting_back_mm)?;
-        let seen = find_ball(run)?;
-        let cup_seen = seen.is_none() && cup_in_view(run)?;
-        observer.navigated(
-            run.hole,
-            stroke,
-            &NavStage::Searched {
-                pose: *pose,
-                ball_mm: seen,
-                cup_seen,
-            },
-        );
+        let (seen, cup_seen) = look(run, pose, stroke, observer)?;
         if let Some(b) = seen {
             return Ok(Found::Lies(in_stroke_frame(pose, b)));
         }
@@ -615,17 +605,7 @@ fn search(
         ))
     })?;
     drive_legs(run, pose, &plan.legs)?;
-    let seen = find_ball(run)?;
-    let cup_seen = seen.is_none() && cup_in_view(run)?;
-    observer.navigated(
-        run.hole,
-        stroke,
-        &NavStage::Searched {
-            pose: *pose,
-            ball_mm: seen,
-            cup_seen,
-        },
-    );
+    let (seen, cup_seen) = look(run, pose, stroke, observer)?;
     if let Some(b) = seen {
         return Ok(Found::Lies(in_stroke_frame(pose, b)));
     }
@@ -638,6 +618,28 @@ fn search(
         from_cup,
         if cup_seen { "" } else { " (nor is the cup)" }
     )))
+}
+
+/// Look from `pose` during a search: the ball if the cameras find it, else whether the cup is
+/// in view; the look is reported to the observer.
+fn look(
+    run: &mut HoleRun<'_, '_>,
+    pose: &Pose,
+    stroke: u32,
+    observer: &mut dyn SessionObserver,
+) -> Result<(Option<[f64; 3]>, bool), HoleEnd> {
+    let seen = find_ball(run)?;
+    let cup_seen = seen.is_none() && cup_in_view(run)?;
+    observer.navigated(
+        run.hole,
+        stroke,
+        &NavStage::Searched {
+            pose: *pose,
+            ball_mm: seen,
+            cup_seen,
+        },
+    );
+    Ok((seen, cup_seen))
 }
 
 /// Whether both cameras find the cup from here.
