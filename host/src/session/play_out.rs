@@ -651,19 +651,6 @@ fn cup_in_view(run: &mut HoleRun<'_, '_>) -> Result<bool, HoleEnd> {
     }
 }
 
-/// The outcome of a stroke whose ball was found in the cup by [`search`].
-fn found_in_cup(cup: [f64; 3]) -> PuttOutcome {
-    PuttOutcome {
-        result: PuttResult::Holed,
-        closest_mm: cup,
-        closest_distance_mm: 0.0,
-        rest_mm: Some(cup),
-        rest_distance_mm: Some(0.0),
-        lateral_mm: 0.0,
-        along_mm: Some(0.0),
-    }
-}
-
 /// Play the hole out: the first stroke from address, every further one from where the ball
 /// lies, until it is holed, the stroke limit, or the ball cannot be played.
 #[allow(clippy::too_many_arguments)]
@@ -799,7 +786,7 @@ pub(super) fn play_strokes(
                         observer,
                     )?;
                     match found {
-                        Found::InCup => (track, roll, found_in_cup(cup)),
+                        Found::InCup => (track, roll, PuttOutcome::holed_at(cup)),
                         Found::Lies(p) => {
                             let mut points = track.points.clone();
                             let t_s = points.last().map_or(0.0, |q| q.t_s) + 1.0;
@@ -834,7 +821,7 @@ pub(super) fn play_strokes(
                     Found::InCup => {
                         let track = BallTrack::from_path(vec![point(ball_at_address)], None, false)
                             .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
-                        (track, found_in_cup(cup))
+                        (track, PuttOutcome::holed_at(cup))
                     }
                     Found::Lies(p) => {
                         let rest = PathPoint { t_s: 1.0, p_mm: p };

@@ -38,6 +38,19 @@ pub struct PuttOutcome {
 }
 
 impl PuttOutcome {
+    /// A ball that dropped into the cup at `cup`: it came to the cup and rests there.
+    pub fn holed_at(cup: [f64; 3]) -> Self {
+        PuttOutcome {
+            result: PuttResult::Holed,
+            closest_mm: cup,
+            closest_distance_mm: 0.0,
+            rest_mm: Some(cup),
+            rest_distance_mm: Some(0.0),
+            lateral_mm: 0.0,
+            along_mm: Some(0.0),
+        }
+    }
+
     pub fn holed(&self) -> bool {
         self.result == PuttResult::Holed
     }
@@ -182,15 +195,7 @@ pub fn analyse(track: &BallTrack, hole: &HoleGeometry) -> PuttOutcome {
         };
         let margin = VANISH_CUP_SIGMAS * var.max(0.0).sqrt();
         if lo <= hole.capture_radius_mm + margin || off_line <= VANISH_CONE_RAD {
-            return PuttOutcome {
-                result: PuttResult::Holed,
-                closest_mm: cup,
-                closest_distance_mm: 0.0,
-                rest_mm: Some(cup),
-                rest_distance_mm: Some(0.0),
-                lateral_mm: 0.0,
-                along_mm: Some(0.0),
-            };
+            return PuttOutcome::holed_at(cup);
         }
         if horizontal(on_ray, cup) < horizontal(closest, cup) {
             closest = on_ray;
