@@ -118,15 +118,8 @@ fn main() -> anyhow::Result<()> {
     let per_hole = env("PER_HOLE", 0.0) != 0.0;
     let sim = SimConfig::new(green);
     let cfg = SessionConfig::default();
-    let launches = Arc::new(
-        LaunchTable::measure(
-            &sim.world,
-            &cfg.table,
-            cfg.stroke.min_pitch_steps,
-            cfg.stroke.max_pitch_steps,
-        )
-        .map_err(|e| anyhow::anyhow!(e))?,
-    );
+    let launches =
+        Arc::new(LaunchTable::for_session(&sim.world, &cfg).map_err(|e| anyhow::anyhow!(e))?);
     // CONFIGS: the indices of the settings to compare (default: all).
     let mut configs = configs();
     if let Ok(pick) = std::env::var("CONFIGS") {

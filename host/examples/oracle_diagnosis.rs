@@ -159,15 +159,8 @@ fn main() -> anyhow::Result<()> {
         ..SessionConfig::default()
     };
     roll_priors(&sim.world.green, &mut cfg.roll.filter);
-    let launches = Arc::new(
-        LaunchTable::measure(
-            &sim.world,
-            &cfg.table,
-            cfg.stroke.min_pitch_steps,
-            cfg.stroke.max_pitch_steps,
-        )
-        .map_err(|e| anyhow::anyhow!(e))?,
-    );
+    let launches =
+        Arc::new(LaunchTable::for_session(&sim.world, &cfg).map_err(|e| anyhow::anyhow!(e))?);
     let planner = PlannerConfig {
         jobs: env("JOBS", 1.0) as usize,
         ..PlannerConfig::default()

@@ -179,13 +179,8 @@ fn play_row(row: Row, holes: usize, seed: u64) -> anyhow::Result<Vec<HoleTally>>
     let prior = GreenPrior::from_filter(&cfg.roll.filter);
     let launches = match row.policy {
         Policy::Oracle => Some(Arc::new(
-            LaunchTable::measure(
-                &sim.world,
-                &cfg.table,
-                cfg.stroke.min_pitch_steps,
-                cfg.stroke.max_pitch_steps,
-            )
-            .map_err(|e| anyhow::anyhow!("measuring the simulated putter: {e}"))?,
+            LaunchTable::for_session(&sim.world, &cfg)
+                .map_err(|e| anyhow::anyhow!("measuring the simulated putter: {e}"))?,
         )),
         _ => None,
     };

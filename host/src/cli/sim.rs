@@ -540,13 +540,8 @@ impl Planners {
     ) -> anyhow::Result<Self> {
         let launches = match policy {
             Policy::Oracle => Some(Arc::new(
-                crate::sim::oracle::LaunchTable::measure(
-                    &sim.world,
-                    &cfg.table,
-                    cfg.stroke.min_pitch_steps,
-                    cfg.stroke.max_pitch_steps,
-                )
-                .map_err(|e| anyhow!("measuring the simulated putter: {e}"))?,
+                crate::sim::oracle::LaunchTable::for_session(&sim.world, cfg)
+                    .map_err(|e| anyhow!("measuring the simulated putter: {e}"))?,
             )),
             _ => None,
         };

@@ -73,6 +73,17 @@ pub struct LaunchTable {
 }
 
 impl LaunchTable {
+    /// Measure every stroke a session configured by `cfg` can command (its putter table, at
+    /// every pitch its stroke limits allow) on `world`'s putter.
+    pub fn for_session(world: &WorldConfig, cfg: &SessionConfig) -> Result<Self, String> {
+        Self::measure(
+            world,
+            &cfg.table,
+            cfg.stroke.min_pitch_steps,
+            cfg.stroke.max_pitch_steps,
+        )
+    }
+
     /// Measure the launch of every speed code of `table` at every pitch `min..=max` steps of
     /// `cfg`'s putter, on a flat world.
     pub fn measure(
@@ -316,15 +327,7 @@ mod tests {
             ..SessionConfig::default()
         };
         crate::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);
-        let launches = Arc::new(
-            LaunchTable::measure(
-                &sim.world,
-                &cfg.table,
-                cfg.stroke.min_pitch_steps,
-                cfg.stroke.max_pitch_steps,
-            )
-            .unwrap(),
-        );
+        let launches = Arc::new(LaunchTable::for_session(&sim.world, &cfg).unwrap());
         let mut h = SimHole::on_green(&sim, 11, 12).unwrap();
         let mut rec = Recorder {
             inner: OraclePlanner {
