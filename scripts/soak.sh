@@ -10,6 +10,12 @@
 #         SOAK_BIN_DIR names another directory holding both binaries)
 # Writes: WORK_DIR/samples.csv  (hole, arnie_rss_kb, arnie_fds, sim_rss_kb, sim_fds, wall_s)
 #         WORK_DIR/putts.jsonl  (the session's putt log), WORK_DIR/play.out, WORK_DIR/sim.err
+# SOAK_RT=1 runs both processes under the round-robin real-time policy (`chrt -r 1`; root or
+# CAP_SYS_NICE): on a machine whose cores are busy with other work (builds), a 4x world gives
+# the host only 125 ms of wall time before the controllers' 500 ms watchdog ends their
+# sessions, and an ordinary process can be kept off the CPU that long. Both processes sleep
+# most of the time (about a quarter of one core between them), so the policy costs the rest
+# of the machine little.
 # Linux only (/proc). Exit status: arnie's. A hole whose cup was not found or whose ball was
 # never seen ends early and the session plays on; a controller fault or a lost controller or
 # camera ends the session, and with it the soak: see the end of play.out.
@@ -23,6 +29,13 @@ for b in arnie firmware-sim; do
     [[ -x $bin/$b ]] || { echo "soak: $bin/$b missing: cargo build --release -p host -p firmware-sim" >&2; exit 2; }
 done
 
+rt=()
+if [[ -n ${SOAK_RT:-} ]]; then
+    command -v chrt >/dev/null || { echo "soak: SOAK_RT needs chrt (util-linux)" >&2; exit 2; }
+    chrt -r 1 true 2>/dev/null || { echo "soak: SOAK_RT: chrt -r 1 was refused (needs root or CAP_SYS_NICE)" >&2; exit 2; }
+    rt=(chrt -r 1)
+fi
+
 sim_pid=
 play_pid=
 cleanup() {
@@ -31,7 +44,7 @@ cleanup() {
 }
 trap cleanup EXIT
 
-"$bin/firmware-sim" --world --time-scale "${SOAK_TIME_SCALE:-4}" --world-seed "${SOAK_WORLD_SEED:-4}" \
+${rt[@]+"${rt[@]}"} "$bin/firmware-sim" --world --time-scale "${SOAK_TIME_SCALE:-4}" --world-seed "${SOAK_WORLD_SEED:-4}" \
     --survey-noise-px 0.1 --cameras "$dir/cameras.sock" --rig-dir "$dir" --ignore-stdin \
     >"$dir/sim.out" 2>"$dir/sim.err" &
 sim_pid=$!
@@ -43,7 +56,7 @@ for _ in $(seq 100); do [[ -s $dir/sim.out ]] && break; sleep 0.1; done
 log=$dir/putts.jsonl
 rm -f "$log"
 start=$(date +%s)
-"$bin/arnie" play --rig "$dir/rig.toml" --holes "$holes" --log "$log" </dev/null >"$dir/play.out" 2>&1 &
+${rt[@]+"${rt[@]}"} "$bin/arnie" play --rig "$dir/rig.toml" --holes "$holes" --log "$log" </dev/null >"$dir/play.out" 2>&1 &
 play_pid=$!
 
 rss() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status" 2>/dev/null || echo NA; }
