@@ -22,7 +22,7 @@ pub use ball::{
     find_ball, find_ball_where, trigger_crossing, trigger_crossing_band, BallDetection, BALL_LEVEL,
 };
 pub use cup::{CupDetection, CupFinder, CupFinderConfig, CupSearch, Rejected, Rejection};
-pub use geometry::{CameraGeometry, ExpectedCup, ExpectedSizes};
+pub use geometry::{CameraGeometry, ExpectedCup, ExpectedSizes, RowExtent};
 pub use histogram::{
     binarise_bright, binarise_dark, optimal_threshold, otsu_threshold, Histogram, Rect, Threshold,
     ThresholdMethod,

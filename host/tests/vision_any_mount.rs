@@ -106,7 +106,7 @@ fn run(case: &Case) -> Option<[Outcome; 2]> {
     if case.d_mm.is_some() && r.truth.is_none() {
         return None;
     }
-    let judge = |finder: CupFinder| {
+    let judge = |finder: CupFinder, path: &str| {
         let search = finder.search(&r.grey);
         let found = search.cup.clone();
         let (err, false_cup) = match (r.truth, &found) {
@@ -124,7 +124,7 @@ fn run(case: &Case) -> Option<[Outcome; 2]> {
         };
         if false_cup || (case.d_mm.is_some() && err.is_none()) {
             eprintln!(
-                "mount {} {} shadow {} {:?} colour {} d {:?} seed {}: truth {:?}, found {:?}",
+                "{path}: mount {} {} shadow {} {:?} colour {} d {:?} seed {}: truth {:?}, found {:?}",
                 case.mount,
                 case.light.name,
                 case.shadow,
@@ -155,7 +155,10 @@ fn run(case: &Case) -> Option<[Outcome; 2]> {
             false_cup,
         }
     };
-    Some([judge(CupFinder::any_mount()), judge(calibrated(&cam))])
+    Some([
+        judge(CupFinder::any_mount(), "without"),
+        judge(calibrated(&cam), "with"),
+    ])
 }
 
 fn cases(full: bool) -> Vec<Case> {

@@ -16,8 +16,9 @@
 //! 4. The blob must look like a hole in the green: dark against the green right around it,
 //!    solid, an ellipse (not a box), its major axis near horizontal unless it is nearly round,
 //!    a smooth border; and of a size a cup can have there: with expected sizes (the nominal
-//!    mount or a calibration), the expected cup at its row; without ([`CupFinder::any_mount`]),
-//!    the size and aspect of a 108 mm circle seen from *some* mount of the [`MountPrior`].
+//!    mount or a calibration), the expected cup where it is (row and column: a rolled camera's
+//!    rows are not lines of one distance); without ([`CupFinder::any_mount`]), the size and
+//!    aspect of a 108 mm circle seen from *some* mount of the [`MountPrior`].
 //! 5. Every blob that passes is a candidate cup; the most cup-like (darkest, most solid) wins.
 //! 6. The centroid is grey-weighted over the region and a 1-pixel rim, against the green on the
 //!    same row either side of it (which follows a shadow edge across the cup): anti-aliased rim
@@ -298,11 +299,11 @@ impl CupFinder {
                 };
                 let rows = (0..h)
                     .map(|j| {
-                        table.at_row(j).map(|e| RowBounds {
-                            min_width_px: cfg.width_range.0 * e.width_px,
-                            max_width_px: cfg.width_range.1 * e.width_px + 1.0,
-                            min_height_px: (cfg.height_range.0 * e.height_px - 1.5).max(0.5),
-                            max_height_px: cfg.height_range.1 * e.height_px + 1.5,
+                        table.row_extent(j).map(|e| RowBounds {
+                            min_width_px: cfg.width_range.0 * e.min_width_px,
+                            max_width_px: cfg.width_range.1 * e.max_width_px + 1.0,
+                            min_height_px: (cfg.height_range.0 * e.min_height_px - 1.5).max(0.5),
+                            max_height_px: cfg.height_range.1 * e.max_height_px + 1.5,
                         })
                     })
                     .collect();
@@ -665,7 +666,7 @@ impl CupFinder {
         }
         let (expected, implied_mount) = match (&self.sizes, &plan.table) {
             (Sizes::Expected(_), Some(table)) => {
-                let Some(exp) = table.at(mj) else {
+                let Some(exp) = table.at(mi, mj) else {
                     return Err(reject(Rejection::NoCupExpected));
                 };
                 let exp_area = exp.area_px();
@@ -693,7 +694,7 @@ impl CupFinder {
                         expected_px: exp.height_px,
                     }));
                 }
-                (Some(table.at(cent.j).unwrap_or(exp)), None)
+                (Some(table.at(cent.i, cent.j).unwrap_or(exp)), None)
             }
             (Sizes::AnyMount(prior), _) => {
                 // The threshold at half depth outlines the hole's area: its ellipse's axes.

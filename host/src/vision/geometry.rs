@@ -1,5 +1,5 @@
-//! How big a cup looks at each image row: the acceptance test for a dark blob and the stride of
-//! the coarse scan both come from this.
+//! How big a cup looks at each image row (and, for a calibrated camera, each column): the
+//! acceptance test for a dark blob and the stride of the coarse scan both come from this.
 //!
 //! A camera at height H above a flat green, optic axis depressed by `tilt` below the horizon.
 //! The ray through row j (centre column) meets the green at ground distance
@@ -107,28 +107,69 @@ impl CameraGeometry {
     }
 }
 
-/// Expected cup per image row for one frame size: the table the cup finder scans with.
+/// Columns at which [`ExpectedSizes`] holds the expected cup on each row. A camera rolled about
+/// its optic axis does not see a line of constant distance along a row: 5° of roll moves the
+/// green's rows by tan 5° ≈ 0.087 rows per column, 28 rows between the middle and the edge of a
+/// 640-wide frame, which from a camera 0.3–0.4 m high looking 5 m out is metres of green and a
+/// cup half or twice the size. The cup's size changes smoothly across the frame, so a linear
+/// interpolation between 17 columns (40 px apart at 640 wide: 3.5 rows of roll between them)
+/// follows it to a few percent.
+const COLUMNS: usize = 17;
+
+/// Expected cup at each image row and column for one frame size: the table the cup finder
+/// scans with.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExpectedSizes {
     width: u32,
     height: u32,
-    rows: Vec<Option<ExpectedCup>>,
+    /// Columns sampled, increasing (one column: the same cup along the whole row).
+    cols: Vec<f64>,
+    /// Row-major, `height × cols.len()`.
+    cells: Vec<Option<ExpectedCup>>,
+}
+
+/// The smallest and largest expected cup anywhere along one row.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RowExtent {
+    pub min_width_px: f64,
+    pub max_width_px: f64,
+    pub min_height_px: f64,
+    pub max_height_px: f64,
+}
+
+fn lerp(a: ExpectedCup, b: ExpectedCup, t: f64) -> ExpectedCup {
+    ExpectedCup {
+        distance_mm: a.distance_mm + t * (b.distance_mm - a.distance_mm),
+        width_px: a.width_px + t * (b.width_px - a.width_px),
+        height_px: a.height_px + t * (b.height_px - a.height_px),
+    }
+}
+
+/// Linear between two optional cups; the one there is where only one is.
+fn blend(a: Option<ExpectedCup>, b: Option<ExpectedCup>, t: f64) -> Option<ExpectedCup> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(lerp(a, b, t)),
+        (Some(a), None) => Some(a),
+        (None, Some(b)) => Some(b),
+        (None, None) => None,
+    }
 }
 
 impl ExpectedSizes {
+    /// The nominal mount (no roll: a row sees one distance, [`CameraGeometry::expected_at_row`]).
     pub fn from_geometry(g: &CameraGeometry, width: u32, height: u32) -> Self {
         Self::from_fn(width, height, |j| {
             g.expected_at_row(j as f64, width, height)
         })
     }
 
-    /// The cup as a calibrated camera sees it, row by row, for `width × height` frames: the
-    /// ray through the middle column of row `j` meets the green (the plane z = 0 of the robot
-    /// frame) at G; a cup of `g.cup_diameter_mm` centred there is projected through the camera,
-    /// lens included, for its width (across the line of sight) and height (along it). Rows that
-    /// see the sky, or green nearer or farther from the robot than `g`'s distance range, expect
-    /// no cup. This follows the camera as it is mounted (height, tilt, roll, lens), where
-    /// [`Self::from_geometry`] assumes the nominal mount.
+    /// The cup as a calibrated camera sees it, at each row and at [`COLUMNS`] columns of
+    /// `width × height` frames: the ray through pixel (i, j) meets the green (the plane z = 0
+    /// of the robot frame) at G; a cup of `g.cup_diameter_mm` centred there is projected
+    /// through the camera, lens included, for its width (across the line of sight) and height
+    /// (along it). Pixels that see the sky, or green nearer or farther from the robot than
+    /// `g`'s distance range, expect no cup. This follows the camera as it is mounted (height,
+    /// tilt, roll, lens), where [`Self::from_geometry`] assumes the nominal mount.
     pub fn from_camera(
         cam: &calibration::CalibratedCamera,
         g: &CameraGeometry,
@@ -138,9 +179,8 @@ impl ExpectedSizes {
         use nalgebra::{Point3, Vector3};
         let c = cam.model.c;
         let r = 0.5 * g.cup_diameter_mm;
-        let i_mid = 0.5 * (width as f64 - 1.0);
-        Self::from_fn(width, height, |j| {
-            let ideal = cam.undistort_pixel((i_mid, j as f64)).ok()?;
+        Self::from_fn_at(width, height, COLUMNS, |i, j| {
+            let ideal = cam.undistort_pixel((i, j as f64)).ok()?;
             let ray = cam.model.ray_direction(ideal)?;
             // A ray that does not fall towards the green (or is not a number) sees no cup.
             if ray.z.is_nan() || ray.z >= -1e-9 {
@@ -165,15 +205,38 @@ impl ExpectedSizes {
         })
     }
 
-    /// Any model of cup size the session has (e.g. from a calibrated rig): `f(row)`.
+    /// Any model of cup size by row alone (the same cup along a row): `f(row)`.
     pub fn from_fn(width: u32, height: u32, f: impl Fn(u32) -> Option<ExpectedCup>) -> Self {
-        let rows = (0..height)
-            .map(|j| f(j).filter(|e| e.width_px > 0.0 && e.height_px > 0.0))
+        Self::from_fn_at(width, height, 1, |_, j| f(j))
+    }
+
+    /// Any model of cup size by pixel, `f(column, row)`, sampled at `columns` columns evenly
+    /// spread from the first to the last (one: the middle column) and interpolated between.
+    pub fn from_fn_at(
+        width: u32,
+        height: u32,
+        columns: usize,
+        f: impl Fn(f64, u32) -> Option<ExpectedCup>,
+    ) -> Self {
+        let last = (f64::from(width) - 1.0).max(0.0);
+        let n = columns.clamp(1, (width as usize).max(1));
+        let cols: Vec<f64> = if n == 1 {
+            vec![0.5 * last]
+        } else {
+            (0..n).map(|k| last * k as f64 / (n - 1) as f64).collect()
+        };
+        let cells = (0..height)
+            .flat_map(|j| {
+                cols.iter()
+                    .map(|&i| f(i, j).filter(|e| e.width_px > 0.0 && e.height_px > 0.0))
+                    .collect::<Vec<_>>()
+            })
             .collect();
         ExpectedSizes {
             width,
             height,
-            rows,
+            cols,
+            cells,
         }
     }
 
@@ -181,32 +244,62 @@ impl ExpectedSizes {
         (self.width, self.height)
     }
 
-    /// Rows on which a cup is expected at all (none: the camera, as calibrated, does not see
-    /// the green within the distance range).
+    fn row_cells(&self, j: u32) -> &[Option<ExpectedCup>] {
+        let n = self.cols.len();
+        self.cells
+            .get(j as usize * n..(j as usize + 1) * n)
+            .unwrap_or(&[])
+    }
+
+    /// Rows on which a cup is expected somewhere (none: the camera, as calibrated, does not
+    /// see the green within the distance range).
     pub fn rows_expecting_a_cup(&self) -> usize {
-        self.rows.iter().filter(|r| r.is_some()).count()
+        (0..self.height)
+            .filter(|&j| self.row_cells(j).iter().any(|c| c.is_some()))
+            .count()
     }
 
-    pub fn at_row(&self, j: u32) -> Option<ExpectedCup> {
-        self.rows.get(j as usize).copied().flatten()
+    /// The range of cups expected along row `j`, if any is.
+    pub fn row_extent(&self, j: u32) -> Option<RowExtent> {
+        self.row_cells(j)
+            .iter()
+            .flatten()
+            .fold(None, |acc: Option<RowExtent>, e| {
+                let mut x = acc.unwrap_or(RowExtent {
+                    min_width_px: f64::MAX,
+                    max_width_px: 0.0,
+                    min_height_px: f64::MAX,
+                    max_height_px: 0.0,
+                });
+                x.min_width_px = x.min_width_px.min(e.width_px);
+                x.max_width_px = x.max_width_px.max(e.width_px);
+                x.min_height_px = x.min_height_px.min(e.height_px);
+                x.max_height_px = x.max_height_px.max(e.height_px);
+                Some(x)
+            })
     }
 
-    /// Interpolated between rows, for a sub-pixel centre row.
-    pub fn at(&self, j: f64) -> Option<ExpectedCup> {
-        if !j.is_finite() || j < 0.0 {
+    /// The cup expected on row `j` at column `i`, linear between the sampled columns.
+    fn on_row(&self, i: f64, j: u32) -> Option<ExpectedCup> {
+        let row = self.row_cells(j);
+        let n = self.cols.len();
+        if n == 1 || row.len() != n {
+            return row.first().copied().flatten();
+        }
+        let step = self.cols[n - 1] / (n - 1) as f64;
+        let x = (i / step).clamp(0.0, (n - 1) as f64);
+        let k = (x.floor() as usize).min(n - 2);
+        blend(row[k], row[k + 1], x - k as f64)
+    }
+
+    /// The cup expected centred at pixel (i, j), interpolated between rows and columns.
+    pub fn at(&self, i: f64, j: f64) -> Option<ExpectedCup> {
+        if !j.is_finite() || !i.is_finite() || j < 0.0 {
             return None;
         }
         let j0 = j.floor() as u32;
-        let a = self.at_row(j0)?;
-        let Some(b) = self.at_row(j0 + 1) else {
-            return Some(a);
-        };
-        let t = j - j0 as f64;
-        Some(ExpectedCup {
-            distance_mm: a.distance_mm + t * (b.distance_mm - a.distance_mm),
-            width_px: a.width_px + t * (b.width_px - a.width_px),
-            height_px: a.height_px + t * (b.height_px - a.height_px),
-        })
+        let a = self.on_row(i, j0)?;
+        Some(blend(Some(a), self.on_row(i, j0.saturating_add(1)), j - j0 as f64).unwrap_or(a))
     }
 }
 
@@ -238,5 +331,50 @@ mod tests {
         let b = g.expected_at_row(150.0, 320, 240).unwrap();
         assert!((a.distance_mm - b.distance_mm).abs() < 1e-6);
         assert!((a.width_px - 2.0 * b.width_px).abs() < 1e-9);
+    }
+
+    /// A rolled camera low over the green: along one row the distance changes by metres, and
+    /// the table follows the cup's true size at every column, not the middle column's.
+    #[test]
+    fn a_rolled_camera_expects_the_cup_seen_at_each_column() {
+        use crate::vision::ground::{Mount, PinholeCamera};
+        let cam = PinholeCamera::new(
+            640,
+            480,
+            Mount {
+                height_mm: 400.0,
+                tilt_deg: 5.0,
+                roll_deg: -4.0,
+            },
+        );
+        let g = CameraGeometry::default();
+        let t = ExpectedSizes::from_camera(&cam.calibrated(), &g, 640, 480);
+        let r = 0.5 * g.cup_diameter_mm;
+        let (mut lo, mut hi) = (f64::MAX, 0f64);
+        for &(x, y) in &[
+            (-1500.0, 6000.0),
+            (1400.0, 6000.0),
+            (-300.0, 3000.0),
+            (500.0, 7000.0),
+        ] {
+            let (u, v) = cam.project([x, y, 0.0]).unwrap();
+            // Across the line of sight.
+            let d = f64::hypot(x, y);
+            let (cx, cy) = (-y / d * r, x / d * r);
+            let a = cam.project([x + cx, y + cy, 0.0]).unwrap();
+            let b = cam.project([x - cx, y - cy, 0.0]).unwrap();
+            let width = (b.0 - a.0).hypot(b.1 - a.1);
+            let e = t.at(u, v).unwrap();
+            assert!((e.distance_mm - d).abs() < 0.03 * d, "{x} {y}: {e:?}");
+            assert!(
+                (e.width_px - width).abs() < 0.03 * width,
+                "{x} {y}: {e:?} vs {width}"
+            );
+            let mid = t.at(319.5, v).unwrap();
+            lo = lo.min(mid.width_px / width);
+            hi = hi.max(mid.width_px / width);
+        }
+        // The middle column of the same row is far off for the cups at the sides.
+        assert!(lo < 0.85 || hi > 1.15, "{lo} {hi}");
     }
 }
