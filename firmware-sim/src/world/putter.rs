@@ -205,7 +205,10 @@ impl WristTracker {
         }
         let address = self.address2?;
         self.peak2 = self.peak2.max(self.pitch2);
-        if before > address && self.pitch2 <= address {
+        // A swing takes the face back at least a whole pitch step. A roll at address steps
+        // one wrist motor and then the other, so the pitch rises half a step and comes back:
+        // that turns the face, and strikes nothing.
+        if before > address && self.pitch2 <= address && self.peak2 - address >= 2 {
             self.address2 = None;
             let back = (self.peak2 - address) as f64 / 2.0;
             return Some((back, self.rate_steps_s()));
@@ -260,5 +263,40 @@ pub(crate) fn sample(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
         }
     } else {
         0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A roll at address (each wrist motor in turn, opposite ways) turns the face without
+    /// striking; a backswing and swing through the ball then strikes it, with the roll kept.
+    #[test]
+    fn a_roll_at_address_strikes_nothing_and_a_swing_does() {
+        let mut w = WristTracker::new();
+        w.set_address();
+        let mut t = 0;
+        for _ in 0..10 {
+            t += 1000;
+            assert_eq!(w.on_step(t, 1, 0), None);
+            assert_eq!(w.on_step(t, 0, -1), None);
+        }
+        assert_eq!(w.roll_steps(), 10.0);
+        assert_eq!(w.pitch_steps(), 0.0);
+        for _ in 0..20 {
+            t += 1000;
+            assert_eq!(w.on_step(t, 1, 0), None);
+            assert_eq!(w.on_step(t, 0, 1), None);
+        }
+        let mut struck = None;
+        for _ in 0..40 {
+            t += 100;
+            struck = struck.or(w.on_step(t, -1, 0)).or(w.on_step(t, 0, -1));
+        }
+        let (back, rate) = struck.expect("the swing strikes the ball");
+        assert_eq!(back, 20.0);
+        assert!(rate > 5000.0, "{rate}");
+        assert_eq!(w.roll_steps(), 10.0);
     }
 }
