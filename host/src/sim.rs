@@ -141,9 +141,10 @@ impl SimConfig {
         (distance_in, bearing)
     }
 
-    /// The green's edge in a simulated hole's frame, `[x_min, x_max, y_min, y_max]` mm: the
-    /// world's green extent (every simulated hole begins with the robot at the world origin,
-    /// facing +Y, so the hole frame is the world frame).
+    /// The green's edge in the world frame, `[x_min, x_max, y_min, y_max]` mm: the world's
+    /// green extent. A per-hole simulated hole begins with the robot at the world origin,
+    /// facing +Y, so there the hole frame is the world frame; on one green the hole frame
+    /// stands at the base's spot (`PlayOutConfig::on_green`).
     pub fn green_mm(&self) -> [f64; 4] {
         self.world.green.extent_mm
     }

@@ -58,7 +58,8 @@ pub struct Args {
     /// `snaps8` (the seed's eight snaps).
     #[arg(long, value_name = "MODE", default_value = "continuous", value_parser = crate::capture::CaptureMode::parse)]
     pub capture: crate::capture::CaptureMode,
-    /// Play every hole out from where the ball lies (as for `arnie play --play-out`).
+    /// Play every hole out from where the ball lies (as for `arnie play --play-out`); with
+    /// `--one-green` too, on the session's green from each hole's surveyed spot.
     #[arg(long)]
     pub play_out: bool,
     /// Stroke limit per hole with --play-out (default 6).
@@ -151,11 +152,6 @@ pub fn run(a: Args) -> JobResult {
         return Err(Failure::Config(anyhow!("--jobs must be at least 1")));
     }
     let play_out = super::play::play_out_flags(a.play_out, a.max_strokes)?;
-    if play_out.is_some() && a.one_green {
-        return Err(Failure::Config(anyhow!(
-            "--play-out and --one-green cannot be combined yet: play-out holes are per-hole greens"
-        )));
-    }
     if a.sessions == 0 {
         return Err(Failure::Config(anyhow!("--sessions must be at least 1")));
     }
@@ -188,7 +184,7 @@ pub fn run(a: Args) -> JobResult {
         let planner_jobs = if a.sessions == 1 { jobs } else { 1 };
         (
             a.sessions,
-            session_player(&a, planner_jobs).map_err(Failure::Config)?,
+            session_player(&a, planner_jobs, play_out).map_err(Failure::Config)?,
         )
     } else {
         (a.holes, hole_player(&a, play_out).map_err(Failure::Config)?)
@@ -458,10 +454,20 @@ fn hole_player(
 /// Build the player of whole one-green sessions: session `k` of the run (seeded `seed` by
 /// [`run_ordered`]) plays `--holes` holes in order on the green of world seed `seed`, hole `i`
 /// with its own cup, spot and errors from `hole_seed(seed, i)`; planning uses `planner_jobs`
-/// threads. A signal stops the session between holes.
-fn session_player(a: &Args, planner_jobs: usize) -> anyhow::Result<HolePlayer> {
+/// threads. A signal stops the session between holes. Played out (`play_out`), each hole
+/// knows the green's edge in the green's frame and stands in it where the base's spot was
+/// surveyed, the same survey the learned strategy plans from.
+fn session_player(
+    a: &Args,
+    planner_jobs: usize,
+    play_out: Option<crate::session::PlayOutConfig>,
+) -> anyhow::Result<HolePlayer> {
     let policy = Policy::from(a.strategy);
-    let (sim, cfg) = run_config(a);
+    let (sim, mut cfg) = run_config(a);
+    cfg.play_out = play_out.map(|po| crate::session::PlayOutConfig {
+        green_mm: Some(sim.green_mm()),
+        ..po
+    });
     let planners = Planners::new(policy, &sim, &cfg, planner_jobs)?;
     let green_model = a.green_model.clone();
     let warm = match &green_model {
@@ -502,6 +508,10 @@ fn session_player(a: &Args, planner_jobs: usize) -> anyhow::Result<HolePlayer> {
             let hole = u32::try_from(i + 1).context("hole number")?;
             let seed = crate::sim::hole_seed(green_seed, i);
             let mut h = crate::sim::SimHole::on_green_of(&sim, &cameras, green_seed, seed)?;
+            if let Some(po) = cfg.play_out.as_mut() {
+                let s = h.surveyed_pose(&sim, seed);
+                po.on_green = crate::navigation::Pose::new(s.x_mm, s.y_mm, s.heading_rad);
+            }
             session.play(&mut h, &sim, seed, &cfg, hole, &mut records, &stop)?;
             for n in session.model.notices.drain(..) {
                 eprintln!("arnie sim: hole {hole}: {n}");

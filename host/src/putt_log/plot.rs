@@ -886,6 +886,7 @@ mod tests {
             capture: None,
             roll: None,
             played_from: None,
+            ball_lost: false,
         };
         // The base turned 0.1 rad left between tries: the cup, straight ahead in try 1,
         // appears 0.1 rad to the right in try 2, and so does the ball that went in.

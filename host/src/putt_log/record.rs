@@ -99,6 +99,12 @@ pub struct Putt {
     /// the ball is returned to address after a miss, and in older logs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub played_from: Option<PlayedFrom>,
+    /// The ball was not found after this stroke of a played-out hole, which then ends
+    /// `ball_lost` (the hole's `hole_aborted` record follows, with this try): `rest_mm` is
+    /// where it was last seen and `miss` is read from there. Absent (false) otherwise and in
+    /// older logs.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub ball_lost: bool,
 }
 
 /// Where a stroke was played from when the robot plays the ball where it lies. The hole's

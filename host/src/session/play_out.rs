@@ -6,7 +6,8 @@
 //!
 //! 1. the ball's rest point (the tracked roll's end, base frame) goes into the hole frame —
 //!    the base's pose when the hole began — through the base's odometry; a ball at rest off
-//!    the green ([`PlayOutConfig::green_mm`]) ends the hole (`left_green`);
+//!    the green ([`PlayOutConfig::green_mm`], the green's own frame, in which the hole frame
+//!    stands at [`PlayOutConfig::on_green`]) ends the hole (`left_green`);
 //! 2. the robot drives to the sighting pose behind the ball on the ball–cup line
 //!    (`navigation::plan_drive`: turn, roll, turn, round the ball and the cup if they are in
 //!    the way);
@@ -16,13 +17,17 @@
 //!    sideways move onto the line when the base stands off it, a turn when only its heading is
 //!    off — and looks again, at most [`PlayOutConfig::max_corrections`] times;
 //! 4. it rolls straight in by the measured distance, so the ball is at address, aims at the
-//!    cup as on the first stroke, and putts.
+//!    cup as on the first stroke, and putts. A ball still predicted off the address point
+//!    (after the last correction, up to [`PlayOutConfig::arm_reach_mm`]) is addressed with the
+//!    arm: its inverse kinematics carry the putter head onto the ball, and the wrist's roll
+//!    turns the face back to the stroke's line, which the waist's turn took it off; the arm
+//!    returns to the putter-set pose once the roll is tracked.
 //!
-//! The last check of the ball is from the sighting pose: at address the ball is under the
-//! cameras' bottom row (the trigger line), out of their view. A ball not in view there is
-//! looked for backed up and turned either way; a ball the cameras still cannot find, a drive
-//! with no clear way, or a ball still off address after the corrections ends the hole
-//! (`unreachable`).
+//! The last check of the ball, in both cameras, is from the sighting pose: at address the
+//! ball is under the cameras' bottom row (the trigger line), out of their view. A ball not in
+//! view there is looked for backed up and turned either way; a ball the cameras still cannot
+//! find, a drive with no clear way, or a ball still off address after the corrections by more
+//! than the arm can reach ends the hole (`unreachable`).
 //!
 //! A stroke is holed only when the ball is seen to drop (it vanishes heading into the cup) or
 //! is found in the cup: a ball the tracking did not see come to rest — it never crossed the
@@ -30,7 +35,12 @@
 //! stretch short of the trigger line, and from a view of the cup and the green beyond it). A
 //! ball seen there is played from where it lies; one nowhere in view is in the cup only when
 //! the cup is in view and the ball was last seen near it (or never crossed the trigger line
-//! short of a cup that close); otherwise the hole ends `ball_lost`.
+//! short of a cup that close); otherwise the hole ends `ball_lost`, after the stroke's own
+//! putt record (`ball_lost: true`, its rest point where the ball was last seen).
+//!
+//! On one green the hole frame stands where the base's spot was surveyed
+//! ([`PlayOutConfig::on_green`]), so a ball's rest point is judged against the green's edge
+//! ([`PlayOutConfig::green_mm`], the green's frame) from there.
 //!
 //! Each stroke is a new putt from a new spot: with the seed's strategy it is planned from its
 //! own distance (the seed's feedback turns are for a putt repeated from the same spot); with a
@@ -59,9 +69,14 @@ pub struct PlayOutConfig {
     /// The hole ends unholed after this many strokes (golf's "pick up").
     pub max_strokes: u32,
     pub nav: NavConfig,
-    /// The green in the hole frame, `[x_min, x_max, y_min, y_max]` mm: a ball at rest outside
+    /// The green in its own frame, `[x_min, x_max, y_min, y_max]` mm: a ball at rest outside
     /// it has left the green. `None` when the session does not know the green's edge.
     pub green_mm: Option<[f64; 4]>,
+    /// Where the hole frame (the base's pose when the hole began) stands in the green's frame
+    /// of [`PlayOutConfig::green_mm`]: the identity when every hole begins at the green's
+    /// origin facing +Y (a simulated per-hole green); on one green, the base's surveyed spot
+    /// for this hole.
+    pub on_green: Pose,
     /// The ball may lie this far from the address point (across or along the stroke), as
     /// predicted from the sighting pose, mm.
     pub address_tolerance_mm: f64,
@@ -72,8 +87,17 @@ pub struct PlayOutConfig {
     /// predicted within [`PlayOutConfig::accept_mm`], else gives it up as unreachable.
     pub max_corrections: u32,
     /// The most a ball may be predicted off address after the last correction, mm (well
-    /// within the 20 mm a putter face's centre can be off the ball's centre).
+    /// within the 20 mm a putter face's centre can be off the ball's centre), when the arm
+    /// does not address it ([`PlayOutConfig::arm_reach_mm`] 0).
     pub accept_mm: f64,
+    /// A ball predicted off the address point by more than
+    /// [`PlayOutConfig::address_tolerance_mm`] once the base has stepped in — up to this far
+    /// after the last correction — is addressed with the arm rather than the base alone: the
+    /// waist, shoulder and elbow carry the putter head onto it (`AlphaII::address_pose`) and
+    /// the wrist's roll turns the face back to the stroke's line, which the waist's turn
+    /// took it off. mm; 0: never. A ball's radius (21.3 mm) and a little: further off, the
+    /// base stands wrongly, and the arm's turned swing would need a large roll.
+    pub arm_reach_mm: f64,
     /// The steepest angle of a sideways correction to the heading, radians: shallow, so the
     /// turns are small (a turn's error grows with its size).
     pub sideways_angle_rad: f64,
@@ -101,10 +125,12 @@ impl Default for PlayOutConfig {
             max_strokes: 6,
             nav: NavConfig::default(),
             green_mm: None,
+            on_green: Pose::default(),
             address_tolerance_mm: 4.0,
             line_tolerance_mm: 2.0,
             max_corrections: 4,
             accept_mm: 10.0,
+            arm_reach_mm: 25.0,
             sideways_angle_rad: 20f64.to_radians(),
             search_back_mm: 1500.0,
             drop_radius_mm: 300.0,
@@ -131,6 +157,9 @@ pub enum NavStage {
     Corrected { legs: Vec<Leg>, pose: Pose },
     /// Stepped in: the ball should be at address.
     Addressed { pose: Pose },
+    /// The ball predicted `offset_mm` (right, ahead; base frame) off the address point, the
+    /// arm moved by `steps` (from the putter-set pose) to address it where it lies.
+    ArmAddressed { offset_mm: [f64; 2], steps: [i32; 6] },
     /// Aimed at the cup from address: the pose the stroke is played from.
     Aimed { pose: Pose },
     /// Looked for a ball the stroke's tracking did not see come to rest: from `pose`, the
@@ -389,7 +418,8 @@ fn settle(
         );
         let worst = off[0].abs().max(off[1].abs());
         let last = corrections == po.max_corrections;
-        let good = worst <= po.address_tolerance_mm || (last && worst <= po.accept_mm);
+        let accept = po.accept_mm.max(po.arm_reach_mm);
+        let good = worst <= po.address_tolerance_mm || (last && worst <= accept);
         if good && step > 0.0 {
             drive(run, pose, step)?;
             observer.navigated(run.hole, stroke, &NavStage::Addressed { pose: *pose });
@@ -620,6 +650,72 @@ fn search(
     )))
 }
 
+/// The point `rest` of the hole frame on the green (the green's frame) if it lies off the
+/// green's edge ([`PlayOutConfig::green_mm`], with the hole frame at
+/// [`PlayOutConfig::on_green`]); `None` when it is on the green or the edge is not known.
+fn off_green(po: &PlayOutConfig, rest: [f64; 2]) -> Option<[f64; 2]> {
+    let [x0, x1, y0, y1] = po.green_mm?;
+    let g = po.on_green.to_frame(rest);
+    (!(x0..=x1).contains(&g[0]) || !(y0..=y1).contains(&g[1])).then_some(g)
+}
+
+/// The arm's move (steps from the putter-set pose, `putter_set`) that addresses a ball lying
+/// `off_mm` (right, ahead; base frame) from the address point `address` and sends it towards
+/// `target` (base frame): [`AlphaII::address_pose`] puts the head on the ball, its swing
+/// turned with the waist, and the wrist's roll turns the face by what is left between that
+/// swing and the line from the ball to the target (the face angle turns the launch as the
+/// roll turns the face: positive, left). Refused with the joint or reach that stops it.
+///
+/// [`AlphaII::address_pose`]: protocol::kinematics::AlphaII::address_pose
+fn arm_address(
+    putter_set: &super::PutterSet,
+    address: [f64; 2],
+    off_mm: [f64; 2],
+    target: [f64; 2],
+) -> Result<[i32; 6], protocol::kinematics::Unreachable> {
+    let arm = protocol::kinematics::AlphaII::seed();
+    let a = arm.address_pose(off_mm)?;
+    let ball = [address[0] + off_mm[0], address[1] + off_mm[1]];
+    let line = crate::navigation::heading_of([target[0] - ball[0], target[1] - ball[1]]);
+    let swing = crate::navigation::wrap(a.angles.waist - arm.home.waist);
+    let face = crate::navigation::wrap(line - swing);
+    let q = protocol::kinematics::JointAngles {
+        roll: a.angles.roll + face,
+        ..a.angles
+    };
+    let mut steps = arm.steps(&q)?;
+    steps[1] -= putter_set.shoulder_steps;
+    steps[2] -= putter_set.elbow_steps;
+    Ok(steps)
+}
+
+/// A search's verdict, with a ball it could not find (`ball_lost`) taken out as `None` and
+/// its reason kept in `lost`: the stroke is logged before the hole ends.
+fn found_or_lost(
+    found: Result<Found, HoleEnd>,
+    lost: &mut Option<String>,
+) -> Result<Option<Found>, HoleEnd> {
+    match found {
+        Ok(f) => Ok(Some(f)),
+        Err(HoleEnd::Aborted(AbortReason::BallLost, why)) => {
+            *lost = Some(why);
+            Ok(None)
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// An outcome read from a path whose ball was then not found: lost, with no rest point.
+fn lost_at(o: PuttOutcome) -> PuttOutcome {
+    PuttOutcome {
+        result: PuttResult::Lost,
+        rest_mm: None,
+        rest_distance_mm: None,
+        along_mm: None,
+        ..o
+    }
+}
+
 /// Look from `pose` during a search: the ball if the cameras find it, else whether the cup is
 /// in view; the look is reported to the observer.
 fn look(
@@ -672,7 +768,6 @@ pub(super) fn play_strokes(
         run.arm_step(ps.speed, [0, ps.shoulder_steps, ps.elbow_steps, 0, 0, 0])?;
     }
     let address = cfg.ball_address_mm;
-    let ball_at_address = [address[0], address[1], 0.0];
     // The base's pose in the hole frame, from its odometry.
     let mut pose = Pose::default();
     // Where the ball and the cup were last seen, hole frame.
@@ -735,11 +830,44 @@ pub(super) fn play_strokes(
             run.rig.feeder.place_ball()?;
             ball_frame = pose.to_frame(address);
         }
+        // A ball the base's corrections left off the address point is addressed with the
+        // arm, its face rolled to the stroke's line: the line from the address point, ahead
+        // to the cup's distance.
+        let mut start = address;
+        let mut arm_moved: Option<[i32; 6]> = None;
+        if lie.is_some() && po.arm_reach_mm > 0.0 {
+            let b = pose.to_local(ball_frame);
+            let off = [b[0] - address[0], b[1] - address[1]];
+            if off[0].abs().max(off[1].abs()) > po.address_tolerance_mm {
+                let reach = (cup[0] - address[0]).hypot(cup[1] - address[1]);
+                let target = [address[0], address[1] + reach];
+                let steps = arm_address(&cfg.putter_set, address, off, target).map_err(|e| {
+                    unreachable(format!(
+                        "the ball is {:.1} mm across and {:.1} mm along from address, and the \
+                         arm cannot address it: {e}",
+                        off[0], off[1]
+                    ))
+                })?;
+                run.check_stop()?;
+                run.arm_step(cfg.putter_set.speed, steps)?;
+                observer.navigated(
+                    run.hole,
+                    stroke,
+                    &NavStage::ArmAddressed {
+                        offset_mm: off,
+                        steps,
+                    },
+                );
+                arm_moved = Some(steps);
+                start = b;
+            }
+        }
+        let ball_at_address = [start[0], start[1], 0.0];
         let distance_in = cup[0].hypot(cup[1]) / MM_PER_IN;
         if stroke == 1 {
             hole_report.distance_in = Some(distance_in);
         }
-        let roll_in = (cup[0] - address[0]).hypot(cup[1] - address[1]) / MM_PER_IN;
+        let roll_in = (cup[0] - start[0]).hypot(cup[1] - start[1]) / MM_PER_IN;
         let strategy = cfg.stroke.initial_strategy(distance_in);
         let plan = match &planned {
             Some((_, t)) => StrokePlan {
@@ -767,9 +895,15 @@ pub(super) fn play_strokes(
             CaptureMode::Continuous => track_roll(run, &plan, observer, stroke, &geometry)
                 .map(|roll| (roll.track.clone(), Some(roll))),
         };
+        // The arm back at the putter-set pose before the base moves again.
+        if let Some(steps) = arm_moved {
+            run.arm_step(cfg.putter_set.speed, steps.map(|s| -s))?;
+        }
         // A ball the tracking did not see come to rest is looked for; what is found decides
-        // the stroke's outcome.
+        // the stroke's outcome. A ball the search cannot find (`lost`, why) is logged as its
+        // stroke's own record, a lost ball, before the hole ends `ball_lost`.
         let point = |p_mm: [f64; 3]| PathPoint { t_s: 0.0, p_mm };
+        let mut lost: Option<String> = None;
         let (track, roll, outcome) = match tracked {
             Ok((track, roll)) => {
                 let outcome = analyse(&track, &geometry);
@@ -784,10 +918,11 @@ pub(super) fn play_strokes(
                         false,
                         stroke,
                         observer,
-                    )?;
-                    match found {
-                        Found::InCup => (track, roll, PuttOutcome::holed_at(cup)),
-                        Found::Lies(p) => {
+                    );
+                    match found_or_lost(found, &mut lost)? {
+                        None => (track, roll, outcome),
+                        Some(Found::InCup) => (track, roll, PuttOutcome::holed_at(cup)),
+                        Some(Found::Lies(p)) => {
                             let mut points = track.points.clone();
                             let t_s = points.last().map_or(0.0, |q| q.t_s) + 1.0;
                             points.push(PathPoint { t_s, p_mm: p });
@@ -816,14 +951,20 @@ pub(super) fn play_strokes(
                     true,
                     stroke,
                     observer,
-                )?;
-                let (track, outcome) = match found {
-                    Found::InCup => {
+                );
+                let (track, outcome) = match found_or_lost(found, &mut lost)? {
+                    None => {
+                        let track = BallTrack::from_path(vec![point(ball_at_address)], None, false)
+                            .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
+                        let outcome = lost_at(analyse(&track, &geometry));
+                        (track, outcome)
+                    }
+                    Some(Found::InCup) => {
                         let track = BallTrack::from_path(vec![point(ball_at_address)], None, false)
                             .map_err(|e| HardwareError::BallNeverSeen(BallMiss::Untracked(e)))?;
                         (track, PuttOutcome::holed_at(cup))
                     }
-                    Found::Lies(p) => {
+                    Some(Found::Lies(p)) => {
                         let rest = PathPoint { t_s: 1.0, p_mm: p };
                         let track = BallTrack::from_path(
                             vec![point(ball_at_address), rest],
@@ -873,6 +1014,7 @@ pub(super) fn play_strokes(
                 base_mm: stroke_pose.position(),
                 base_heading_rad: stroke_pose.heading_rad,
             });
+            p.ball_lost = lost.is_some();
         }
         log.record(&record)?;
         if let (Some(p), Some((situation, t))) = (planner.as_deref_mut(), &planned) {
@@ -880,6 +1022,9 @@ pub(super) fn play_strokes(
         }
         observer.putt(&putt);
         hole_report.putts.push(putt);
+        if let Some(why) = lost {
+            return Err(HoleEnd::Aborted(AbortReason::BallLost, why));
+        }
         if holed {
             hole_report.holed_on = Some(stroke);
             return Ok(());
@@ -893,17 +1038,16 @@ pub(super) fn play_strokes(
             .or_else(|| track.points.last().map(|p| p.p_mm))
             .ok_or_else(|| unreachable("the ball was not seen coming to rest".into()))?;
         let rest = stroke_pose.to_frame([rest[0], rest[1]]);
-        if let Some([x0, x1, y0, y1]) = po.green_mm {
-            if !(x0..=x1).contains(&rest[0]) || !(y0..=y1).contains(&rest[1]) {
-                return Err(HoleEnd::Aborted(
-                    AbortReason::LeftGreen,
-                    format!(
-                        "the ball came to rest off the green, at ({:.0}, {:.0}) mm in the hole's \
-                         frame",
-                        rest[0], rest[1]
-                    ),
-                ));
-            }
+        if let (Some(g), Some([x0, x1, y0, y1])) = (off_green(po, rest), po.green_mm) {
+            return Err(HoleEnd::Aborted(
+                AbortReason::LeftGreen,
+                format!(
+                    "the ball came to rest off the green, at ({:.0}, {:.0}) mm in the hole's \
+                     frame, ({:.0}, {:.0}) mm on the green (its edges x {x0:.0}..{x1:.0}, y \
+                     {y0:.0}..{y1:.0})",
+                    rest[0], rest[1], g[0], g[1]
+                ),
+            ));
         }
         lie = Some((rest, stroke_pose.to_frame([cup[0], cup[1]])));
     }
@@ -1092,6 +1236,83 @@ mod tests {
             }
         }
         assert!(drives > 0);
+    }
+
+    /// The green's edge is in the green's frame: a hole begun on a spot turned and away from
+    /// the green's origin judges a rest point by where it lies on the green, not by its
+    /// coordinates in the hole's frame.
+    #[test]
+    fn the_green_edge_is_judged_on_the_green_from_the_holes_spot() {
+        let mut po = PlayOutConfig {
+            green_mm: Some([-5000.0, 5000.0, -4000.0, 9500.0]),
+            ..PlayOutConfig::default()
+        };
+        // Per-hole: the hole frame is the green's.
+        assert_eq!(off_green(&po, [4900.0, 9400.0]), None);
+        assert_eq!(off_green(&po, [5100.0, 0.0]), Some([5100.0, 0.0]));
+        // Hole begun 1.5 m right of the origin, turned 25° left (heading +25°).
+        po.on_green = Pose::new(1500.0, 2000.0, 25f64.to_radians());
+        // 4 m right of the base: x 4000 is inside the edge as a hole-frame number, but on the
+        // green it stands at x = 1500 + 4000 cos 25° = 5125, off it.
+        let g = off_green(&po, [4000.0, 0.0]).expect("off the green");
+        assert!((g[0] - (1500.0 + 4000.0 * 25f64.to_radians().cos())).abs() < 1e-9);
+        // 8 m ahead stands at y = 2000 + 8000 cos 25° = 9250, x = 1500 − 8000 sin 25° = −1881
+        // on the green, inside; 8.5 m ahead at y = 9704, beyond the far edge.
+        assert_eq!(off_green(&po, [0.0, 8000.0]), None);
+        assert!(off_green(&po, [0.0, 8500.0]).is_some());
+        // 6 m left of the base: x = 1500 − 6000 cos 25° = −3938, y = −536, on the green.
+        assert_eq!(off_green(&po, [-6000.0, 0.0]), None);
+        po.green_mm = None;
+        assert_eq!(off_green(&po, [1e6, 1e6]), None);
+    }
+
+    /// A ball off the address point is addressed with the arm: the head carried onto it (the
+    /// world strikes it), the face rolled so that it starts along the line from where it lies
+    /// to the target, and the arm back at the putter-set pose after. On the ideal green (no
+    /// strike errors, flat) the ball rolls straight, so its rest point shows the launch.
+    #[test]
+    fn the_arm_addresses_a_ball_off_the_spot_and_sends_it_along_the_line() {
+        use crate::session::ArmDrive;
+        let sim = SimConfig::new(GreenPreset::Ideal);
+        let cfg = SessionConfig::default();
+        let address = cfg.ball_address_mm;
+        let target = [address[0], address[1] + 2500.0];
+        for off in [[14.0, 3.0], [-16.0, -5.0], [6.0, 12.0], [-20.0, 8.0]] {
+            let mut hole = SimHole::with_cup(&sim, 3, 200.0, 0.3).unwrap();
+            let ball = [address[0] + off[0], address[1] + off[1]];
+            hole.world.lock().place_ball(ball[0], ball[1]).unwrap();
+            assert!(
+                off[0].abs() < 20.0 || !hole.world.lock().ball_in_strike_zone(),
+                "{off:?}"
+            );
+            let steps = arm_address(&cfg.putter_set, address, off, target).unwrap();
+            hole.arm.step(cfg.putter_set.speed, steps).unwrap();
+            assert!(hole.world.lock().ball_in_strike_zone(), "{off:?}");
+            let s = protocol::limits::check_stroke(&[0; 6], 96, 120, 250).unwrap();
+            hole.arm.step(96, s.backswing).unwrap();
+            hole.arm.step(250, s.swing).unwrap();
+            let mut w = hole.world.lock();
+            for _ in 0..200 {
+                if !w.ball_moving() {
+                    break;
+                }
+                w.advance_by(100_000);
+            }
+            let rest = w.ball_robot_mm().unwrap();
+            let d = [rest[0] - ball[0], rest[1] - ball[1]];
+            assert!(d[1] > 300.0, "{off:?}: rolled {d:?}");
+            let want = crate::navigation::heading_of([target[0] - ball[0], target[1] - ball[1]]);
+            let err = crate::navigation::wrap(crate::navigation::heading_of(d) - want);
+            // A whole roll step is 0.36°: the face is set within half of it.
+            assert!(err.abs().to_degrees() < 0.2, "{off:?}: {:.3}°", err.to_degrees());
+            drop(w);
+            hole.arm.step(96, [0, 0, 0, 120, 120, 0]).unwrap();
+            hole.arm.step(cfg.putter_set.speed, steps.map(|s| -s)).unwrap();
+            let p = hole.world.lock().arm_steps();
+            assert_eq!(p, [0; 6], "{off:?}");
+        }
+        // Beyond the arm's reach: refused with the reason.
+        assert!(arm_address(&cfg.putter_set, address, [0.0, -400.0], target).is_err());
     }
 
     /// Look for a ball after a stroke on a hole whose cup is 3 m ahead, the ball at `ball`

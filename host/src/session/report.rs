@@ -100,6 +100,7 @@ pub fn putt_record(
             capture: Some(cfg.capture.name().into()),
             roll: putt.roll.clone().map(Box::new),
             played_from: None,
+            ball_lost: false,
         },
     )
 }

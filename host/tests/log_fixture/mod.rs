@@ -71,6 +71,7 @@ pub fn putt(
             capture: None,
             roll: None,
             played_from: None,
+            ball_lost: false,
         },
     );
     rec.time_utc =
