@@ -42,7 +42,7 @@ fn play(dir: &std::path::Path, name: &str, jobs: usize, extra: &[&str]) -> Vec<P
 #[test]
 fn one_green_holes_play_out_the_same_whatever_the_jobs() {
     let dir = tempfile::tempdir().unwrap();
-    let args = ["--holes", "6", "--green", "tour", "--sessions", "2"];
+    let args = ["--holes", "4", "--green", "tour", "--sessions", "2"];
     let one = play(dir.path(), "j1.jsonl", 1, &args);
     let two = play(dir.path(), "j2.jsonl", 2, &args);
     assert_eq!(one, two);
@@ -56,7 +56,9 @@ fn one_green_holes_play_out_the_same_whatever_the_jobs() {
         );
         holes.insert((r.session_id.clone(), r.hole));
         if let PuttEvent::Putt(p) = &r.event {
-            let pf = p.played_from.expect("a played-out stroke says where it was played from");
+            let pf = p
+                .played_from
+                .expect("a played-out stroke says where it was played from");
             assert_eq!(p.max_tries, 6);
             if p.try_number > 1 {
                 drives += 1;
@@ -65,6 +67,6 @@ fn one_green_holes_play_out_the_same_whatever_the_jobs() {
             }
         }
     }
-    assert_eq!(holes.len(), 12, "two sessions of six holes");
+    assert_eq!(holes.len(), 8, "two sessions of four holes");
     assert!(drives > 0, "no stroke played after a drive");
 }

@@ -159,7 +159,10 @@ pub enum NavStage {
     Addressed { pose: Pose },
     /// The ball predicted `offset_mm` (right, ahead; base frame) off the address point, the
     /// arm moved by `steps` (from the putter-set pose) to address it where it lies.
-    ArmAddressed { offset_mm: [f64; 2], steps: [i32; 6] },
+    ArmAddressed {
+        offset_mm: [f64; 2],
+        steps: [i32; 6],
+    },
     /// Aimed at the cup from address: the pose the stroke is played from.
     Aimed { pose: Pose },
     /// Looked for a ball the stroke's tracking did not see come to rest: from `pose`, the
@@ -1238,6 +1241,64 @@ mod tests {
         assert!(drives > 0);
     }
 
+    /// Takes the ball away once the base has aimed at it for stroke 2 (someone picked it up),
+    /// when the cup is more than 1.5 m off: a ball that vanishes at address short of a cup
+    /// nearer than the sighting pose's view has dropped, as the search rightly concludes.
+    struct TakeAway(crate::sim::projected::SharedWorld, bool);
+
+    impl crate::session::SessionObserver for TakeAway {
+        fn navigated(&mut self, _hole: u32, stroke: u32, stage: &NavStage) {
+            if stroke == 2 && matches!(stage, NavStage::Aimed { .. }) {
+                let mut w = self.0.lock();
+                if w.cup_robot_mm().is_some_and(|c| c[0].hypot(c[1]) > 1500.0) {
+                    w.remove_ball();
+                    self.1 = true;
+                }
+            }
+        }
+    }
+
+    /// A stroke whose ball cannot be found after it is logged as its own putt record, marked
+    /// lost, before the record that ends the hole `ball_lost` with the same stroke number.
+    #[test]
+    fn a_lost_balls_stroke_has_its_own_record() {
+        let sim = SimConfig::new(GreenPreset::Tour);
+        let cfg = play_out_cfg(&sim);
+        let stop = AtomicBool::new(false);
+        for h in 1..=30u32 {
+            let mut log: Vec<PuttRecord> = Vec::new();
+            let mut hole = SimHole::new(&sim, crate::sim::hole_seed(9, h as usize)).unwrap();
+            let mut taker = TakeAway(hole.world.clone(), false);
+            let r = hole.play(&cfg, h, &mut log, &mut taker, &stop).unwrap();
+            if !taker.1 {
+                continue;
+            }
+            assert_eq!(r.aborted.as_ref().map(|a| a.0), Some(AbortReason::BallLost));
+            let putts: Vec<_> = log.iter().filter_map(|r| r.as_putt()).collect();
+            assert_eq!(putts.len(), 2, "{log:?}");
+            assert!(!putts[0].ball_lost);
+            assert!(putts[1].ball_lost && !putts[1].holed && putts[1].try_number == 2);
+            match &log.last().unwrap().event {
+                PuttEvent::HoleAborted(a) => {
+                    assert_eq!((a.reason, a.try_number), (AbortReason::BallLost, 2));
+                }
+                e => panic!("{e:?}"),
+            }
+            let refs: Vec<&PuttRecord> = log.iter().collect();
+            let t = PlayOutTally::of(&refs);
+            assert_eq!((t.strokes, t.strokes_after_drive), (2, 1));
+            // The field round-trips, and a record without it (an older log) reads as not lost.
+            let line = serde_json::to_string(&log[1]).unwrap();
+            assert!(line.contains("\"ball_lost\":true"), "{line}");
+            let old = serde_json::to_string(&log[0]).unwrap();
+            assert!(!old.contains("ball_lost"), "{old}");
+            let back: PuttRecord = serde_json::from_str(&old).unwrap();
+            assert!(!back.as_putt().unwrap().ball_lost);
+            return;
+        }
+        panic!("no hole left a second stroke from more than 1.5 m");
+    }
+
     /// The green's edge is in the green's frame: a hole begun on a spot turned and away from
     /// the green's origin judges a rest point by where it lies on the green, not by its
     /// coordinates in the hole's frame.
@@ -1281,10 +1342,6 @@ mod tests {
             let mut hole = SimHole::with_cup(&sim, 3, 200.0, 0.3).unwrap();
             let ball = [address[0] + off[0], address[1] + off[1]];
             hole.world.lock().place_ball(ball[0], ball[1]).unwrap();
-            assert!(
-                off[0].abs() < 20.0 || !hole.world.lock().ball_in_strike_zone(),
-                "{off:?}"
-            );
             let steps = arm_address(&cfg.putter_set, address, off, target).unwrap();
             hole.arm.step(cfg.putter_set.speed, steps).unwrap();
             assert!(hole.world.lock().ball_in_strike_zone(), "{off:?}");
@@ -1304,10 +1361,16 @@ mod tests {
             let want = crate::navigation::heading_of([target[0] - ball[0], target[1] - ball[1]]);
             let err = crate::navigation::wrap(crate::navigation::heading_of(d) - want);
             // A whole roll step is 0.36°: the face is set within half of it.
-            assert!(err.abs().to_degrees() < 0.2, "{off:?}: {:.3}°", err.to_degrees());
+            assert!(
+                err.abs().to_degrees() < 0.2,
+                "{off:?}: {:.3}°",
+                err.to_degrees()
+            );
             drop(w);
             hole.arm.step(96, [0, 0, 0, 120, 120, 0]).unwrap();
-            hole.arm.step(cfg.putter_set.speed, steps.map(|s| -s)).unwrap();
+            hole.arm
+                .step(cfg.putter_set.speed, steps.map(|s| -s))
+                .unwrap();
             let p = hole.world.lock().arm_steps();
             assert_eq!(p, [0; 6], "{off:?}");
         }

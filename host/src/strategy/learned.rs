@@ -222,6 +222,10 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
         return out;
     };
     loop {
+        // A window needs two samples after its first: none past the path's end.
+        if a + 2 >= path.len() {
+            break;
+        }
         let m = nearest(path[a][0] + WINDOW_HALF_S, a + 1);
         let b = nearest(path[m][0] + WINDOW_HALF_S, m + 1);
         if !(a < m && m < b && b < path.len()) {
