@@ -1340,6 +1340,8 @@ mod tests {
         let target = [address[0], address[1] + 2500.0];
         for off in [[14.0, 3.0], [-16.0, -5.0], [6.0, 12.0], [-20.0, 8.0]] {
             let mut hole = SimHole::with_cup(&sim, 3, 200.0, 0.3).unwrap();
+            // Homing energises the drivers, as a session does before its first stroke.
+            hole.arm.home().unwrap();
             let ball = [address[0] + off[0], address[1] + off[1]];
             hole.world.lock().place_ball(ball[0], ball[1]).unwrap();
             let steps = arm_address(&cfg.putter_set, address, off, target).unwrap();
