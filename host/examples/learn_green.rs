@@ -10,6 +10,11 @@
 //!   last line (missed putts only: a holed ball's rest is the cup);
 //! - first-try holes so far.
 //!
+//! With `WINDOWS=1` it also prints, over the putts since the last line, how far the model's
+//! windows (the tent-weighted second differences it is fitted to) stray from what the true
+//! green gives along the same path: RMS in mm and as a multiple of the windows' own assumed
+//! 1 σ, for the windows read from the triangulated points and from the smoothed path.
+//!
 //! GREEN is `default`, `rough`, `tour`, `flat` or `plane` (a 1 % plane falling at 30°, where
 //! the answer is known exactly).
 //!
@@ -32,6 +37,11 @@ struct Measured<'m> {
     inner: LearnedPlanner<'m>,
     /// Squared rest errors (mm²) of the putts not yet reported.
     rest_sq: Vec<f64>,
+    /// The true green, when the windows are compared with it, and the comparisons: per
+    /// window, squared stray (mm²) and squared stray over the assumed variance, raw then
+    /// smoothed.
+    truth: Option<firmware_sim::world::green::Green>,
+    strays: [Vec<[f64; 2]>; 2],
 }
 
 impl PuttPlanner for Measured<'_> {
@@ -50,6 +60,23 @@ impl PuttPlanner for Measured<'_> {
                 let actual = pose.to_green([rest[0], rest[1]]);
                 self.rest_sq
                     .push((predicted[0] - actual[0]).powi(2) + (predicted[1] - actual[1]).powi(2));
+            }
+        }
+        if let (Some((pose, _)), Some(roll), Some(g)) =
+            (self.inner.stroke_pose(), putt.roll.as_ref(), &self.truth)
+        {
+            let cup = Some([putt.cup_mm[0], putt.cup_mm[1]]);
+            let truth = |p: [f64; 2]| g.gradient(p[0], p[1]);
+            let a = g.rolling_resistance_mm_s2();
+            for (k, smoothed) in [false, true].into_iter().enumerate() {
+                for w in self
+                    .inner
+                    .model
+                    .window_residuals(roll, pose, cup, &truth, a, smoothed)
+                {
+                    let sq = 0.5 * (w[0] * w[0] + w[1] * w[1]);
+                    self.strays[k].push([sq, sq / (w[2] * w[2]).max(1e-9)]);
+                }
             }
         }
         self.inner.learn(s, planned, putt);
@@ -90,6 +117,8 @@ fn main() -> anyhow::Result<()> {
         .peekable();
     let (mut made, mut first) = (0, 0);
     let mut rest_sq: Vec<f64> = Vec::new();
+    let windows = std::env::var("WINDOWS").is_ok_and(|v| v == "1");
+    let mut strays: [Vec<[f64; 2]>; 2] = [Vec::new(), Vec::new()];
     println!(
         "green {name}, seed {seed}: true Stimp {:.2} ft",
         sim.world.green.stimpmeter_ft
@@ -123,6 +152,8 @@ fn main() -> anyhow::Result<()> {
                 },
             ),
             rest_sq: Vec::new(),
+            truth: windows.then(|| h.world.lock().green().clone()),
+            strays: [Vec::new(), Vec::new()],
         };
         let report = h.play_planned(
             &cfg,
@@ -133,6 +164,9 @@ fn main() -> anyhow::Result<()> {
             Some(&mut p),
         )?;
         rest_sq.append(&mut p.rest_sq);
+        for (all, new) in strays.iter_mut().zip(p.strays.iter_mut()) {
+            all.append(new);
+        }
         i += 1;
         if report.holed_on == Some(1) {
             first += 1;
@@ -169,6 +203,18 @@ fn main() -> anyhow::Result<()> {
                 100.0 * (st / n_p).sqrt(),
                 model.stimp_learned_ft(),
             );
+            if windows {
+                for (name, s) in ["raw points", "smoothed path"].iter().zip(strays.iter_mut()) {
+                    let n = s.len().max(1) as f64;
+                    println!(
+                        "       windows of the {name}: {} strays RMS {:.1} mm, {:.2} × their σ",
+                        s.len(),
+                        (s.iter().map(|v| v[0]).sum::<f64>() / n).sqrt(),
+                        (s.iter().map(|v| v[1]).sum::<f64>() / n).sqrt(),
+                    );
+                    s.clear();
+                }
+            }
         }
     }
     Ok(())

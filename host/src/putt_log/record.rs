@@ -135,6 +135,52 @@ pub struct Roll {
     /// Stereo points triangulated, and rejected by the filter's gate.
     pub points: u32,
     pub rejected: u32,
+    /// Every stereo point the filter accepted, as triangulated (not smoothed): what the green
+    /// model is fitted to. Absent from older logs (the green model then falls back to the
+    /// smoothed path).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub raw: Vec<RawPoint>,
+}
+
+/// One triangulated stereo point of a roll on the green, with its covariance from the
+/// triangulation. Written as the array `[t_s, x_mm, y_mm, cxx_mm2, cxy_mm2, cyy_mm2]` (seconds
+/// since the launch; robot frame; the ground-plane block of the point's covariance) to keep
+/// a record compact.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(from = "[f64; 6]", into = "[f64; 6]")]
+pub struct RawPoint {
+    pub t_s: f64,
+    pub x_mm: f64,
+    pub y_mm: f64,
+    /// Covariance on the green, mm²: `[[cxx, cxy], [cxy, cyy]]`.
+    pub cov_mm2: [[f64; 2]; 2],
+}
+
+impl From<[f64; 6]> for RawPoint {
+    fn from(a: [f64; 6]) -> Self {
+        RawPoint {
+            t_s: a[0],
+            x_mm: a[1],
+            y_mm: a[2],
+            cov_mm2: [[a[3], a[4]], [a[4], a[5]]],
+        }
+    }
+}
+
+impl From<RawPoint> for [f64; 6] {
+    /// Rounded to what the stereo rig can tell (0.1 ms, 0.01 mm, 0.01 mm²): about 45 bytes a
+    /// point in JSON instead of 110.
+    fn from(p: RawPoint) -> Self {
+        let r = |v: f64, q: f64| (v * q).round() / q;
+        [
+            r(p.t_s, 1e4),
+            r(p.x_mm, 100.0),
+            r(p.y_mm, 100.0),
+            r(p.cov_mm2[0][0], 100.0),
+            r(p.cov_mm2[0][1], 100.0),
+            r(p.cov_mm2[1][1], 100.0),
+        ]
+    }
 }
 
 /// One sample of the smoothed path.
@@ -469,5 +515,31 @@ mod tests {
             !back.contains("roll") && !back.contains("capture"),
             "{back}"
         );
+    }
+
+    /// A roll logged before the triangulated points were kept reads with none; one with them
+    /// writes each as a six-number array, rounded, and reads it back.
+    #[test]
+    fn a_roll_reads_with_or_without_its_raw_points() {
+        let old = r#"{"end":"still","sample_interval_s":0.05,"path":[],"launch":null,
+            "predictions":[],"call":null,"points":0,"rejected":0}"#;
+        let r: Roll = serde_json::from_str(old).unwrap();
+        assert!(r.raw.is_empty());
+        assert!(!serde_json::to_string(&r).unwrap().contains("raw"));
+        let mut r = r;
+        r.raw.push(RawPoint {
+            t_s: 0.123_456_7,
+            x_mm: 12.345_6,
+            y_mm: -3_000.004,
+            cov_mm2: [[4.001, -0.5], [-0.5, 36.0]],
+        });
+        let text = serde_json::to_string(&r).unwrap();
+        assert!(
+            text.contains(r#""raw":[[0.1235,12.35,-3000.0,4.0,-0.5,36.0]]"#),
+            "{text}"
+        );
+        let back: Roll = serde_json::from_str(&text).unwrap();
+        assert_eq!(back.raw[0].cov_mm2, [[4.0, -0.5], [-0.5, 36.0]]);
+        assert!((back.raw[0].t_s - 0.1235).abs() < 1e-12);
     }
 }

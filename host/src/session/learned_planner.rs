@@ -1,5 +1,14 @@
 //! The learned strategy's planner for one hole: plans on the session's [`GreenModel`] from the
 //! base's surveyed pose on the green, and teaches the model every putt it sees.
+//!
+//! After a miss the model has learned the missed putt's path, and the next try is planned on
+//! it; what the model still gets wrong about that line is then measured directly: the model
+//! rolls the missed putt on from its first rolling sample (the launch that really happened,
+//! so no strike scatter is in it), and where the ball really stopped less where the model
+//! stops it is the model's own error on that line. A try from the same spot aims at the cup
+//! less that error, so a model that is wrong where this hole is putted still closes on the
+//! cup from try to try, as feedback does; where the model is right the error is small and
+//! the aim barely moves.
 
 use crate::session::{PlannedTry, PuttPlanner, PuttReport, PuttSituation, SessionConfig};
 use crate::strategy::learned::{plan_learned, GreenModel, Learned};
@@ -20,7 +29,17 @@ pub struct LearnedPlanner<'m> {
     last: Option<(GreenPose, f64)>,
     /// Why the model was reset during this hole (it was of another green), for the operator.
     pub resets: Vec<String>,
+    /// After a miss: where its roll began and the model's error at its rest (actual less
+    /// predicted), green frame, mm.
+    correction: Option<([f64; 2], [f64; 2])>,
 }
+
+/// A try whose ball lies within this of the missed putt's start takes the miss's correction
+/// (the ball returned to address lies within a few millimetres; one played where it lies is
+/// elsewhere, on another line), mm.
+const CORRECTION_REACH_MM: f64 = 300.0;
+/// A correction larger than this is not the model's error but a tracking fault, mm.
+const CORRECTION_MAX_MM: f64 = 1_500.0;
 
 impl<'m> LearnedPlanner<'m> {
     pub fn new(model: &'m mut GreenModel, pose: GreenPose, planner: PlannerConfig) -> Self {
@@ -30,6 +49,7 @@ impl<'m> LearnedPlanner<'m> {
             planner,
             last: None,
             resets: Vec::new(),
+            correction: None,
         }
     }
 }
@@ -39,6 +59,12 @@ impl LearnedPlanner<'_> {
     /// turns since), and the launch speed it expected.
     pub fn stroke_pose(&self) -> Option<(GreenPose, f64)> {
         self.last
+    }
+
+    /// The model's error at the last miss's rest (actual less predicted, green frame, mm),
+    /// which a try from the same spot aims off by.
+    pub fn correction_mm(&self) -> Option<[f64; 2]> {
+        self.correction.map(|c| c.1)
     }
 }
 
@@ -53,19 +79,35 @@ impl PuttPlanner for LearnedPlanner<'_> {
             heading_rad: self.pose.heading_rad + s.base_pose.heading_rad,
         };
         let cup = now.to_green([s.cup_mm[0], s.cup_mm[1]]);
+        let ball = now.to_green(s.ball_address_mm);
+        let shift = self
+            .correction
+            .filter(|(from, _)| (ball[0] - from[0]).hypot(ball[1] - from[1]) < CORRECTION_REACH_MM)
+            .map_or([0.0; 2], |c| c.1);
+        let target = [cup[0] - shift[0], cup[1] - shift[1]];
         let p = plan_learned(
             self.model,
             now,
             s.ball_address_mm,
-            cup,
+            target,
             &cfg.table,
             [cfg.stroke.min_pitch_steps, cfg.stroke.max_pitch_steps],
             TABLE_CALIBRATION_STIMP_FT,
             &self.planner,
         )?;
         self.last = Some((now.turned(p.turn_rad), p.launch_mm_s));
-        let past =
-            (p.rest_mm[0] - cup[0]).hypot(p.rest_mm[1] - cup[1]) / crate::strategy::MM_PER_IN;
+        // Where the plan would leave the ball against the real cup, the model's error on
+        // this line allowed for.
+        let past = (p.rest_mm[0] + shift[0] - cup[0]).hypot(p.rest_mm[1] + shift[1] - cup[1])
+            / crate::strategy::MM_PER_IN;
+        let corrected = if shift == [0.0; 2] {
+            String::new()
+        } else {
+            format!(
+                ", aimed off {:.1} in for the last miss",
+                shift[0].hypot(shift[1]) / crate::strategy::MM_PER_IN
+            )
+        };
         Ok(PlannedTry {
             turn_rad: p.turn_rad,
             speed: p.speed,
@@ -76,7 +118,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 .and_then(|c| c.distance_in(f64::from(p.pitch_steps)))
                 .unwrap_or(0.0),
             note: format!(
-                "learned ({} putts): aim {:.1} in {}, {} {:.0} in, P(holed) {:.0} %",
+                "learned ({} putts): aim {:.1} in {}, {} {:.0} in, P(holed) {:.0} %{}",
                 self.model.putts(),
                 p.aim_left_in.abs(),
                 if p.aim_left_in >= 0.0 {
@@ -90,7 +132,8 @@ impl PuttPlanner for LearnedPlanner<'_> {
                     "rests"
                 },
                 past,
-                p.p_holed * 100.0
+                p.p_holed * 100.0,
+                corrected
             ),
         })
     }
@@ -100,6 +143,18 @@ impl PuttPlanner for LearnedPlanner<'_> {
             let cup = [putt.cup_mm[0], putt.cup_mm[1]];
             if let Learned::Reset(message) = self.model.learn(roll, pose, Some(cup), v) {
                 self.resets.push(message);
+            }
+            self.correction = None;
+            if let (false, Some(rest), Some(first)) =
+                (putt.outcome.holed(), putt.outcome.rest_mm, roll.path.first())
+            {
+                if let Some(predicted) = self.model.predict_rest_of(roll, pose) {
+                    let actual = pose.to_green([rest[0], rest[1]]);
+                    let d = [actual[0] - predicted[0], actual[1] - predicted[1]];
+                    if d[0].hypot(d[1]) < CORRECTION_MAX_MM {
+                        self.correction = Some((pose.to_green([first.x_mm, first.y_mm]), d));
+                    }
+                }
             }
         }
     }

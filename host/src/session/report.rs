@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use crate::putt_log::{
     CallLog, FilteredSample, LaunchLog, Length, Miss, MissSide, PathSample, PointMm, PredictionLog,
-    Putt, PuttRecord, Roll, Thresholds,
+    Putt, PuttRecord, RawPoint, Roll, Thresholds,
 };
 use crate::strategy::MM_PER_IN;
 use crate::tracking::roll::RollTrack;
@@ -185,6 +185,16 @@ pub fn roll_log(r: &RollTrack, outcome: &PuttOutcome) -> Roll {
         }),
         points: r.points as u32,
         rejected: r.rejected as u32,
+        raw: r
+            .accepted
+            .iter()
+            .map(|m| RawPoint {
+                t_s: m.t_s - t0,
+                x_mm: m.p_mm[0],
+                y_mm: m.p_mm[1],
+                cov_mm2: crate::tracking::roll::ground_cov(&m.cov),
+            })
+            .collect(),
     }
 }
 

@@ -57,6 +57,12 @@ const MIN_SPACING_MM: f64 = 250.0;
 /// Half-width Δ of a path window, s: about 0.3 m of roll at a metre a second, short enough to
 /// see hills of half a metre.
 pub const WINDOW_HALF_S: f64 = 0.6;
+/// Half-width of the stretch of triangulated points that tells where the ball was at one node
+/// of a window, s: a tenth of a second each side (a dozen points at 60 pairs a second) is short
+/// beside the window's 0.6 s, so the hills bend the ball little across it.
+const NODE_HALF_S: f64 = 0.1;
+/// Fewest triangulated points a node is read from.
+const NODE_MIN_POINTS: usize = 4;
 /// The skid ends by 2·v₀ / (7·μ·g) (slip falls at 7/2·μg from v₀); windows start after it
 /// at this low a sliding friction, so that no skid is in them at any friction a green has
 /// (Penner 2002 gives μ = 0.2–0.3).
@@ -158,6 +164,74 @@ pub struct PuttSeen {
     /// Windows of the path the gate refused when the putt was learned (their indices).
     #[serde(default)]
     pub rejected: Vec<usize>,
+    /// The stereo points of the roll as triangulated, `[t_s, x_mm, y_mm, cxx, cxy, cyy]`
+    /// (green frame, covariance in mm²), in time order; empty for a putt logged before they
+    /// were kept, whose windows are taken from the smoothed path alone.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub raw: Vec<[f64; 6]>,
+}
+
+/// A putt's triangulated points in the green frame of `pose`, in time order.
+fn raw_in_green(raw: &[crate::putt_log::RawPoint], pose: GreenPose) -> Vec<[f64; 6]> {
+    let (s, c) = pose.heading_rad.sin_cos();
+    let mut out: Vec<[f64; 6]> = raw
+        .iter()
+        .map(|r| {
+            let p = pose.to_green([r.x_mm, r.y_mm]);
+            // R Σ Rᵀ with R the base-to-green rotation.
+            let [[a, b], [_, d]] = r.cov_mm2;
+            let xx = c * c * a - 2.0 * c * s * b + s * s * d;
+            let xy = c * s * (a - d) + (c * c - s * s) * b;
+            let yy = s * s * a + 2.0 * c * s * b + c * c * d;
+            // Rounded as the putt log keeps them (0.1 ms, 0.01 mm, 0.01 mm²), which keeps a
+            // saved model's file compact.
+            let q = |v: f64, k: f64| (v * k).round() / k;
+            [
+                q(r.t_s, 1e4),
+                q(p[0], 100.0),
+                q(p[1], 100.0),
+                q(xx, 100.0),
+                q(xy, 100.0),
+                q(yy, 100.0),
+            ]
+        })
+        .filter(|r| r.iter().all(|v| v.is_finite()) && r[3] > 0.0 && r[5] > 0.0)
+        .collect();
+    out.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    out
+}
+
+/// Where the ball was at `t` from the triangulated points within [`NODE_HALF_S`] of it: a
+/// straight line in time fitted to each coordinate by least squares and read at `t`, and that
+/// reading's covariance (mm²) from the points' own. The line leaves out half the ball's
+/// acceleration times the points' spread in time (a millimetre at most), nearly the same at
+/// the three nodes of a window, whose combination cancels whatever they share. `None` with
+/// too few points, or with points on one side of `t` only.
+fn raw_node(raw: &[[f64; 6]], t: f64) -> Option<([f64; 2], [[f64; 2]; 2])> {
+    let lo = raw.partition_point(|r| r[0] < t - NODE_HALF_S);
+    let hi = raw.partition_point(|r| r[0] <= t + NODE_HALF_S);
+    let pts = raw.get(lo..hi)?;
+    let n = pts.len();
+    if n < NODE_MIN_POINTS {
+        return None;
+    }
+    let ubar = pts.iter().map(|r| r[0] - t).sum::<f64>() / n as f64;
+    let ss: f64 = pts.iter().map(|r| (r[0] - t - ubar).powi(2)).sum();
+    if ubar.abs() > 0.5 * NODE_HALF_S || ss <= 0.0 {
+        return None;
+    }
+    let (mut p, mut c) = ([0.0; 2], [[0.0; 2]; 2]);
+    for r in pts {
+        // The point's weight in the line's value at t.
+        let w = 1.0 / n as f64 - ubar * (r[0] - t - ubar) / ss;
+        p[0] += w * r[1];
+        p[1] += w * r[2];
+        c[0][0] += w * w * r[3];
+        c[0][1] += w * w * r[4];
+        c[1][1] += w * w * r[5];
+    }
+    c[1][0] = c[0][1];
+    Some((p, c))
 }
 
 /// The end of the skid by 2·v₀ / (7·μ·g) at a low sliding friction, s after the launch.
@@ -185,8 +259,11 @@ type WindowRows = ([Vec<(usize, f64)>; 2], [f64; 2], f64);
 struct Window {
     /// `P(t − Δ) + P(t + Δ) − 2·P(t)`, green frame, mm.
     y: [f64; 2],
-    /// Its variance per component, mm².
+    /// Its variance per component, mm² (a window of the smoothed path).
     var: f64,
+    /// Its covariance, mm², from the triangulated points (a window of the raw points; then
+    /// `var` is unused).
+    cov: Option<[[f64; 2]; 2]>,
     /// `(position, direction of motion, weight s²)` of each sample in the window.
     samples: Vec<([f64; 2], [f64; 2], f64)>,
 }
@@ -231,13 +308,51 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
         let (h1, h2) = (tm - ta, tb - tm);
         let ok =
             h1 > 0.0 && h2 > 0.0 && h1.max(h2) < 2.0 * h1.min(h2) && path[a..=b].iter().all(usable);
+        let norm = 2.0 / (h1 + h2);
+        // With the triangulated points: the three positions read from them (none of the
+        // smoother's bending); without: the smoothed path's samples.
+        let nodes = if seen.raw.is_empty() {
+            None
+        } else {
+            match (
+                raw_node(&seen.raw, ta),
+                raw_node(&seen.raw, tm),
+                raw_node(&seen.raw, tb),
+            ) {
+                (Some(na), Some(nm), Some(nb)) => Some((na, nm, nb)),
+                _ => None,
+            }
+        };
+        let ok = ok && (seen.raw.is_empty() || nodes.is_some());
         if ok {
             let (pa, pb, pm) = (path[a], path[b], path[m]);
-            let norm = 2.0 / (h1 + h2);
-            let y = [
-                norm * (h2 * pa[1] + h1 * pb[1] - (h1 + h2) * pm[1]),
-                norm * (h2 * pa[2] + h1 * pb[2] - (h1 + h2) * pm[2]),
-            ];
+            let (y, cov) = match nodes {
+                Some(((qa, ca), (qm, cm), (qb, cb))) => {
+                    let y = [
+                        norm * (h2 * qa[0] + h1 * qb[0] - (h1 + h2) * qm[0]),
+                        norm * (h2 * qa[1] + h1 * qb[1] - (h1 + h2) * qm[1]),
+                    ];
+                    let (wa, wb, wm) = (
+                        (norm * h2).powi(2),
+                        (norm * h1).powi(2),
+                        (norm * (h1 + h2)).powi(2),
+                    );
+                    let mut c = [[0.0; 2]; 2];
+                    for i in 0..2 {
+                        for j in 0..2 {
+                            c[i][j] = wa * ca[i][j] + wb * cb[i][j] + wm * cm[i][j];
+                        }
+                    }
+                    (y, Some(c))
+                }
+                None => (
+                    [
+                        norm * (h2 * pa[1] + h1 * pb[1] - (h1 + h2) * pm[1]),
+                        norm * (h2 * pa[2] + h1 * pb[2] - (h1 + h2) * pm[2]),
+                    ],
+                    None,
+                ),
+            };
             let var = POSITION_SIGMA_SHARE
                 * POSITION_SIGMA_SHARE
                 * norm
@@ -266,7 +381,12 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
                     )
                 })
                 .collect();
-            out.push(Window { y, var, samples });
+            out.push(Window {
+                y,
+                var,
+                cov,
+                samples,
+            });
         }
         a = m;
     }
@@ -458,6 +578,31 @@ impl GreenModel {
                 e[1] -= c * d[1];
             }
         }
+        if let Some(c) = w.cov {
+            // A window of the triangulated points: its full covariance (the points are far
+            // surer across the cameras' line of sight than along it) with what the model
+            // leaves out, in grade units; rows and observation whitened by its Cholesky
+            // factor, so each is one observation of unit variance.
+            let m2 = WINDOW_MODEL_SIGMA_MM * WINDOW_MODEL_SIGMA_MM;
+            let (a, b, d) = (
+                (c[0][0] + m2) / (k * k),
+                c[0][1] / (k * k),
+                (c[1][1] + m2) / (k * k),
+            );
+            let l11 = a.sqrt();
+            let l21 = b / l11;
+            let l22 = (d - l21 * l21).max(1e-30).sqrt();
+            let white = |x: f64, y: f64| [x / l11, (y - l21 * x / l11) / l22];
+            let zw = white(z[0], z[1]);
+            let mut rx = Vec::with_capacity(acc.len());
+            let mut ry = Vec::with_capacity(acc.len());
+            for (i, v) in &acc {
+                let r = white(v[0], v[1]);
+                rx.push((*i, r[0]));
+                ry.push((*i, r[1]));
+            }
+            return ([rx, ry], zw, 1.0);
+        }
         let rx = acc.iter().map(|(i, v)| (*i, v[0])).collect();
         let ry = acc.iter().map(|(i, v)| (*i, v[1])).collect();
         // What the smoothed path cannot follow of the undulations: on the simulator's hilly
@@ -510,6 +655,7 @@ impl GreenModel {
                 .filter(|v| predicted_launch_mm_s > 0.0 && *v > 0.0)
                 .map(|v| v / predicted_launch_mm_s),
             rejected: Vec::new(),
+            raw: raw_in_green(&roll.raw, pose),
         };
         self.learn_seen(seen)
     }
@@ -517,9 +663,10 @@ impl GreenModel {
     /// The windows of a logged putt against a known field (the simulator's true green, say):
     /// for each, `[x, y]` of the observed window less what `truth` (gradient) and `a_true`
     /// (rolling resistance, mm/s²) give along the observed path, the window's assumed 1 σ
-    /// (positions only, mm), `[x, y]` of the observed less this model's, and the window's first
-    /// sample's y (green frame, mm). On a plane the first stays within the σ; where it does not,
-    /// the smoothed path does not show the roll faithfully.
+    /// (positions only, mm; RMS of its two components), `[x, y]` of the observed less this
+    /// model's, and the window's first sample's y (green frame, mm). Where the first strays
+    /// beyond the σ, the window does not show the roll faithfully. `smoothed_only` takes the
+    /// windows from the smoothed path even when the triangulated points are there.
     pub fn window_residuals(
         &self,
         roll: &Roll,
@@ -527,6 +674,7 @@ impl GreenModel {
         cup_mm: Option<[f64; 2]>,
         truth: &dyn Fn([f64; 2]) -> [f64; 2],
         a_true: f64,
+        smoothed_only: bool,
     ) -> Vec<[f64; 6]> {
         let seen = PuttSeen {
             path: roll
@@ -542,6 +690,11 @@ impl GreenModel {
             direction_error_rad: None,
             speed_ratio: None,
             rejected: Vec::new(),
+            raw: if smoothed_only {
+                Vec::new()
+            } else {
+                raw_in_green(&roll.raw, pose)
+            },
         };
         let k = ROLL_SHARE * G_MM_S2;
         windows(&seen, protocol::golf::CUP_RADIUS_MM)
@@ -561,7 +714,7 @@ impl GreenModel {
                 [
                     w.y[0] - t[0],
                     w.y[1] - t[1],
-                    w.var.sqrt(),
+                    w.cov.map_or(w.var, |c| 0.5 * (c[0][0] + c[1][1])).sqrt(),
                     w.y[0] - m[0],
                     w.y[1] - m[1],
                     w.samples[0].0[1],
@@ -908,11 +1061,25 @@ impl GreenModel {
                 && p.cup_mm.is_none_or(|c| c.iter().all(|v| v.is_finite()))
                 && p.direction_error_rad.is_none_or(f64::is_finite)
                 && p.speed_ratio.is_none_or(f64::is_finite);
-            if !finite {
+            if !finite || !p.raw.iter().flatten().all(|v| v.is_finite()) {
                 return Err(bad(format!(
                     "putt {} holds a number that is not finite",
                     k + 1
                 )));
+            }
+            if let Some(j) = p
+                .raw
+                .iter()
+                .position(|r| r[3] <= 0.0 || r[5] <= 0.0 || r[3] * r[5] < r[4] * r[4])
+            {
+                return Err(bad(format!(
+                    "putt {} point {} has a covariance that is not positive definite",
+                    k + 1,
+                    j + 1
+                )));
+            }
+            if p.raw.windows(2).any(|w| w[1][0] < w[0][0]) {
+                return Err(bad(format!("putt {}: its points are not in time order", k + 1)));
             }
             m.add(p, false);
         }
@@ -1186,7 +1353,226 @@ mod tests {
             predictions: Vec::new(),
             call: None,
             rejected: 0,
+            raw: Vec::new(),
         }
+    }
+
+    /// A hilly field: a 0.8 % tilt and four bumps 12 mm high of σ 450 mm (slopes to about
+    /// 2 %, as the simulator's rough green has); its gradient.
+    fn hills(p: [f64; 2]) -> [f64; 2] {
+        hills_shifted(p, [0.0, 0.0])
+    }
+
+    /// The same tilt with the same bumps moved by `shift`: another green as hilly.
+    fn hills_shifted(p: [f64; 2], shift: [f64; 2]) -> [f64; 2] {
+        let bumps = [
+            ([-400.0, 1_200.0], 12.0),
+            ([500.0, 1_700.0], -12.0),
+            ([0.0, 2_300.0], 12.0),
+            ([-700.0, 2_000.0], -12.0),
+        ];
+        let s2 = 450.0f64 * 450.0;
+        bumps.iter().fold([-0.006, 0.005], |g, (c, a)| {
+            let d = [p[0] - c[0] - shift[0], p[1] - c[1] - shift[1]];
+            let phi = a * (-0.5 * (d[0] * d[0] + d[1] * d[1]) / s2).exp();
+            [g[0] - phi * d[0] / s2, g[1] - phi * d[1] / s2]
+        })
+    }
+
+    /// A ball rolled on `field` (gradient) at rolling resistance `a` from `start` along `dir`
+    /// at `v0`, already rolling, as the tracking logs it: stereo points 60 times a second with
+    /// Gaussian noise of 2 mm across the cameras' line of sight (x) and 6 mm along it (y),
+    /// and a smoothed path every 0.05 s that is the true path averaged over ±0.25 s: a path
+    /// that is good to a millimetre where the ball runs straight but shows less of its bending
+    /// where the hills turn it.
+    fn rolled_on_field(
+        field: &dyn Fn([f64; 2]) -> [f64; 2],
+        a: f64,
+        start: [f64; 2],
+        v0: f64,
+        dir: f64,
+    ) -> Roll {
+        use crate::putt_log::{FilteredSample, RawPoint};
+        let k = ROLL_SHARE * G_MM_S2;
+        let (mut p, mut v) = (start, [v0 * dir.cos(), v0 * dir.sin()]);
+        let dt = 1e-4;
+        let mut truth: Vec<(f64, [f64; 2], f64)> = Vec::new();
+        let mut t = 0.0;
+        loop {
+            let sp = v[0].hypot(v[1]);
+            truth.push((t, p, sp));
+            if sp < 20.0 {
+                break;
+            }
+            let g = field(p);
+            let acc = [-a * v[0] / sp - k * g[0], -a * v[1] / sp - k * g[1]];
+            p = [p[0] + v[0] * dt, p[1] + v[1] * dt];
+            v = [v[0] + acc[0] * dt, v[1] + acc[1] * dt];
+            t += dt;
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(v0.to_bits() ^ dir.to_bits());
+        let mut normal = || {
+            let (u1, u2): (f64, f64) = (rng.gen_range(1e-12..1.0), rng.gen_range(0.0..1.0));
+            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        };
+        let (sx, sy) = (2.0, 6.0);
+        let raw = truth
+            .iter()
+            .step_by(167)
+            .map(|&(t, p, _)| RawPoint {
+                t_s: t,
+                x_mm: p[0] + sx * normal(),
+                y_mm: p[1] + sy * normal(),
+                cov_mm2: [[sx * sx, 0.0], [0.0, sy * sy]],
+            })
+            .collect();
+        let half = 2_500usize;
+        let path: Vec<FilteredSample> = (0..truth.len())
+            .step_by(500)
+            .map(|i| {
+                let w = &truth[i.saturating_sub(half)..(i + half + 1).min(truth.len())];
+                let m = w.iter().fold([0.0; 2], |m, (_, q, _)| [m[0] + q[0], m[1] + q[1]]);
+                let n = w.len() as f64;
+                FilteredSample {
+                    t_s: truth[i].0,
+                    x_mm: m[0] / n,
+                    y_mm: m[1] / n,
+                    z_mm: 0.0,
+                    sigma_mm: 1.0,
+                    speed_mm_s: truth[i].2,
+                    decel_mm_s2: 0.0,
+                    grade_x: 0.0,
+                    grade_y: 0.0,
+                }
+            })
+            .collect();
+        Roll {
+            end: "still".into(),
+            sample_interval_s: 0.05,
+            points: path.len() as u32,
+            path,
+            launch: None,
+            predictions: Vec::new(),
+            call: None,
+            rejected: 0,
+            raw,
+        }
+    }
+
+    /// `n` putts from a circle round the hills, the `from`-th on.
+    fn putts_over(field: &dyn Fn([f64; 2]) -> [f64; 2], from: usize, n: usize) -> Vec<Roll> {
+        let a = rolling_resistance_mm_s2(10.0);
+        (from..from + n)
+            .map(|i| {
+                let dir = (i as f64 * 137.5f64).to_radians();
+                let start = [-1_500.0 * dir.cos(), 1_800.0 - 1_500.0 * dir.sin()];
+                rolled_on_field(field, a, start, 1_600.0 + 40.0 * (i % 4) as f64, dir)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_model_of_another_hilly_green_as_rough_is_reset() {
+        let pose = GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        };
+        let prior = GreenPrior {
+            tilt: 0.01,
+            undulation: 0.01,
+            length_mm: 600.0,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("green.json");
+        let mut m = GreenModel::with_prior(10.0, prior);
+        for r in putts_over(&hills, 0, 16) {
+            m.learn(&r, pose, None, 0.0);
+        }
+        m.save(&path).unwrap();
+        // The same green: kept through its probation.
+        let mut same = GreenModel::load(&path, 10.0, prior).unwrap();
+        let got: Vec<Learned> = putts_over(&hills, 16, PROBATION_PUTTS + 1)
+            .iter()
+            .map(|r| same.learn(r, pose, None, 0.0))
+            .collect();
+        assert!(got.iter().all(|r| *r == Learned::Added), "{got:?}");
+        // A green of the same tilt and as hilly, its hills 0.5 m away: reset.
+        let other = |p: [f64; 2]| hills_shifted(p, [400.0, -300.0]);
+        let mut moved = GreenModel::load(&path, 10.0, prior).unwrap();
+        let got: Vec<Learned> = putts_over(&other, 16, PROBATION_PUTTS)
+            .iter()
+            .map(|r| moved.learn(r, pose, None, 0.0))
+            .collect();
+        assert!(got.iter().any(|r| matches!(r, Learned::Reset(_))), "{got:?}");
+        assert_eq!(moved.putts(), PROBATION_PUTTS);
+    }
+
+    #[test]
+    fn hills_are_learned_from_the_triangulated_points_where_the_smoothed_path_misleads() {
+        let a = rolling_resistance_mm_s2(10.0);
+        let pose = GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        };
+        let prior = GreenPrior {
+            tilt: 0.01,
+            undulation: 0.01,
+            length_mm: 600.0,
+        };
+        // Putts across the hills from a circle round them, and points along their lines.
+        let mut lines = Vec::new();
+        let putts: Vec<Roll> = (0..24)
+            .map(|i| {
+                let dir = (i as f64 * 137.5f64).to_radians();
+                let start = [-1_500.0 * dir.cos(), 1_800.0 - 1_500.0 * dir.sin()];
+                for j in 0..=20 {
+                    let f = j as f64 / 20.0 * 2_400.0;
+                    lines.push([start[0] + f * dir.cos(), start[1] + f * dir.sin()]);
+                }
+                rolled_on_field(&hills, a, start, 1_600.0 + 40.0 * (i % 4) as f64, dir)
+            })
+            .collect();
+        let rms_error = |m: &GreenModel| {
+            let se: f64 = lines
+                .iter()
+                .map(|p| {
+                    let (t, g) = (hills(*p), m.gradient(*p));
+                    (t[0] - g[0]).powi(2) + (t[1] - g[1]).powi(2)
+                })
+                .sum();
+            (se / lines.len() as f64).sqrt()
+        };
+        let true_rms = (lines
+            .iter()
+            .map(|p| {
+                let t = hills(*p);
+                t[0] * t[0] + t[1] * t[1]
+            })
+            .sum::<f64>()
+            / lines.len() as f64)
+            .sqrt();
+        let mut raw = GreenModel::with_prior(10.0, prior);
+        let mut smoothed = GreenModel::with_prior(10.0, prior);
+        for r in &putts {
+            raw.learn(r, pose, None, 0.0);
+            let mut s = r.clone();
+            s.raw.clear();
+            smoothed.learn(&s, pose, None, 0.0);
+        }
+        let (e_raw, e_smoothed) = (rms_error(&raw), rms_error(&smoothed));
+        // The triangulated points pin the field to a fifth of its own slope; the smoothed
+        // path, which shows the bending of the hills at a wider scale than the windows take it,
+        // leaves more than twice that error.
+        assert!(
+            e_raw < 0.2 * true_rms && e_smoothed > 2.0 * e_raw,
+            "RMS slope error {:.3} % from the points, {:.3} % from the smoothed path, \
+             true RMS slope {:.3} %",
+            100.0 * e_raw,
+            100.0 * e_smoothed,
+            100.0 * true_rms
+        );
     }
 
     #[test]
@@ -1325,6 +1711,14 @@ mod tests {
             e.contains("not finite") || e.contains("not a green model"),
             "{e}"
         );
+        let e = load(
+            r#"{"format": "arnie-green-model", "version": 1, "stimp_ft": 10, "prior":
+            {"tilt": 0.01, "undulation": 0.005, "length_mm": 500}, "putts": [{"path":
+            [[0, 0, 0, 1, 100]], "launch_mm_s": 0, "cup_mm": null,
+            "direction_error_rad": null, "speed_ratio": null,
+            "raw": [[0, 0, 0, 4, 0, 9], [0.02, 0, 30, -4, 0, 9]]}]}"#,
+        );
+        assert!(e.contains("putt 1 point 2") && e.contains("positive definite"), "{e}");
         let missing = dir.path().join("none.json");
         assert!(GreenModel::load(&missing, 10.0, GreenPrior::default())
             .unwrap_err()

@@ -224,6 +224,8 @@ pub struct RollTrack {
     /// Points triangulated, and rejected by the gate.
     pub points: usize,
     pub rejected: usize,
+    /// Every point the filter accepted, as triangulated (capture clock).
+    pub accepted: Vec<Measurement>,
     /// The smoothed path as a track for the outcome.
     pub track: BallTrack,
 }
@@ -389,6 +391,12 @@ impl RollTracker {
             end,
             points: self.points.len(),
             rejected: self.filter.rejected(),
+            accepted: self
+                .points
+                .iter()
+                .filter(|(_, u)| matches!(u, Update::Accepted { .. }))
+                .map(|(m, _)| *m)
+                .collect(),
             track,
         })
     }
