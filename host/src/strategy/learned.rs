@@ -58,9 +58,10 @@ const MIN_SPACING_MM: f64 = 250.0;
 /// see hills of half a metre.
 pub const WINDOW_HALF_S: f64 = 0.6;
 /// Half-width of the stretch of triangulated points that tells where the ball was at one node
-/// of a window, s: a tenth of a second each side (a dozen points at 60 pairs a second) is short
-/// beside the window's 0.6 s, so the hills bend the ball little across it.
-const NODE_HALF_S: f64 = 0.1;
+/// of a window, s: a fifth of a second each side (two dozen points at 60 pairs a second),
+/// within the window's 0.6 s; the acceleration over it is carried in the window's rows, and
+/// what is left (its change across the stretch) is a fraction of a millimetre.
+const NODE_HALF_S: f64 = 0.2;
 /// Fewest triangulated points a node is read from.
 const NODE_MIN_POINTS: usize = 4;
 /// The skid ends by 2·v₀ / (7·μ·g) (slip falls at 7/2·μg from v₀); windows start after it
@@ -201,13 +202,18 @@ fn raw_in_green(raw: &[crate::putt_log::RawPoint], pose: GreenPose) -> Vec<[f64;
     out
 }
 
+/// A node of a window read from the triangulated points: the position, its covariance (mm²),
+/// and `q` (s²), the share of the ball's acceleration at the node that the reading holds.
+type Node = ([f64; 2], [[f64; 2]; 2], f64);
+
 /// Where the ball was at `t` from the triangulated points within [`NODE_HALF_S`] of it: a
 /// straight line in time fitted to each coordinate by least squares and read at `t`, and that
-/// reading's covariance (mm²) from the points' own. The line leaves out half the ball's
-/// acceleration times the points' spread in time (a millimetre at most), nearly the same at
-/// the three nodes of a window, whose combination cancels whatever they share. `None` with
-/// too few points, or with points on one side of `t` only.
-fn raw_node(raw: &[[f64; 6]], t: f64) -> Option<([f64; 2], [[f64; 2]; 2])> {
+/// reading's covariance (mm²) from the points' own. A line reproduces a path's position and
+/// velocity exactly, so with weights `wᵢ` on points `uᵢ` from `t` the reading is
+/// `P(t) + ½·A(t)·Σ wᵢ·uᵢ²` to second order: the acceleration enters with the known `q = Σ
+/// wᵢ·uᵢ²`, which the window's rows carry (it is linear in the weights like the rest).
+/// `None` with too few points, or with points on one side of `t` only.
+fn raw_node(raw: &[[f64; 6]], t: f64) -> Option<Node> {
     let lo = raw.partition_point(|r| r[0] < t - NODE_HALF_S);
     let hi = raw.partition_point(|r| r[0] <= t + NODE_HALF_S);
     let pts = raw.get(lo..hi)?;
@@ -220,18 +226,20 @@ fn raw_node(raw: &[[f64; 6]], t: f64) -> Option<([f64; 2], [[f64; 2]; 2])> {
     if ubar.abs() > 0.5 * NODE_HALF_S || ss <= 0.0 {
         return None;
     }
-    let (mut p, mut c) = ([0.0; 2], [[0.0; 2]; 2]);
+    let (mut p, mut c, mut q) = ([0.0; 2], [[0.0; 2]; 2], 0.0);
     for r in pts {
         // The point's weight in the line's value at t.
-        let w = 1.0 / n as f64 - ubar * (r[0] - t - ubar) / ss;
+        let u = r[0] - t;
+        let w = 1.0 / n as f64 - ubar * (u - ubar) / ss;
         p[0] += w * r[1];
         p[1] += w * r[2];
         c[0][0] += w * w * r[3];
         c[0][1] += w * w * r[4];
         c[1][1] += w * w * r[5];
+        q += w * u * u;
     }
     c[1][0] = c[0][1];
-    Some((p, c))
+    Some((p, c, q))
 }
 
 /// The end of the skid by 2·v₀ / (7·μ·g) at a low sliding friction, s after the launch.
@@ -327,7 +335,7 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
         if ok {
             let (pa, pb, pm) = (path[a], path[b], path[m]);
             let (y, cov) = match nodes {
-                Some(((qa, ca), (qm, cm), (qb, cb))) => {
+                Some(((qa, ca, _), (qm, cm, _), (qb, cb, _))) => {
                     let y = [
                         norm * (h2 * qa[0] + h1 * qb[0] - (h1 + h2) * qm[0]),
                         norm * (h2 * qa[1] + h1 * qb[1] - (h1 + h2) * qm[1]),
@@ -337,13 +345,8 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
                         (norm * h1).powi(2),
                         (norm * (h1 + h2)).powi(2),
                     );
-                    let mut c = [[0.0; 2]; 2];
-                    for i in 0..2 {
-                        for j in 0..2 {
-                            c[i][j] = wa * ca[i][j] + wb * cb[i][j] + wm * cm[i][j];
-                        }
-                    }
-                    (y, Some(c))
+                    let e = |i: usize, j: usize| wa * ca[i][j] + wb * cb[i][j] + wm * cm[i][j];
+                    (y, Some([[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]))
                 }
                 None => (
                     [
@@ -361,7 +364,7 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
                     + h1 * h1 * pb[3] * pb[3]
                     + (h1 + h2) * (h1 + h2) * pm[3] * pm[3])
                 + WINDOW_MODEL_SIGMA_MM * WINDOW_MODEL_SIGMA_MM;
-            let samples = (a..=b)
+            let mut samples: Vec<([f64; 2], [f64; 2], f64)> = (a..=b)
                 .map(|k| {
                     let (lo, hi) = (k.saturating_sub(1).max(a), (k + 1).min(b));
                     let d = [path[hi][1] - path[lo][1], path[hi][2] - path[lo][2]];
@@ -381,6 +384,15 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
                     )
                 })
                 .collect();
+            if let Some(((_, _, sa), (_, _, sm), (_, _, sb))) = nodes {
+                // What each node's reading holds of the acceleration there (see
+                // [`raw_node`]), in the window's combination: three more terms of the same
+                // form as the tent's.
+                let (first, mid, last) = (samples[0], samples[m - a], samples[b - a]);
+                samples.push((first.0, first.1, 0.5 * norm * h2 * sa));
+                samples.push((last.0, last.1, 0.5 * norm * h1 * sb));
+                samples.push((mid.0, mid.1, -0.5 * norm * (h1 + h2) * sm));
+            }
             out.push(Window {
                 y,
                 var,
@@ -612,6 +624,19 @@ impl GreenModel {
         ([rx, ry], z, w.var / (k * k) + floor * floor)
     }
 
+    /// The magnitude of a window's observation in grade units before any whitening: its
+    /// second difference with the operator's rolling resistance added back, over 5/7·g.
+    fn window_pull(&self, w: &Window) -> f64 {
+        let k = ROLL_SHARE * G_MM_S2;
+        let a0 = rolling_resistance_mm_s2(self.stimp_ft);
+        let mut z = [w.y[0] / k, w.y[1] / k];
+        for &(_, v, c) in &w.samples {
+            z[0] += a0 * c * v[0] / k;
+            z[1] += a0 * c * v[1] / k;
+        }
+        z[0].hypot(z[1])
+    }
+
     /// Learn one tracked putt: its filtered path (base frame of the putt, `pose` on the green),
     /// the cup (base frame) and the stroke's predicted launch speed.
     pub fn learn(
@@ -783,7 +808,7 @@ impl GreenModel {
             let (rows, z, var) = self.window_rows(w);
             if gate {
                 let weight: f64 = w.samples.iter().map(|s| s.2).sum();
-                let implied = (z[0].hypot(z[1]) / weight.max(1e-9)) / 1.0;
+                let implied = self.window_pull(w) / weight.max(1e-9);
                 let mut refuse = implied > MAX_GRADE + rolling_resistance_mm_s2(self.stimp_ft) / k;
                 if let (false, Some(f)) = (refuse, &factor) {
                     let chi2: f64 = rows
@@ -1381,10 +1406,10 @@ mod tests {
 
     /// A ball rolled on `field` (gradient) at rolling resistance `a` from `start` along `dir`
     /// at `v0`, already rolling, as the tracking logs it: stereo points 60 times a second with
-    /// Gaussian noise of 2 mm across the cameras' line of sight (x) and 6 mm along it (y),
-    /// and a smoothed path every 0.05 s that is the true path averaged over ±0.25 s: a path
-    /// that is good to a millimetre where the ball runs straight but shows less of its bending
-    /// where the hills turn it.
+    /// Gaussian noise of 4 mm across the cameras' line of sight (x) and 25 mm along it (y), as
+    /// a stereo pair's points are far worse in range, and a smoothed path every 0.05 s that is
+    /// the true path averaged over ±0.25 s: a path that is good to a millimetre where the ball
+    /// runs straight but shows less of its bending where the hills turn it.
     fn rolled_on_field(
         field: &dyn Fn([f64; 2]) -> [f64; 2],
         a: f64,
@@ -1415,7 +1440,7 @@ mod tests {
             let (u1, u2): (f64, f64) = (rng.gen_range(1e-12..1.0), rng.gen_range(0.0..1.0));
             (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
         };
-        let (sx, sy) = (2.0, 6.0);
+        let (sx, sy) = (4.0, 25.0);
         let raw = truth
             .iter()
             .step_by(167)
