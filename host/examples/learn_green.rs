@@ -42,6 +42,9 @@ struct Measured<'m> {
     /// smoothed.
     truth: Option<firmware_sim::world::green::Green>,
     strays: [Vec<[f64; 2]>; 2],
+    /// JSON bytes of each roll's triangulated points and of the rest of its log record, and
+    /// the points.
+    bytes: Vec<[usize; 3]>,
 }
 
 impl PuttPlanner for Measured<'_> {
@@ -50,6 +53,13 @@ impl PuttPlanner for Measured<'_> {
     }
 
     fn learn(&mut self, s: &PuttSituation, planned: &PlannedTry, putt: &PuttReport) {
+        if let Some(roll) = putt.roll.as_ref() {
+            let raw = serde_json::to_string(&roll.raw).map_or(0, |t| t.len());
+            let mut rest = roll.clone();
+            rest.raw.clear();
+            let rest = serde_json::to_string(&rest).map_or(0, |t| t.len());
+            self.bytes.push([raw, rest, roll.raw.len()]);
+        }
         if let (Some((pose, _)), Some(roll), Some(rest), false) = (
             self.inner.stroke_pose(),
             putt.roll.as_ref(),
@@ -117,6 +127,7 @@ fn main() -> anyhow::Result<()> {
         .peekable();
     let (mut made, mut first) = (0, 0);
     let mut rest_sq: Vec<f64> = Vec::new();
+    let mut bytes: Vec<[usize; 3]> = Vec::new();
     let windows = std::env::var("WINDOWS").is_ok_and(|v| v == "1");
     let mut strays: [Vec<[f64; 2]>; 2] = [Vec::new(), Vec::new()];
     println!(
@@ -154,6 +165,7 @@ fn main() -> anyhow::Result<()> {
             rest_sq: Vec::new(),
             truth: windows.then(|| h.world.lock().green().clone()),
             strays: [Vec::new(), Vec::new()],
+            bytes: Vec::new(),
         };
         let report = h.play_planned(
             &cfg,
@@ -164,6 +176,7 @@ fn main() -> anyhow::Result<()> {
             Some(&mut p),
         )?;
         rest_sq.append(&mut p.rest_sq);
+        bytes.append(&mut p.bytes);
         for (all, new) in strays.iter_mut().zip(p.strays.iter_mut()) {
             all.append(new);
         }
@@ -204,7 +217,10 @@ fn main() -> anyhow::Result<()> {
                 model.stimp_learned_ft(),
             );
             if windows {
-                for (name, s) in ["raw points", "smoothed path"].iter().zip(strays.iter_mut()) {
+                for (name, s) in ["raw points", "smoothed path"]
+                    .iter()
+                    .zip(strays.iter_mut())
+                {
                     let n = s.len().max(1) as f64;
                     println!(
                         "       windows of the {name}: {} strays RMS {:.1} mm, {:.2} × their σ",
@@ -217,5 +233,15 @@ fn main() -> anyhow::Result<()> {
             }
         }
     }
+    let n = bytes.len().max(1);
+    let sum = |k: usize| bytes.iter().map(|b| b[k]).sum::<usize>() / n;
+    println!(
+        "log: a roll's {} triangulated points take {} bytes of JSON beside the rest of its \
+         roll's {} (mean of {} putts)",
+        sum(2),
+        sum(0),
+        sum(1),
+        bytes.len()
+    );
     Ok(())
 }

@@ -23,8 +23,7 @@ pub use reader::{read_log, LoadedLog, LogWarning, LoggedRecord};
 pub use record::{
     AbortReason, CallLog, FilteredSample, HoleAborted, LaunchLog, Length, LogTime, Miss, MissSide,
     PathSample, PlayedFrom, PointMm, PredictionLog, Putt, PuttEvent, PuttRecord, RawPoint, Roll,
-    Thresholds,
-    SCHEMA_VERSION,
+    Thresholds, SCHEMA_VERSION,
 };
 pub use stats::{parse_bands, Band, StatsTable};
 pub use writer::{PuttLog, PuttSink};

@@ -145,9 +145,11 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 self.resets.push(message);
             }
             self.correction = None;
-            if let (false, Some(rest), Some(first)) =
-                (putt.outcome.holed(), putt.outcome.rest_mm, roll.path.first())
-            {
+            if let (false, Some(rest), Some(first)) = (
+                putt.outcome.holed(),
+                putt.outcome.rest_mm,
+                roll.path.first(),
+            ) {
                 if let Some(predicted) = self.model.predict_rest_of(roll, pose) {
                     let actual = pose.to_green([rest[0], rest[1]]);
                     let d = [actual[0] - predicted[0], actual[1] - predicted[1]];

@@ -1104,7 +1104,10 @@ impl GreenModel {
                 )));
             }
             if p.raw.windows(2).any(|w| w[1][0] < w[0][0]) {
-                return Err(bad(format!("putt {}: its points are not in time order", k + 1)));
+                return Err(bad(format!(
+                    "putt {}: its points are not in time order",
+                    k + 1
+                )));
             }
             m.add(p, false);
         }
@@ -1456,7 +1459,9 @@ mod tests {
             .step_by(500)
             .map(|i| {
                 let w = &truth[i.saturating_sub(half)..(i + half + 1).min(truth.len())];
-                let m = w.iter().fold([0.0; 2], |m, (_, q, _)| [m[0] + q[0], m[1] + q[1]]);
+                let m = w
+                    .iter()
+                    .fold([0.0; 2], |m, (_, q, _)| [m[0] + q[0], m[1] + q[1]]);
                 let n = w.len() as f64;
                 FilteredSample {
                     t_s: truth[i].0,
@@ -1529,7 +1534,10 @@ mod tests {
             .iter()
             .map(|r| moved.learn(r, pose, None, 0.0))
             .collect();
-        assert!(got.iter().any(|r| matches!(r, Learned::Reset(_))), "{got:?}");
+        assert!(
+            got.iter().any(|r| matches!(r, Learned::Reset(_))),
+            "{got:?}"
+        );
         assert_eq!(moved.putts(), PROBATION_PUTTS);
     }
 
@@ -1743,7 +1751,10 @@ mod tests {
             "direction_error_rad": null, "speed_ratio": null,
             "raw": [[0, 0, 0, 4, 0, 9], [0.02, 0, 30, -4, 0, 9]]}]}"#,
         );
-        assert!(e.contains("putt 1 point 2") && e.contains("positive definite"), "{e}");
+        assert!(
+            e.contains("putt 1 point 2") && e.contains("positive definite"),
+            "{e}"
+        );
         let missing = dir.path().join("none.json");
         assert!(GreenModel::load(&missing, 10.0, GreenPrior::default())
             .unwrap_err()
