@@ -303,7 +303,14 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
         k
     };
     let mut out = Vec::new();
-    let Some(mut a) = path.iter().position(|p| p[0] >= t_roll) else {
+    // Windows read from the points reach NODE_HALF_S beyond their first and last nodes: those
+    // stretches must be rolling, fast and clear of the cup too.
+    let reach = if seen.raw.is_empty() {
+        0.0
+    } else {
+        NODE_HALF_S
+    };
+    let Some(mut a) = path.iter().position(|p| p[0] >= t_roll + reach) else {
         return out;
     };
     loop {
@@ -314,8 +321,15 @@ fn windows(seen: &PuttSeen, cup_radius_mm: f64) -> Vec<Window> {
         }
         let (ta, tm, tb) = (path[a][0], path[m][0], path[b][0]);
         let (h1, h2) = (tm - ta, tb - tm);
-        let ok =
-            h1 > 0.0 && h2 > 0.0 && h1.max(h2) < 2.0 * h1.min(h2) && path[a..=b].iter().all(usable);
+        let ok = h1 > 0.0
+            && h2 > 0.0
+            && h1.max(h2) < 2.0 * h1.min(h2)
+            && path[a..=b].iter().all(usable)
+            && path
+                .iter()
+                .filter(|p| p[0] >= ta - reach && p[0] <= tb + reach)
+                .all(usable)
+            && path.last().is_some_and(|p| p[0] >= tb + reach);
         let norm = 2.0 / (h1 + h2);
         // With the triangulated points: the three positions read from them (none of the
         // smoother's bending); without: the smoothed path's samples.
