@@ -326,15 +326,23 @@ fn least_squares(
         a.set_row(k, &n.transpose());
         b[k] = n.dot(&(c - origin));
     }
-    let svd = a.svd(true, true);
-    let smax = svd.singular_values.max();
-    let smin = svd.singular_values.min();
-    if !(smin > 1e-12 * smax) {
+    // Householder QR: A = QR, the least-squares Q = R⁻¹·(Qᵀb)[0..3]. A and R have the same
+    // singular values, and ‖R‖_F·‖R⁻¹‖_F lies between the 2-norm condition number and three
+    // times it, so refusing it above 10¹² refuses every system whose smallest singular value
+    // is below 10⁻¹² of its largest.
+    let qr = a.qr();
+    let r = qr.r();
+    let Some(r_inv) = r.try_inverse() else {
+        return Err(TriangulationError::Singular);
+    };
+    if !(r.norm() * r_inv.norm() < 1e12) {
         return Err(TriangulationError::Singular);
     }
-    let q = svd
-        .solve(&b, 0.0)
-        .map_err(|_| TriangulationError::Singular)?;
+    let mut qtb = b;
+    qr.q_tr_mul(&mut qtb);
+    let q = r
+        .solve_upper_triangular(&Vector3::new(qtb[0], qtb[1], qtb[2]))
+        .ok_or(TriangulationError::Singular)?;
     Ok(Point3::from(origin + q))
 }
 

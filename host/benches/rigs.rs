@@ -4,16 +4,16 @@
 //! library's own runner, `host::sim::run_ordered` — what `arnie sim --jobs N` runs, less the
 //! log file — on the default and the rough green, with one and two worker threads: the fast
 //! (projected) rig with the seed's eight snaps and with continuous capture (every frame and
-//! the ball filter), and the rendered rig. The fast rig plays as `arnie sim` does, one robot
-//! whose cameras are calibrated once for the run ([`host::sim::SimCameras`]).
+//! the ball filter), and the rendered rig. Both rigs play as `arnie sim` does, one robot whose
+//! cameras are calibrated once for the run ([`host::sim::SimCameras`]).
 //!
 //! Two references are measured in the same run, on the same holes (hole `i` is the same hole
 //! on every line):
 //! - `ref phys`: the same rig on a world whose ball is stepped by the reference integrator
 //!   (`WorldConfig::reference_physics`), the simulator's physics before the fast roller;
-//! - `ref calib` (fast rig only): every hole on a robot of its own, its cameras mounted and
-//!   calibrated before the hole (`host::sim::play_sim_hole`), as the fast rig played before it
-//!   calibrated once per run.
+//! - `ref calib`: every hole on a robot of its own, its cameras mounted and calibrated before
+//!   the hole (`host::sim::play_sim_hole`, `host::sim::rendered::play_rendered_hole`), as both
+//!   rigs played before they calibrated once per run.
 //!
 //! Each rate is holes over wall time for a fixed hole count; `cpu ms` is the process's CPU
 //! time per hole over the same holes (user + system, from `/proc/self/stat`; `-` where that
@@ -95,7 +95,19 @@ fn measure(
             (SimRigKind::Fast, Cameras::PerHole) => {
                 play_sim_hole(&cfg, sim, hole, seed, &mut records, &mut Quiet, &never)?;
             }
-            (SimRigKind::Rendered, _) => {
+            (SimRigKind::Rendered, Cameras::OncePerRun) => {
+                host::sim::rendered::play_rendered_rig_hole(
+                    &cfg,
+                    sim,
+                    &robot,
+                    hole,
+                    seed,
+                    &mut records,
+                    &mut Quiet,
+                    &never,
+                )?;
+            }
+            (SimRigKind::Rendered, Cameras::PerHole) => {
                 host::sim::rendered::play_rendered_hole(
                     &cfg,
                     sim,
@@ -185,12 +197,12 @@ fn main() {
             (
                 SimRigKind::Rendered,
                 CaptureMode::Snaps8,
-                [200.0, 40.0, 0.0],
+                [200.0, 40.0, 40.0],
             ),
             (
                 SimRigKind::Rendered,
                 CaptureMode::Continuous,
-                [100.0, 20.0, 0.0],
+                [100.0, 20.0, 20.0],
             ),
         ] {
             if only.as_deref().is_some_and(|o| o != rig.name()) {

@@ -410,9 +410,8 @@ fn hole_player(
     let stop = AtomicBool::new(false);
     let rig = SimRigKind::from(a.sim_rig);
     let planners = Planners::new(policy, &sim, &cfg, 1)?;
-    // The fast rig's robot: its cameras mounted and calibrated once for the run, from the
-    // master seed; every hole is a new green for it. (The rendered rig builds its controller
-    // world, cameras included, from each hole's seed.)
+    // The robot: its cameras mounted and calibrated once for the run, from the master seed;
+    // every hole is a new green for it, on either rig.
     let cameras = crate::sim::SimCameras::new(&sim, crate::sim::rig_seed(a.seed))
         .context("calibrating the simulated robot's cameras")?;
     Ok(Box::new(move |i, seed| {
@@ -439,9 +438,10 @@ fn hole_player(
                 )?;
             }
             SimRigKind::Rendered => {
-                crate::sim::rendered::play_rendered_hole(
+                crate::sim::rendered::play_rendered_rig_hole(
                     &cfg,
                     &sim,
+                    &cameras,
                     hole,
                     seed,
                     &mut records,

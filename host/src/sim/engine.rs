@@ -52,6 +52,20 @@ impl SimRig {
         })
     }
 
+    /// As [`Self::new`], the robot carrying `cameras` (left, right: their true intrinsics and
+    /// poses) instead of the ones the world's seed mounts: one robot carried from green to
+    /// green ([`crate::sim::SimCameras`]).
+    pub fn with_cameras(
+        config: WorldConfig,
+        cameras: [PinholeCamera; 2],
+    ) -> Result<SimRig, SimRigError> {
+        let mut world = World::new(config)?;
+        world.mount_cameras(cameras);
+        Ok(SimRig {
+            core: Arc::new(Mutex::new(SimCore::new(world))),
+        })
+    }
+
     /// The byte line to the arm controller (hand it to `robot::Arm::connect`).
     pub fn arm_transport(&self) -> SimTransport {
         SimTransport::new(self.core.clone(), Controller::Arm)

@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex};
 use calibration::StereoRig;
 
 use super::engine::{EngineClock, SimRig, WorldConfig};
-use super::{calibrate_cameras, SimConfig};
+use super::{calibrate_cameras, SimCameras, SimConfig};
 use crate::capture::{Camera, CaptureTiming, FrameSink, RecordingCamera, Side};
 use crate::putt_log::PuttSink;
 use crate::rig::eyes::{calibrated_finders, CameraEyes};
@@ -68,15 +68,46 @@ impl RenderedSimRig {
         timing: CaptureTiming,
         recorder: Option<Arc<Mutex<dyn FrameSink>>>,
     ) -> Result<Self, RigError> {
+        Self::build(world, Err(calibration_noise_px), timing, recorder)
+    }
+
+    /// As [`Self::new`], the robot's cameras `rig`'s: mounted and calibrated once, carried to
+    /// this world (as the fast rig's [`crate::sim::SimHole::on_rig`]).
+    pub fn on_rig(
+        world: WorldConfig,
+        rig: &SimCameras,
+        timing: CaptureTiming,
+        recorder: Option<Arc<Mutex<dyn FrameSink>>>,
+    ) -> Result<Self, RigError> {
+        Self::build(world, Ok(rig), timing, recorder)
+    }
+
+    /// `cameras`: the robot's mounted and calibrated cameras, or the calibration noise (px)
+    /// for calibrating the cameras the world's seed mounts.
+    fn build(
+        world: WorldConfig,
+        cameras: Result<&SimCameras, f64>,
+        timing: CaptureTiming,
+        recorder: Option<Arc<Mutex<dyn FrameSink>>>,
+    ) -> Result<Self, RigError> {
         let seed = world.seed;
         let (width, height) = (
             world.cameras.intrinsics.width,
             world.cameras.intrinsics.height,
         );
-        let sim = SimRig::new(world).map_err(|e| RigError::Sim(e.into()))?;
-        let cameras = [sim.true_camera(Side::Left), sim.true_camera(Side::Right)];
-        let stereo = calibrate_cameras(&cameras, calibration_noise_px, seed)
-            .map_err(|e| RigError::Sim(e.into()))?;
+        let (sim, stereo) = match cameras {
+            Ok(rig) => (
+                SimRig::with_cameras(world, rig.truth).map_err(|e| RigError::Sim(e.into()))?,
+                rig.stereo.clone(),
+            ),
+            Err(calibration_noise_px) => {
+                let sim = SimRig::new(world).map_err(|e| RigError::Sim(e.into()))?;
+                let cameras = [sim.true_camera(Side::Left), sim.true_camera(Side::Right)];
+                let stereo = calibrate_cameras(&cameras, calibration_noise_px, seed)
+                    .map_err(|e| RigError::Sim(e.into()))?;
+                (sim, stereo)
+            }
+        };
         let links = Links::connect(
             Box::new(sim.arm_transport()),
             Box::new(sim.base_transport()),
@@ -133,10 +164,27 @@ impl RenderedSimRig {
             ..sim.world.clone()
         };
         let rig = Self::recording(world, sim.calibration_noise_px, timing_for(sim), recorder)?;
-        rig.sim
+        rig.cut_cup(distance_in, bearing_rad)
+    }
+
+    /// Hole seed `seed` of a simulated session played by the robot whose cameras are `rig`:
+    /// the green, the cup, the strikes' and base's errors from `seed` as for
+    /// [`Self::for_hole`], the cameras mounted and calibrated once for the run instead of for
+    /// the hole (the fast rig's [`crate::sim::SimHole::on_rig`]).
+    pub fn for_hole_on_rig(sim: &SimConfig, rig: &SimCameras, seed: u64) -> Result<Self, RigError> {
+        let (distance_in, bearing) = sim.draw_cup(seed);
+        let world = WorldConfig {
+            seed,
+            ..sim.world.clone()
+        };
+        Self::on_rig(world, rig, timing_for(sim), None)?.cut_cup(distance_in, bearing)
+    }
+
+    fn cut_cup(self, distance_in: f64, bearing_rad: f64) -> Result<Self, RigError> {
+        self.sim
             .set_cup_from_robot(distance_in * MM_PER_IN, bearing_rad)
             .map_err(|e| RigError::Sim(e.into()))?;
-        Ok(rig)
+        Ok(self)
     }
 
     /// The simulator: set-up and ground truth.
@@ -200,6 +248,23 @@ pub fn play_rendered_hole(
     stop: &AtomicBool,
 ) -> Result<HoleReport, RigError> {
     RenderedSimRig::for_hole(sim, seed)?.play(cfg, hole, log, observer, stop)
+}
+
+/// As [`play_rendered_hole`], on the robot whose cameras are `rig` (mounted and calibrated
+/// once for the run): what `arnie sim --sim-rig rendered` plays, the fast rig's
+/// [`crate::sim::play_rig_hole`] on rendered frames.
+#[allow(clippy::too_many_arguments)]
+pub fn play_rendered_rig_hole(
+    cfg: &SessionConfig,
+    sim: &SimConfig,
+    rig: &SimCameras,
+    hole: u32,
+    seed: u64,
+    log: &mut dyn PuttSink,
+    observer: &mut dyn SessionObserver,
+    stop: &AtomicBool,
+) -> Result<HoleReport, RigError> {
+    RenderedSimRig::for_hole_on_rig(sim, rig, seed)?.play(cfg, hole, log, observer, stop)
 }
 
 /// As [`play_rendered_hole`], recording the hole's frames into `recorder`.

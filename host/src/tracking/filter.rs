@@ -27,6 +27,11 @@
 //! σ). Rolling resistance and tilt hold for the whole green: what the ball has shown of them
 //! carries ahead, what it has shown of the undulation fades within a few ℓ.
 //!
+//! The filter linearises the model with its exact Jacobian, taken by forward-mode
+//! differentiation of the step function itself ([`propagate_with_jacobian`]: one propagation
+//! carrying the gradient of each state), where central differences over the twelve states
+//! ([`numeric_jacobian`], kept as the reference) take 24 propagations.
+//!
 //! Each 3D point is an update of x, y, z with its own covariance, from the triangulation's
 //! pixel noise (`Measurement::from_stereo`). A point whose Mahalanobis distance from the
 //! prediction exceeds the gate (a mismatched stereo pair, a frame where the putter hid half
@@ -202,13 +207,93 @@ impl Measurement {
 /// The model's deterministic step: the state `dt` seconds on, the undulation pull relaxing
 /// over `length_mm` of roll.
 pub fn propagate(x: &State, dt: f64, substep_s: f64, length_mm: f64) -> State {
+    let mut x = *x;
+    propagate_in(&mut x, &mut NoTangent, dt, substep_s, length_mm);
+    x
+}
+
+/// [`propagate`] and its Jacobian (∂ state after / ∂ state before), by forward-mode
+/// differentiation of the same step: the state is bit-identical to [`propagate`]'s, the
+/// Jacobian exact for the branch each step takes (the model is piecewise smooth: a ball that
+/// stops, starts or ends its skid within a step takes that branch's derivative).
+pub fn propagate_with_jacobian(x: &State, dt: f64, substep_s: f64, length_mm: f64) -> (State, Cov) {
+    let mut x = *x;
+    let mut j = Jacobian::identity();
+    propagate_in(&mut x, &mut j, dt, substep_s, length_mm);
+    (x, Cov::from_fn(|r, c| j.0[r][c]))
+}
+
+fn propagate_in<T: Tangent>(x: &mut State, t: &mut T, dt: f64, substep_s: f64, length_mm: f64) {
     let n = (dt / substep_s).ceil().max(1.0);
     let h = dt / n;
-    let mut x = *x;
     for _ in 0..n as usize {
-        step(&mut x, h, length_mm);
+        step(x, t, h, length_mm);
     }
-    x
+}
+
+/// What the model's step carries besides the state: nothing ([`NoTangent`]: the plain
+/// propagation, every derivative compiled away) or the gradient of each state with respect
+/// to the starting state ([`Jacobian`]). One step function serves both, so the Jacobian is the
+/// derivative of exactly the code that propagates.
+trait Tangent {
+    /// The gradient of one state (a row of the Jacobian).
+    type R: Copy;
+    fn get(&self, i: usize) -> Self::R;
+    fn set(&mut self, i: usize, r: Self::R);
+    fn zero() -> Self::R;
+    /// Σ cₖ·rₖ.
+    fn lin<const K: usize>(terms: [(f64, Self::R); K]) -> Self::R;
+}
+
+struct NoTangent;
+
+impl Tangent for NoTangent {
+    type R = ();
+    #[inline(always)]
+    fn get(&self, _: usize) {}
+    #[inline(always)]
+    fn set(&mut self, _: usize, _: ()) {}
+    #[inline(always)]
+    fn zero() {}
+    #[inline(always)]
+    fn lin<const K: usize>(_: [(f64, ()); K]) {}
+}
+
+/// Rows of ∂ state / ∂ starting state.
+struct Jacobian([[f64; N]; N]);
+
+impl Jacobian {
+    fn identity() -> Self {
+        Jacobian(std::array::from_fn(|r| {
+            std::array::from_fn(|c| f64::from(u8::from(r == c)))
+        }))
+    }
+}
+
+impl Tangent for Jacobian {
+    type R = [f64; N];
+    #[inline(always)]
+    fn get(&self, i: usize) -> [f64; N] {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn set(&mut self, i: usize, r: [f64; N]) {
+        self.0[i] = r;
+    }
+    #[inline(always)]
+    fn zero() -> [f64; N] {
+        [0.0; N]
+    }
+    #[inline(always)]
+    fn lin<const K: usize>(terms: [(f64, [f64; N]); K]) -> [f64; N] {
+        let mut out = [0.0; N];
+        for (c, r) in terms {
+            for (o, v) in out.iter_mut().zip(r) {
+                *o += c * v;
+            }
+        }
+        out
+    }
 }
 
 /// The slope's pull on the ball: tilt plus undulation.
@@ -230,85 +315,185 @@ fn norm(a: f64, b: f64) -> f64 {
     (a * a + b * b).sqrt()
 }
 
-fn step(x: &mut State, h: f64, length_mm: f64) {
+/// `x[i].max(0.0)` and its gradient.
+#[inline(always)]
+fn clamped<T: Tangent>(x: &State, t: &T, i: usize) -> (f64, T::R) {
+    if x[i] > 0.0 {
+        (x[i], t.get(i))
+    } else {
+        (x[i].max(0.0), T::zero())
+    }
+}
+
+#[inline(always)]
+fn step<T: Tangent>(x: &mut State, t: &mut T, h: f64, length_mm: f64) {
     let before = [x[PX], x[PY]];
-    roll_step(x, h);
+    let before_d = [t.get(PX), t.get(PY)];
+    roll_step(x, t, h);
     if !length_mm.is_finite() {
         // The roll-outs set the undulation themselves and hold it over the step.
         return;
     }
-    let ds = norm(x[PX] - before[0], x[PY] - before[1]);
+    let (ex, ey) = (x[PX] - before[0], x[PY] - before[1]);
+    let ds = norm(ex, ey);
     if ds > 0.0 {
-        let k = (-ds / length_mm.max(1e-9)).exp();
+        let ell = length_mm.max(1e-9);
+        let k = (-ds / ell).exp();
+        let dds = T::lin([
+            (ex / ds, t.get(PX)),
+            (-ex / ds, before_d[0]),
+            (ey / ds, t.get(PY)),
+            (-ey / ds, before_d[1]),
+        ]);
+        let dk = T::lin([(-k / ell, dds)]);
+        let (wx, wy) = (x[WX], x[WY]);
         x[WX] *= k;
         x[WY] *= k;
+        t.set(WX, T::lin([(k, t.get(WX)), (wx, dk)]));
+        t.set(WY, T::lin([(k, t.get(WY)), (wy, dk)]));
     }
 }
 
-fn roll_step(x: &mut State, h: f64) {
-    let u = x[U].max(0.0);
-    let m = x[M].max(0.0);
+#[inline(always)]
+fn roll_step<T: Tangent>(x: &mut State, t: &mut T, h: f64) {
+    let (u, du) = clamped(x, t, U);
+    let (m, dm) = clamped(x, t, M);
     if u > 0.0 && m > 0.0 && norm(x[VX], x[VY]) > 0.0 {
         // The slip vanishes after u / (7/2·m): skid until then, roll for the rest of the step,
         // so the model (and its Jacobian) is continuous in u.
         let skid = u / (3.5 * m);
+        let dskid = T::lin([(1.0 / (3.5 * m), du), (-skid / m, dm)]);
         if skid < h {
-            advance(x, skid, m);
+            advance(x, t, skid, dskid, m, dm);
             x[U] = 0.0;
-            advance(x, h - skid, x[AR].max(0.0));
+            t.set(U, T::zero());
+            let (ar, dar) = clamped(x, t, AR);
+            advance(x, t, h - skid, T::lin([(-1.0, dskid)]), ar, dar);
         } else {
-            advance(x, h, m);
-            x[U] = (u - 3.5 * m * h).max(0.0);
+            advance(x, t, h, T::zero(), m, dm);
+            let left = u - 3.5 * m * h;
+            x[U] = left.max(0.0);
+            let d = if left > 0.0 {
+                T::lin([(1.0, du), (-3.5 * h, dm)])
+            } else {
+                T::zero()
+            };
+            t.set(U, d);
         }
         return;
     }
     x[U] = 0.0;
-    advance(x, h, x[AR].max(0.0));
+    t.set(U, T::zero());
+    let (ar, dar) = clamped(x, t, AR);
+    advance(x, t, h, T::zero(), ar, dar);
 }
 
 /// Move the ball `h` seconds against friction `decel` along its motion, with the slope's pull.
-fn advance(x: &mut State, h: f64, decel: f64) {
+/// `dh` and `ddecel` are the gradients of `h` and `decel`.
+#[inline(always)]
+fn advance<T: Tangent>(x: &mut State, t: &mut T, h: f64, dh: T::R, decel: f64, ddecel: T::R) {
     let (vx, vy) = (x[VX], x[VY]);
+    let (dvx, dvy) = (t.get(VX), t.get(VY));
     let speed = norm(vx, vy);
     let [sx, sy] = pull(x);
-    let ar = x[AR].max(0.0);
+    let dsx = T::lin([(1.0, t.get(SX)), (1.0, t.get(WX))]);
+    let dsy = T::lin([(1.0, t.get(SY)), (1.0, t.get(WY))]);
+    let (ar, dar) = clamped(x, t, AR);
     if speed == 0.0 {
         let pull = norm(sx, sy);
         if pull > ar {
             // The slope overcomes rolling resistance: it starts rolling downhill.
             let k = (pull - ar) / pull;
+            let dpull = T::lin([(sx / pull, dsx), (sy / pull, dsy)]);
+            let dk = T::lin([(ar / (pull * pull), dpull), (-1.0 / pull, dar)]);
             x[VX] = sx * k * h;
             x[VY] = sy * k * h;
+            let dvx = T::lin([(k * h, dsx), (sx * h, dk), (sx * k, dh)]);
+            let dvy = T::lin([(k * h, dsy), (sy * h, dk), (sy * k, dh)]);
+            t.set(VX, dvx);
+            t.set(VY, dvy);
             x[PX] += 0.5 * x[VX] * h;
             x[PY] += 0.5 * x[VY] * h;
+            t.set(
+                PX,
+                T::lin([(1.0, t.get(PX)), (0.5 * h, dvx), (0.5 * x[VX], dh)]),
+            );
+            t.set(
+                PY,
+                T::lin([(1.0, t.get(PY)), (0.5 * h, dvy), (0.5 * x[VY], dh)]),
+            );
         }
         return;
     }
     let (dx, dy) = (vx / speed, vy / speed);
+    let dspeed = T::lin([(dx, dvx), (dy, dvy)]);
+    let s2 = speed * speed;
+    let ddx = T::lin([(1.0 / speed, dvx), (-vx / s2, dspeed)]);
+    let ddy = T::lin([(1.0 / speed, dvy), (-vy / s2, dspeed)]);
     let along = speed + (sx * dx + sy * dy - decel) * h;
     if along <= 0.0 && norm(sx, sy) <= decel {
         // Friction cancels the speed within the step: it stops where the speed reaches zero.
-        let tau = speed / (decel - (sx * dx + sy * dy)).max(1e-9);
+        let q = sx * dx + sy * dy;
+        let den = decel - q;
+        let tau = speed / den.max(1e-9);
+        let dden = if den > 1e-9 {
+            let dq = T::lin([(dx, dsx), (sx, ddx), (dy, dsy), (sy, ddy)]);
+            T::lin([(1.0, ddecel), (-1.0, dq)])
+        } else {
+            T::zero()
+        };
+        let den = den.max(1e-9);
+        let dtau = T::lin([(1.0 / den, dspeed), (-tau / den, dden)]);
         x[PX] += 0.5 * vx * tau;
         x[PY] += 0.5 * vy * tau;
+        t.set(
+            PX,
+            T::lin([(1.0, t.get(PX)), (0.5 * tau, dvx), (0.5 * vx, dtau)]),
+        );
+        t.set(
+            PY,
+            T::lin([(1.0, t.get(PY)), (0.5 * tau, dvy), (0.5 * vy, dtau)]),
+        );
         x[VX] = 0.0;
         x[VY] = 0.0;
         x[U] = 0.0;
+        t.set(VX, T::zero());
+        t.set(VY, T::zero());
+        t.set(U, T::zero());
         return;
     }
     let ax = -decel * dx + sx;
     let ay = -decel * dy + sy;
+    let dax = T::lin([(-dx, ddecel), (-decel, ddx), (1.0, dsx)]);
+    let day = T::lin([(-dy, ddecel), (-decel, ddy), (1.0, dsy)]);
     x[PX] += vx * h + 0.5 * ax * h * h;
     x[PY] += vy * h + 0.5 * ay * h * h;
+    let hh = 0.5 * h * h;
+    t.set(
+        PX,
+        T::lin([(1.0, t.get(PX)), (h, dvx), (hh, dax), (vx + ax * h, dh)]),
+    );
+    t.set(
+        PY,
+        T::lin([(1.0, t.get(PY)), (h, dvy), (hh, day), (vy + ay * h, dh)]),
+    );
     x[VX] += ax * h;
     x[VY] += ay * h;
+    t.set(VX, T::lin([(1.0, dvx), (h, dax), (ax, dh)]));
+    t.set(VY, T::lin([(1.0, dvy), (h, day), (ay, dh)]));
 }
 
-/// The model's Jacobian over `dt` by central differences.
-fn jacobian(x: &State, dt: f64, substep_s: f64, length_mm: f64) -> Cov {
+/// The model's Jacobian over `dt` by central differences: the reference the analytic one
+/// ([`propagate_with_jacobian`]) is tested against, 24 propagations where that takes one.
+pub fn numeric_jacobian(x: &State, dt: f64, substep_s: f64, length_mm: f64) -> Cov {
+    numeric_jacobian_scaled(x, dt, substep_s, length_mm, 1.0)
+}
+
+/// [`numeric_jacobian`] with its steps `scale` times as long.
+fn numeric_jacobian_scaled(x: &State, dt: f64, substep_s: f64, length_mm: f64, scale: f64) -> Cov {
     let mut f = Cov::zeros();
     for k in 0..N {
-        let e = (1e-4 * x[k].abs()).max(1e-3);
+        let e = scale * (1e-4 * x[k].abs()).max(1e-3);
         let mut a = *x;
         let mut b = *x;
         a[k] += e;
@@ -318,6 +503,37 @@ fn jacobian(x: &State, dt: f64, substep_s: f64, length_mm: f64) -> Cov {
         f.set_column(k, &((fa - fb) / (2.0 * e)));
     }
     f
+}
+
+/// F P Fᵀ for a symmetric P, skipping F's zero entries: the model's Jacobian has the
+/// identity's rows for the states its step holds (height, sliding and rolling friction, tilt)
+/// and few entries in the others, so this is about half the work of the two full products.
+fn sandwich(f: &Cov, p: &Cov) -> Cov {
+    // The nonzero entries of each row of F: (column, value), and how many.
+    let mut nz = [([(0usize, 0.0f64); N], 0usize); N];
+    for (r, (entries, len)) in nz.iter_mut().enumerate() {
+        for k in 0..N {
+            let v = f[(r, k)];
+            if v != 0.0 {
+                entries[*len] = (k, v);
+                *len += 1;
+            }
+        }
+    }
+    // M Fᵀ, column by column: column r is Σₖ F[r, k]·M[:, k].
+    let times_ft = |m: &Cov| {
+        let mut out = Cov::zeros();
+        for (r, (entries, len)) in nz.iter().enumerate() {
+            let mut col = out.column_mut(r);
+            for &(k, v) in &entries[..*len] {
+                col.axpy(v, &m.column(k), 1.0);
+            }
+        }
+        out
+    };
+    // P symmetric: (P Fᵀ)ᵀ = F P, and (F P) Fᵀ is the sandwich.
+    let fp = times_ft(p).transpose();
+    times_ft(&fp)
 }
 
 /// What the filter holds at one time: state and covariance.
@@ -461,6 +677,9 @@ pub struct BallFilter {
     rolling_since: Option<f64>,
     /// The slope the rolling ball has felt so far.
     felt: SlopeFelt,
+    /// Linearise by central differences ([`numeric_jacobian`]) instead of the analytic
+    /// Jacobian: the reference the filter's outputs are compared against.
+    numeric_jacobian: bool,
 }
 
 /// Distance-weighted sums of the filtered slope pull along the rolled path: what the green
@@ -486,7 +705,15 @@ impl BallFilter {
             rejects_in_row: 0,
             rolling_since: None,
             felt: SlopeFelt::default(),
+            numeric_jacobian: false,
         }
+    }
+
+    /// The same filter linearised by central differences ([`numeric_jacobian`]), the
+    /// reference for the analytic Jacobian: outputs agree to rounding.
+    pub fn with_numeric_jacobian(mut self) -> Self {
+        self.numeric_jacobian = true;
+        self
     }
 
     /// What the prediction may assume about the green ahead, from the roll so far.
@@ -529,8 +756,14 @@ impl BallFilter {
             return Update::Rejected { d2: f64::INFINITY };
         }
         let ell = self.cfg.undulation_length_mm;
-        let f = jacobian(&last.x, dt, self.cfg.substep_s, ell);
-        let x = propagate(&last.x, dt, self.cfg.substep_s, ell);
+        let (x, f) = if self.numeric_jacobian {
+            (
+                propagate(&last.x, dt, self.cfg.substep_s, ell),
+                numeric_jacobian(&last.x, dt, self.cfg.substep_s, ell),
+            )
+        } else {
+            propagate_with_jacobian(&last.x, dt, self.cfg.substep_s, ell)
+        };
         // Around the end of the skid the switch from sliding to rolling friction is where the
         // model is least sure when things happen: let the velocity, not the slope, take it.
         let u = last.x[U];
@@ -539,8 +772,7 @@ impl BallFilter {
                 .rolling_since
                 .is_some_and(|t| m.t_s - t < self.cfg.switch_window_s * 3.0);
         let travel = (x[PX] - last.x[PX]).hypot(x[PY] - last.x[PY]);
-        let mut p =
-            f * last.p * f.transpose() + self.process_noise(dt, travel, u > 0.0, near_switch);
+        let mut p = sandwich(&f, &last.p) + self.process_noise(dt, travel, u > 0.0, near_switch);
         if self.rejects_in_row >= self.cfg.max_rejects_in_row {
             // Lost: widen the position and velocity so the next point is taken.
             for k in [0, 1, 2] {
@@ -571,13 +803,11 @@ impl BallFilter {
         let k = pht * s_inv;
         let mut xn = x + k * y;
         xn[U] = xn[U].max(0.0);
-        // Joseph form keeps the covariance symmetric and positive.
-        let mut h = SMatrix::<f64, 3, N>::zeros();
-        h[(0, 0)] = 1.0;
-        h[(1, 1)] = 1.0;
-        h[(2, 2)] = 1.0;
-        let ikh = Cov::identity() - k * h;
-        let pn = ikh * p * ikh.transpose() + k * r * k.transpose();
+        // Joseph form keeps the covariance symmetric and positive:
+        // (I − KH) P (I − KH)ᵀ + K R Kᵀ. H picks the position, so with A = (I − KH) P =
+        // P − K·P[0..3, :] it is A − (A[:, 0..3] − K R)·Kᵀ, a tenth of the full products.
+        let a = p - k * p.fixed_view::<3, N>(0, 0);
+        let pn = a - (a.fixed_view::<N, 3>(0, 0) - k * r) * k.transpose();
         let mut pn = 0.5 * (pn + pn.transpose());
         if xn[U] <= 0.0 {
             // Rolling: the slip is known to be zero from here on.
@@ -838,7 +1068,7 @@ pub fn roll_out(x: &State, cup: &CupModel, max_s: f64, step_s: f64) -> Option<[f
         }
         let before = [x[PX], x[PY]];
         // The pull the filter holds now, over the whole roll-out.
-        step(&mut x, step_s, f64::INFINITY);
+        step(&mut x, &mut NoTangent, step_s, f64::INFINITY);
         t += step_s;
         let d = (x[PX] - cup.centre_mm[0]).hypot(x[PY] - cup.centre_mm[1]);
         if d < cup.radius_mm {
@@ -1051,7 +1281,7 @@ fn roll_ahead(
         } else {
             cfg.step_s
         };
-        step(&mut x, h, f64::INFINITY);
+        step(&mut x, &mut NoTangent, h, f64::INFINITY);
         t += h;
         let here = [x[PX], x[PY]];
         let ds = norm(here[0] - before[0], here[1] - before[1]);

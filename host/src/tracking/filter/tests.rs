@@ -479,3 +479,187 @@ fn a_ball_too_fast_over_the_hole_is_predicted_to_stop_short_of_where_it_would_wi
     let without = cup_y + v_centre * v_centre / (2.0 * ar);
     assert!(without - rest[1] > 2000.0, "{without:.0} vs {:.0}", rest[1]);
 }
+
+/// A model state: at `speed` mm/s towards `dir`, slipping `slip` mm/s, μg `m`, rolling
+/// resistance `ar`, tilt and undulation pulls.
+fn model_state(
+    speed: f64,
+    dir: f64,
+    slip: f64,
+    m: f64,
+    ar: f64,
+    tilt: [f64; 2],
+    und: [f64; 2],
+) -> State {
+    let mut x = State::zeros();
+    x[PX] = 120.0;
+    x[PY] = -340.0;
+    x[2] = 15.0;
+    x[VX] = speed * dir.cos();
+    x[VY] = speed * dir.sin();
+    x[U] = slip;
+    x[M] = m;
+    x[AR] = ar;
+    x[SX] = tilt[0];
+    x[SY] = tilt[1];
+    x[WX] = und[0];
+    x[WY] = und[1];
+    x
+}
+
+/// The largest difference between the analytic and the central-difference Jacobian, relative
+/// to the entry's size (plus one: many entries are zero or near it); `None` where the central
+/// difference itself is not a derivative, its steps straddling one of the model's kinks (the
+/// skid ending or the ball stopping at a substep's end: the steps and half-steps disagree).
+/// The slip's column is left out of a rolling ball's comparison: the slip is clamped at zero
+/// there, so the central difference halves the one-sided slope, and the filter holds the
+/// slip's variance at zero once rolling, so that column never enters the covariance.
+fn jacobian_disagreement(x: &State, dt: f64) -> Option<f64> {
+    let cfg = FilterConfig::default();
+    let ell = cfg.undulation_length_mm;
+    let (xa, fa) = propagate_with_jacobian(x, dt, cfg.substep_s, ell);
+    assert_eq!(
+        xa,
+        propagate(x, dt, cfg.substep_s, ell),
+        "the state is propagated as before"
+    );
+    let fnum = numeric_jacobian(x, dt, cfg.substep_s, ell);
+    let fhalf = numeric_jacobian_scaled(x, dt, cfg.substep_s, ell, 0.5);
+    let entries = (0..N)
+        .flat_map(|r| (0..N).map(move |c| (r, c)))
+        .filter(|&(_, c)| !(c == U && x[U] <= 0.0));
+    let rel = |a: f64, b: f64| (a - b).abs() / (1.0 + b.abs());
+    let kinked = entries
+        .clone()
+        .any(|(r, c)| rel(fhalf[(r, c)], fnum[(r, c)]) > 1e-4);
+    // Richardson's extrapolation of the two cancels the differences' h² error.
+    let reference = (4.0 * fhalf - fnum) / 3.0;
+    (!kinked).then(|| {
+        entries
+            .map(|(r, c)| rel(fa[(r, c)], reference[(r, c)]))
+            .fold(0.0, f64::max)
+    })
+}
+
+#[test]
+fn the_analytic_jacobian_is_the_numeric_one_skidding_rolling_and_stopping() {
+    let ar = stimp_deceleration_mm_s2(10.0);
+    let m = 0.2 * G_MM_S2;
+    let tilt = [35.0, -60.0];
+    let und = [-20.0, 12.0];
+    // (speed, slip, dt): well into the skid; the skid ending within the frame and within a
+    // substep; rolling; slow and stopping within the frame; stopping in the first substep.
+    let cases = [
+        (2500.0, 2000.0, 1.0 / 60.0),
+        (2000.0, 0.7 * 3.5 * m / 60.0, 1.0 / 60.0),
+        (2000.0, 3.5 * m * 0.006, 1.0 / 60.0),
+        (1800.0, 0.0, 1.0 / 60.0),
+        (1800.0, 0.0, 1.0 / 30.0),
+        (40.0, 0.0, 1.0 / 60.0),
+        (3.0, 0.0, 1.0 / 60.0),
+        (150.0, 3.5 * m * 0.001, 1.0 / 15.0),
+    ];
+    for (speed, slip, dt) in cases {
+        for dir in [0.3, 2.0, -1.2] {
+            let x = model_state(speed, dir, slip, m, ar, tilt, und);
+            let d = jacobian_disagreement(&x, dt);
+            assert!(
+                d.is_some_and(|d| d < 1e-5),
+                "speed {speed} slip {slip} dt {dt} dir {dir}: {d:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_analytic_jacobian_is_the_numeric_one_at_random_states() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut worst = 0.0f64;
+    let mut kinked = 0;
+    let n = 2_000;
+    for _ in 0..n {
+        let speed = rng.gen_range(0.5..3_500.0);
+        let slip = if rng.gen_bool(0.4) {
+            rng.gen_range(0.0..speed)
+        } else {
+            0.0
+        };
+        let x = model_state(
+            speed,
+            rng.gen_range(-3.1..3.1),
+            slip,
+            rng.gen_range(0.05..0.5) * G_MM_S2,
+            rng.gen_range(250.0..900.0),
+            [rng.gen_range(-150.0..150.0), rng.gen_range(-150.0..150.0)],
+            [rng.gen_range(-60.0..60.0), rng.gen_range(-60.0..60.0)],
+        );
+        let dt = rng.gen_range(0.004..0.07);
+        match jacobian_disagreement(&x, dt) {
+            Some(d) => worst = worst.max(d),
+            None => kinked += 1,
+        }
+    }
+    assert!(worst < 1e-5, "worst relative disagreement {worst:e}");
+    // The kinks are where a skid ends or a ball stops within a central difference's step of a
+    // substep's end: rare.
+    assert!(kinked * 50 < n, "{kinked} of {n} states straddle a kink");
+}
+
+#[test]
+fn the_filter_is_the_same_with_the_numeric_jacobian() {
+    // Straight, breaking and short putts, the skid and its end included: the smoothed path
+    // and the launch agree to far below the points' noise.
+    for (k, (speed, dir, pull)) in [
+        (2_400.0, 0.2, [0.0, 0.0]),
+        (1_900.0, -0.4, [60.0, -90.0]),
+        (900.0, 1.3, [-40.0, 30.0]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let s = synthetic(speed, dir, pull);
+        let points = s.points(0.02, 1.0, 40 + k as u64);
+        let mut a = BallFilter::new(FilterConfig::default(), Some([0.0, 300.0]));
+        let mut b =
+            BallFilter::new(FilterConfig::default(), Some([0.0, 300.0])).with_numeric_jacobian();
+        for m in &points {
+            let (ua, ub) = (a.update(m), b.update(m));
+            assert_eq!(std::mem::discriminant(&ua), std::mem::discriminant(&ub));
+        }
+        let (sa, sb) = (a.smoothed(), b.smoothed());
+        assert_eq!(sa.len(), sb.len());
+        for (ea, eb) in sa.iter().zip(&sb) {
+            for i in 0..N {
+                let tol = 1e-6 * (1.0 + eb.x[i].abs());
+                assert!(
+                    (ea.x[i] - eb.x[i]).abs() < tol,
+                    "state {i}: {} vs {}",
+                    ea.x[i],
+                    eb.x[i]
+                );
+                let pt = 1e-5 * (1.0 + eb.p[(i, i)].abs());
+                assert!((ea.p[(i, i)] - eb.p[(i, i)]).abs() < pt, "var {i}");
+            }
+        }
+        let (la, lb) = (sa[0].launch(), sb[0].launch());
+        assert!((la.speed_mm_s - lb.speed_mm_s).abs() < 1e-6 * lb.speed_mm_s);
+    }
+}
+
+#[test]
+fn the_sparse_sandwich_is_the_full_product() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let cfg = FilterConfig::default();
+    for slip in [0.0, 900.0] {
+        let x = model_state(1500.0, 0.4, slip, 2000.0, 550.0, [30.0, 10.0], [5.0, -8.0]);
+        let (_, f) =
+            propagate_with_jacobian(&x, 1.0 / 60.0, cfg.substep_s, cfg.undulation_length_mm);
+        let a = Cov::from_fn(|_, _| rng.gen_range(-1.0..1.0));
+        let p = a * a.transpose() + Cov::identity();
+        let full = f * p * f.transpose();
+        let fast = sandwich(&f, &p);
+        for (u, v) in full.iter().zip(fast.iter()) {
+            assert!((u - v).abs() <= 1e-9 * (1.0 + u.abs()), "{u} vs {v}");
+        }
+    }
+}
