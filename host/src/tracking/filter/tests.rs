@@ -608,7 +608,8 @@ fn the_analytic_jacobian_is_the_numeric_one_at_random_states() {
 #[test]
 fn the_filter_is_the_same_with_the_numeric_jacobian() {
     // Straight, breaking and short putts, the skid and its end included: the smoothed path
-    // and the launch agree to far below the points' noise.
+    // agrees to 1e-5 (relative, or absolute in mm, mm/s, mm/s² near zero: the central
+    // differences' own error), far below the points' 1 mm noise.
     for (k, (speed, dir, pull)) in [
         (2_400.0, 0.2, [0.0, 0.0]),
         (1_900.0, -0.4, [60.0, -90.0]),
@@ -630,14 +631,14 @@ fn the_filter_is_the_same_with_the_numeric_jacobian() {
         assert_eq!(sa.len(), sb.len());
         for (ea, eb) in sa.iter().zip(&sb) {
             for i in 0..N {
-                let tol = 1e-6 * (1.0 + eb.x[i].abs());
+                let tol = 1e-5 * (1.0 + eb.x[i].abs());
                 assert!(
                     (ea.x[i] - eb.x[i]).abs() < tol,
                     "state {i}: {} vs {}",
                     ea.x[i],
                     eb.x[i]
                 );
-                let pt = 1e-5 * (1.0 + eb.p[(i, i)].abs());
+                let pt = 1e-4 * (1.0 + eb.p[(i, i)].abs());
                 assert!((ea.p[(i, i)] - eb.p[(i, i)]).abs() < pt, "var {i}");
             }
         }
