@@ -22,7 +22,7 @@ pub use holes::{group_holes, Hole, HoleOutcome};
 pub use reader::{read_log, LoadedLog, LogWarning, LoggedRecord};
 pub use record::{
     AbortReason, CallLog, FilteredSample, HoleAborted, LaunchLog, Length, LogTime, Miss, MissSide,
-    PathSample, PlayedFrom, PointMm, PredictionLog, Putt, PuttEvent, PuttRecord, Roll, Thresholds,
+    GreenPoseLog, PathSample, PlannedBreak, PlayedFrom, PointMm, PredictionLog, Putt, PuttEvent, PuttRecord, Roll, Thresholds,
     SCHEMA_VERSION,
 };
 pub use stats::{parse_bands, Band, StatsTable};

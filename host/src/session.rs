@@ -200,6 +200,8 @@ pub struct PuttReport {
     pub next: Option<Adjustment>,
     /// The filtered roll, its launch and predictions (continuous capture).
     pub roll: Option<crate::putt_log::Roll>,
+    /// The break a planning strategy planned for this putt (aim off the line, pace past).
+    pub planned: Option<crate::putt_log::PlannedBreak>,
 }
 
 /// A hole: its putts and how it ended.
@@ -259,6 +261,8 @@ pub struct PlannedTry {
     pub target_in: f64,
     /// One line for the operator: the line and pace chosen and the odds.
     pub note: String,
+    /// The line and pace as the log keeps them.
+    pub planned: Option<crate::putt_log::PlannedBreak>,
 }
 
 /// Plans every try of a hole (the oracle and learned strategies) in place of the seed's
@@ -608,6 +612,7 @@ fn play_tries(
             outcome,
             next: next.clone(),
             roll,
+            planned: planned.as_ref().and_then(|t| t.planned),
         };
         let record = report::putt_record(
             cfg,

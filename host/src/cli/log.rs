@@ -11,6 +11,7 @@ use super::{Failure, JobResult};
 use crate::putt_log::plot::{self, ImageFormat};
 use crate::putt_log::stats::{self, PAPER_BANDS};
 use crate::putt_log::{export, group_holes, read_log, LoadedLog};
+use crate::strategy::learned::{GreenModel, GreenPrior};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -58,6 +59,17 @@ pub struct PlotArgs {
     /// Distance bands for the success chart, whole inches.
     #[arg(long, default_value = PAPER_BANDS)]
     pub bands: String,
+    /// Also draw this green model (`--green-model` of `arnie play` / `arnie sim`): its slope
+    /// as arrows over the area putted on, with its putts, into `green-model.png`.
+    #[arg(long, value_name = "FILE")]
+    pub green_model: Option<PathBuf>,
+    /// In simulation: draw the simulator's true green of this preset beside the model (with
+    /// --green-model and --world-seed).
+    #[arg(long, value_name = "GREEN", requires_all = ["green_model", "world_seed"])]
+    pub true_green: Option<super::choice::Green>,
+    /// The world seed of that green, as the one-green session printed it.
+    #[arg(long, value_name = "SEED", requires = "true_green")]
+    pub world_seed: Option<u64>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -153,6 +165,15 @@ fn run_stats(a: StatsArgs) -> JobResult {
 
 fn run_plot(a: PlotArgs) -> JobResult {
     let bands = bands(&a.bands)?;
+    // The model is read (and its truth built) before anything else, and any figure written.
+    let model = match &a.green_model {
+        Some(p) => Some(load_model_as_saved(p)?),
+        None => None,
+    };
+    let truth = match (a.true_green, a.world_seed) {
+        (Some(g), Some(seed)) => Some(true_green(g, seed)?),
+        _ => None,
+    };
     let logs = load_logs(&a.logs)?;
     let holes = group_holes(&logs);
     let table = stats::compute(&holes, &bands);
@@ -162,13 +183,175 @@ fn run_plot(a: PlotArgs) -> JobResult {
         ImageFormat::Png
     };
     super::guard::check_output_dir("--out", &a.out)?;
-    let written = plot::plot_all(&holes, &table, &a.out, format).map_err(anyhow::Error::new)?;
+    let mut written =
+        plot::plot_all(&holes, &table, &a.out, format).map_err(anyhow::Error::new)?;
+    if let (Some(m), Some(file)) = (&model, &a.green_model) {
+        let path = a.out.join(format!("green-model.{}", format.extension()));
+        plot_green_model(m, file, truth.as_ref(), &path, format)?;
+        written.push(path);
+    }
     let mut list = String::new();
     for p in &written {
         list.push_str(&format!("{}\n", p.display()));
     }
     super::output::text(&list).map_err(|e| Failure::Job(super::output::write_failed(e)))?;
     Ok(())
+}
+
+/// A green model file as the session that saved it learned it: refitted under the Stimp
+/// reading and priors the file records.
+fn load_model_as_saved(path: &std::path::Path) -> Result<GreenModel, Failure> {
+    let bad = |why: String| Failure::Config(anyhow::anyhow!("--green-model: {why}"));
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad(format!("reading green model {}: {e}", path.display())))?;
+    let head: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+        bad(format!(
+            "green model {} is not a green model file: {e}",
+            path.display()
+        ))
+    })?;
+    let stimp_ft = head
+        .get("stimp_ft")
+        .and_then(serde_json::Value::as_f64)
+        .filter(|s| s.is_finite() && *s > 0.0 && *s <= MAX_STIMP_FT);
+    let prior = head
+        .get("prior")
+        .cloned()
+        .and_then(|p| serde_json::from_value::<GreenPrior>(p).ok())
+        .filter(|p| {
+            [p.tilt, p.undulation, p.length_mm]
+                .iter()
+                .all(|v| v.is_finite() && *v > 0.0)
+                && p.length_mm >= 1.0
+        });
+    let m = match (stimp_ft, prior) {
+        (Some(stimp_ft), Some(prior)) => {
+            GreenModel::load(path, stimp_ft, prior).map_err(|e| bad(e.to_string()))?
+        }
+        // The load names what is wrong with a file that is no model file (its format, its
+        // version, a number not finite); one that is, but records no usable reading, is
+        // named here.
+        _ => {
+            GreenModel::load(path, 10.0, GreenPrior::default())
+                .map_err(|e| bad(e.to_string()))?;
+            return Err(bad(format!(
+                "green model {} has no usable stimp_ft (0-{MAX_STIMP_FT} ft) or prior \
+                 (positive tilt, undulation and length_mm)",
+                path.display()
+            )));
+        }
+    };
+    if m.putts() == 0 {
+        return Err(bad(format!(
+            "green model {} holds no putts: nothing has been learned to draw",
+            path.display()
+        )));
+    }
+    Ok(m)
+}
+
+/// The fastest green a model file may claim, Stimp ft: far past any putting surface (the
+/// simulator's tour green, after measured tour speeds, runs at 11.5 ft; `GreenConfig::tour`).
+const MAX_STIMP_FT: f64 = 20.0;
+
+/// The simulator's green of preset `g` and world seed `seed`: what a one-green session of that
+/// seed putted on.
+#[cfg(feature = "sim")]
+fn true_green(
+    g: super::choice::Green,
+    seed: u64,
+) -> Result<firmware_sim::world::green::Green, Failure> {
+    let sim = crate::sim::SimConfig::new(g.into());
+    firmware_sim::world::green::Green::generate(&sim.world.green, seed)
+        .map_err(|e| Failure::Config(anyhow::anyhow!("--true-green: {e}")))
+}
+
+#[cfg(not(feature = "sim"))]
+fn true_green(_: super::choice::Green, _: u64) -> Result<NoTruth, Failure> {
+    Err(super::without_sim("arnie log plot --true-green"))
+}
+
+/// A build without the simulator has no true green to draw.
+#[cfg(not(feature = "sim"))]
+enum NoTruth {}
+
+#[cfg(not(feature = "sim"))]
+impl NoTruth {
+    fn gradient(&self, _: f64, _: f64) -> [f64; 2] {
+        match *self {}
+    }
+}
+
+/// The true green a figure is drawn beside.
+#[cfg(feature = "sim")]
+type Truth = firmware_sim::world::green::Green;
+#[cfg(not(feature = "sim"))]
+type Truth = NoTruth;
+
+/// Draw the learned green (and the true one beside it) to `path`.
+fn plot_green_model(
+    m: &GreenModel,
+    file: &std::path::Path,
+    truth: Option<&Truth>,
+    path: &std::path::Path,
+    format: ImageFormat,
+) -> JobResult {
+    let learned = |p: [f64; 2]| m.gradient(p);
+    let true_fn = |p: [f64; 2]| truth.map_or([f64::NAN; 2], |t| t.gradient(p[0], p[1]));
+    let paths: Vec<Vec<[f64; 2]>> = m
+        .seen
+        .iter()
+        .map(|s| s.path.iter().map(|q| [q[1], q[2]]).collect())
+        .collect();
+    let mut cups: Vec<[f64; 2]> = Vec::new();
+    for c in m.seen.iter().filter_map(|s| s.cup_mm) {
+        if !cups.iter().any(|k| (k[0] - c[0]).hypot(k[1] - c[1]) < 1.0) {
+            cups.push(c);
+        }
+    }
+    let (scatter, _, _) = m.strike();
+    let mut notes = vec![format!(
+        "{} putts learned; Stimp {:.2} ft as learned ({:.2} ft read by the operator); strike \
+         scatter {:.2}° in direction, {:.1} % in speed (1 σ)",
+        m.putts(),
+        m.stimp_learned_ft(),
+        m.stimp_ft,
+        scatter.direction_sigma_rad.to_degrees(),
+        scatter.speed_sigma * 100.0
+    )];
+    let mut views = vec![plot::SlopeView {
+        title: format!("Learned green ({})", file.display()),
+        gradient: &learned,
+    }];
+    if truth.is_some() {
+        // How far the learned slope is from the truth where the putts rolled.
+        let (mut se, mut st, mut n) = (0.0, 0.0, 0usize);
+        for q in paths.iter().flatten() {
+            let (a, b) = (learned(*q), true_fn(*q));
+            se += (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+            st += b[0] * b[0] + b[1] * b[1];
+            n += 1;
+        }
+        let n = n.max(1) as f64;
+        notes.push(format!(
+            "along the putts' paths: RMS slope error {:.2} % against an RMS true slope of {:.2} %",
+            (se / n).sqrt() * 100.0,
+            (st / n).sqrt() * 100.0
+        ));
+        views.push(plot::SlopeView {
+            title: "True green (simulator)".into(),
+            gradient: &true_fn,
+        });
+    }
+    let fig = plot::GreenFigure {
+        title: format!("The green as learned from {} putts", m.putts()),
+        views,
+        paths,
+        cups,
+        seen_within_mm: m.prior.length_mm,
+        notes,
+    };
+    plot::plot_green(&fig, path, format).map_err(|e| Failure::Job(anyhow::Error::new(e)))
 }
 
 fn run_export(a: ExportArgs) -> JobResult {

@@ -16,6 +16,10 @@ use crate::session::report::{putt_line, Summary};
 use crate::session::{HoleReport, PuttReport, SessionConfig, SessionObserver};
 #[cfg(feature = "sim")]
 use crate::sim::{hole_seed, play_sim_hole, SimConfig, SimRigKind};
+use crate::session::learned_planner::LearnedPlanner;
+use crate::session::PuttPlanner;
+use crate::strategy::learned::{GreenModel, GreenPrior};
+use crate::strategy::planner::{GreenPose, PlannerConfig};
 use crate::strategy::PutterTable;
 use crate::tracking::roll::Call;
 
@@ -78,6 +82,52 @@ pub struct Args {
     /// Stroke limit per hole with --play-out (default 6).
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub max_strokes: Option<i64>,
+    /// Play the whole simulated session on one green (as `arnie sim --one-green`): each hole a
+    /// new cup and a new surveyed spot for the base on the green of world seed
+    /// hole_seed(--seed, 0). Fast simulated rig only; a rig's session is on one green anyway.
+    #[arg(long)]
+    pub one_green: bool,
+    /// With `--strategy learned`: the green model to start from if the file exists (checked
+    /// against the first putts, and reset if it is of another green), saved there at the end
+    /// of the session. On the simulated rigs it needs --one-green.
+    #[arg(long, value_name = "FILE")]
+    pub green_model: Option<PathBuf>,
+    /// With --rig: where the base stands on the green when the session starts, in the green
+    /// frame its green model is kept in (`X_MM,Y_MM,HEADING_DEG`, heading counter-clockwise;
+    /// default 0,0,0: the green frame is the base's pose at the start). The session counts the
+    /// base's own turns and drives from there and prints where it ends.
+    #[arg(long, value_name = "X_MM,Y_MM,HEADING_DEG", allow_hyphen_values = true)]
+    pub base_pose: Option<String>,
+}
+
+/// Parse `--base-pose X_MM,Y_MM,HEADING_DEG`.
+pub(crate) fn parse_base_pose(text: &str) -> Result<GreenPose, Failure> {
+    let bad = |why: &str| {
+        Failure::Config(anyhow!(
+            "--base-pose {text:?}: {why}; expected X_MM,Y_MM,HEADING_DEG, e.g. 0,-250,12.5"
+        ))
+    };
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [x, y, h] = parts.as_slice() else {
+        return Err(bad("not three numbers"));
+    };
+    let num = |v: &str| v.parse::<f64>().ok().filter(|v| v.is_finite());
+    let (Some(x), Some(y), Some(h)) = (num(x), num(y), num(h)) else {
+        return Err(bad("not three finite numbers"));
+    };
+    // A putt log refuses positions more than 100 m from the robot; a green is far smaller.
+    let limit = crate::putt_log::bounds::MAX_COORDINATE_MM;
+    if x.abs() > limit || y.abs() > limit {
+        return Err(bad("a position more than 100 m from the green frame's origin"));
+    }
+    if h.abs() > 360.0 {
+        return Err(bad("a heading outside ±360°"));
+    }
+    Ok(GreenPose {
+        x_mm: x,
+        y_mm: y,
+        heading_rad: h.to_radians(),
+    })
 }
 
 /// The play-out settings `--play-out` and `--max-strokes` ask for (`None`: ball-return mode).
@@ -241,16 +291,14 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
         None => PutterTable::shipped(),
     };
     let policy: crate::session::Policy = a.strategy.into();
-    if matches!(
-        policy,
-        crate::session::Policy::Oracle | crate::session::Policy::Learned
-    ) {
+    if policy == crate::session::Policy::Oracle {
         return Err(Failure::Config(anyhow!(
             "--strategy {} is played by `arnie sim --sim-rig fast` (it needs the simulated \
              world's true green)",
             policy.name()
         )));
     }
+    check_green_flags(a, policy)?;
     let mut cfg = SessionConfig {
         session_id,
         policy,
@@ -280,6 +328,160 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
     Ok(cfg)
 }
 
+/// Refuse the one-green, green-model and base-pose flags where they mean nothing.
+fn check_green_flags(a: &Args, policy: crate::session::Policy) -> Result<(), Failure> {
+    let refuse = |why: &str| Err(Failure::Config(anyhow!("{why}")));
+    if a.green_model.is_some() && policy != crate::session::Policy::Learned {
+        return refuse(
+            "--green-model is the learned strategy's model of the green; add --strategy learned",
+        );
+    }
+    match &a.rig {
+        Some(_) => {
+            if let Some(p) = &a.base_pose {
+                parse_base_pose(p)?;
+            }
+        }
+        None => {
+            if a.base_pose.is_some() {
+                return refuse(
+                    "--base-pose is where the base stands on a rig's green (--rig); the \
+                     simulated rigs survey their own spots",
+                );
+            }
+            if a.one_green && a.sim_rig != SimRig::Fast {
+                return refuse("--one-green runs on the fast simulated rig (--sim-rig fast)");
+            }
+            if a.one_green && a.play_out {
+                return refuse(
+                    "--play-out and --one-green cannot be combined yet: play-out holes are \
+                     per-hole greens",
+                );
+            }
+            if a.green_model.is_some() && !a.one_green {
+                return refuse(
+                    "--green-model on the simulated rigs needs --one-green (a model is of one \
+                     green; per-hole greens start every hole afresh)",
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The learned strategy's state across a session: the green model, the file it came from and
+/// goes back to, and the planner's settings.
+struct Learning {
+    model: GreenModel,
+    file: Option<PathBuf>,
+    planner: PlannerConfig,
+    stimp_ft: f64,
+    prior: GreenPrior,
+}
+
+impl Learning {
+    /// The learned strategy's state for this session (`None` for the other strategies): the
+    /// model loaded from `--green-model` if that file exists, else nothing learned yet.
+    fn open(a: &Args, cfg: &SessionConfig) -> Result<Option<Learning>, Failure> {
+        if cfg.policy != crate::session::Policy::Learned {
+            return Ok(None);
+        }
+        let stimp_ft = cfg.roll.filter.stimp_ft;
+        let prior = GreenPrior::from_filter(&cfg.roll.filter);
+        let model = match &a.green_model {
+            Some(p) if std::fs::symlink_metadata(p).is_ok() => {
+                let m = GreenModel::load(p, stimp_ft, prior)
+                    .map_err(|e| Failure::Config(anyhow!("--green-model: {e}")))?;
+                output::line(format_args!(
+                    "green model {} loaded: {} putts (checked against this session's first \
+                     putts)",
+                    p.display(),
+                    m.putts()
+                ))
+                .map_err(|e| Failure::Job(output::write_failed(e)))?;
+                m
+            }
+            _ => GreenModel::with_prior(stimp_ft, prior),
+        };
+        Ok(Some(Learning {
+            model,
+            file: a.green_model.clone(),
+            planner: PlannerConfig {
+                jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+                ..PlannerConfig::default()
+            },
+            stimp_ft,
+            prior,
+        }))
+    }
+
+    /// Nothing learned: a new green (each hole of a per-hole simulated session).
+    fn forget(&mut self) {
+        self.model = GreenModel::with_prior(self.stimp_ft, self.prior);
+    }
+
+    /// The planner of one hole, from the base's pose on the green as the hole begins.
+    fn planner(&mut self, pose: GreenPose) -> LearnedPlanner<'_> {
+        LearnedPlanner::new(&mut self.model, pose, self.planner)
+    }
+
+    /// Tell the operator what the model found during hole `hole` (a model of another green
+    /// reset).
+    fn report(&mut self, hole: u32, observer: &mut Operator) {
+        for n in self.model.notices.drain(..) {
+            observer.say_line(format_args!("hole {hole:3}: green model: {n}"));
+        }
+    }
+
+    /// Save the model where it came from, if it has a file.
+    fn save(&self) -> Result<(), Failure> {
+        let Some(p) = &self.file else {
+            return Ok(());
+        };
+        self.model
+            .save(p)
+            .map_err(|e| Failure::Job(anyhow!("--green-model: {e}")))?;
+        output::line(format_args!(
+            "green model {} saved: {} putts, Stimp {:.2} ft as learned",
+            p.display(),
+            self.model.putts(),
+            self.model.stimp_learned_ft()
+        ))
+        .map_err(|e| Failure::Job(output::write_failed(e)))
+    }
+}
+
+/// A base driver that counts what it is told to do: the base's pose on the green by
+/// odometry, from the pose it started in. A move that fails leaves the count where it was
+/// (the hole ends there, and the operator's stop with it on a fault).
+struct Odometer<'b> {
+    inner: &'b mut dyn crate::session::BaseDrive,
+    pose: &'b mut GreenPose,
+}
+
+impl crate::session::BaseDrive for Odometer<'_> {
+    fn rotate(&mut self, turn_rad: f64) -> Result<(), crate::session::HardwareError> {
+        self.inner.rotate(turn_rad)?;
+        *self.pose = self.pose.turned(turn_rad);
+        Ok(())
+    }
+
+    fn translate(&mut self, distance_mm: f64) -> Result<(), crate::session::HardwareError> {
+        self.inner.translate(distance_mm)?;
+        let [x_mm, y_mm] = self.pose.to_green([0.0, distance_mm]);
+        *self.pose = GreenPose {
+            x_mm,
+            y_mm,
+            ..*self.pose
+        };
+        Ok(())
+    }
+
+    fn stop(&mut self) -> Result<(), crate::session::HardwareError> {
+        self.inner.stop()
+    }
+}
+
 /// Stop on Ctrl-C, SIGTERM or SIGHUP: the flag is checked before every motion.
 fn install_stop() -> Arc<AtomicBool> {
     let stop = Arc::new(AtomicBool::new(false));
@@ -305,6 +507,11 @@ fn check_outputs(a: &Args) -> Result<(), Failure> {
         if let Some(t) = &rig.putter_table {
             inputs.push(("the rig file's putter_table", t));
         }
+    }
+    if let Some(m) = &a.green_model {
+        // Read when it exists, and written over at the end: an output, never another input.
+        guard::check_output("--green-model", m, &inputs)?;
+        inputs.push(("--green-model", m));
     }
     guard::check_log("--log", &a.log, &inputs)?;
     if let Some(file) = a
@@ -365,6 +572,7 @@ pub fn run(a: Args) -> JobResult {
         stop: stop.clone(),
         write_error: None,
     };
+    let mut learning = Learning::open(&a, &cfg)?;
     let mut log = open_log(&a.log)?;
     let recording = super::record::open_session_recording(a.record.as_deref(), a.live.as_deref())?;
     let played = match &a.rig {
@@ -376,6 +584,7 @@ pub fn run(a: Args) -> JobResult {
             &mut observer,
             &stop,
             recording.as_ref(),
+            learning.as_mut(),
         )?,
         None => {
             if (a.record.is_some() || a.live.is_some()) && a.sim_rig == SimRig::Fast {
@@ -384,10 +593,21 @@ pub fn run(a: Args) -> JobResult {
                      ball without rendering: use --sim-rig rendered or --rig"
                 )));
             }
-            play_simulated(&a, &cfg, &mut log, &mut observer, &stop, recording.as_ref())?
+            play_simulated(
+                &a,
+                &cfg,
+                &mut log,
+                &mut observer,
+                &stop,
+                recording.as_ref(),
+                learning.as_mut(),
+            )?
         }
     };
     super::record::close_session_recording(recording)?;
+    if let Some(l) = &learning {
+        l.save()?;
+    }
     if let Some(e) = observer.write_error.take() {
         return Err(Failure::Job(output::write_failed(e)));
     }
@@ -449,13 +669,29 @@ fn play_simulated(
     observer: &mut Operator,
     stop: &AtomicBool,
     recording: Option<&Arc<crate::recording::SessionRecording>>,
+    mut learning: Option<&mut Learning>,
 ) -> Result<Played, Failure> {
     let sim = SimConfig::new(a.green.into());
     let sim_rig = SimRigKind::from(a.sim_rig);
+    // One green: the world of this seed for every hole (the green `arnie sim --one-green`
+    // plays as its first session), its cameras calibrated once.
+    let one_green = if a.one_green {
+        let green_seed = hole_seed(a.seed, 0);
+        let cameras = crate::sim::SimCameras::new(&sim, green_seed)
+            .context("calibrating the simulated robot's cameras")
+            .map_err(Failure::Job)?;
+        Some((green_seed, cameras))
+    } else {
+        None
+    };
     output::line(format_args!(
-        "simulated rig ({}): {} green, holes {:.0}-{:.0} in, seed {}, {} tries, strategy {}",
+        "simulated rig ({}): {} green{}, holes {:.0}-{:.0} in, seed {}, {} tries, strategy {}",
         sim_rig.name(),
         sim.green.name(),
+        match &one_green {
+            Some((g, _)) => format!(" (one green, world seed {g})"),
+            None => String::new(),
+        },
         sim.min_distance_in,
         sim.max_distance_in,
         a.seed,
@@ -468,16 +704,53 @@ fn play_simulated(
         if stop.load(Ordering::SeqCst) {
             break;
         }
-        let seed = hole_seed(a.seed, hole as usize - 1);
-        let r = match (sim_rig, recording) {
-            (SimRigKind::Fast, _) => play_sim_hole(cfg, &sim, hole, seed, log, observer, stop)
-                .with_context(|| format!("hole {hole}"))?,
+        let index = hole as usize - 1;
+        let r = match (&one_green, sim_rig, recording) {
+            (Some((green_seed, cameras)), _, _) => {
+                let seed = hole_seed(*green_seed, index);
+                let mut h = crate::sim::SimHole::on_green_of(&sim, cameras, *green_seed, seed)
+                    .with_context(|| format!("hole {hole}"))?;
+                // Where the operator placed the base for this hole, as surveyed.
+                let pose = h.surveyed_pose(&sim, seed);
+                let mut planner = learning.as_deref_mut().map(|l| l.planner(pose));
+                h.play_planned(cfg, hole, log, observer, stop, as_planner(&mut planner))
+                    .with_context(|| format!("hole {hole}"))?
+            }
+            (None, SimRigKind::Fast, _) => {
+                let seed = hole_seed(a.seed, index);
+                let mut h =
+                    crate::sim::SimHole::new(&sim, seed).with_context(|| format!("hole {hole}"))?;
+                let pose = h.surveyed_pose(&sim, seed);
+                // A new green every hole: what is learned lasts the hole.
+                let mut planner = learning.as_deref_mut().map(|l| {
+                    l.forget();
+                    l.planner(pose)
+                });
+                h.play_planned(cfg, hole, log, observer, stop, as_planner(&mut planner))
+                    .with_context(|| format!("hole {hole}"))?
+            }
             // An MCAP file or a live view: frames, detections and putt records go to it.
-            (SimRigKind::Rendered, Some(rec)) => super::record::play_recorded_sim_hole(
-                rec, cfg, &sim, hole, seed, log, observer, stop,
-            )
-            .with_context(|| format!("hole {hole}"))?,
-            (SimRigKind::Rendered, None) => {
+            (None, SimRigKind::Rendered, Some(rec)) => {
+                let seed = hole_seed(a.seed, index);
+                let mut planner = learning.as_deref_mut().map(|l| {
+                    l.forget();
+                    l.planner(HOLE_FRAME)
+                });
+                super::record::play_recorded_sim_hole(
+                    rec,
+                    cfg,
+                    &sim,
+                    hole,
+                    seed,
+                    log,
+                    observer,
+                    stop,
+                    as_planner(&mut planner),
+                )
+                .with_context(|| format!("hole {hole}"))?
+            }
+            (None, SimRigKind::Rendered, None) => {
+                let seed = hole_seed(a.seed, index);
                 let recorder = match &a.record {
                     Some(dir) => {
                         let d = dir.join(format!("hole-{hole:03}"));
@@ -490,15 +763,64 @@ fn play_simulated(
                     }
                     None => None,
                 };
-                crate::sim::rendered::play_rendered_hole_recording(
-                    cfg, &sim, hole, seed, recorder, log, observer, stop,
+                let (distance_in, bearing) = sim.draw_cup(seed);
+                let mut rig = crate::sim::rendered::RenderedSimRig::with_cup_recording(
+                    &sim,
+                    seed,
+                    distance_in,
+                    bearing,
+                    recorder,
+                )
+                .with_context(|| format!("hole {hole}"))?;
+                let mut planner = learning.as_deref_mut().map(|l| {
+                    l.forget();
+                    l.planner(HOLE_FRAME)
+                });
+                crate::session::play_hole_planned(
+                    &mut rig.rig(),
+                    cfg,
+                    hole,
+                    log,
+                    observer,
+                    stop,
+                    as_planner(&mut planner),
                 )
                 .with_context(|| format!("hole {hole}"))?
             }
         };
+        if let Some(l) = learning.as_deref_mut() {
+            l.report(hole, observer);
+        }
         played.add(&r);
     }
+    if let (Some((green_seed, _)), Some(l)) = (&one_green, &learning) {
+        // The operator's view of what was learned, against the simulator's green.
+        if let Some(f) = &l.file {
+            output::line(format_args!(
+                "to see the learned green beside the true one: arnie log plot {} --out DIR \
+                 --green-model {} --true-green {} --world-seed {green_seed}",
+                a.log.display(),
+                f.display(),
+                sim.green.name()
+            ))
+            .map_err(|e| Failure::Job(output::write_failed(e)))?;
+        }
+    }
     Ok(played)
+}
+
+/// The hole's own frame (the base's pose when the hole began), for a simulated hole on a
+/// green of its own, where every hole starts with the base at the world's origin facing +Y.
+#[cfg(feature = "sim")]
+const HOLE_FRAME: GreenPose = GreenPose {
+    x_mm: 0.0,
+    y_mm: 0.0,
+    heading_rad: 0.0,
+};
+
+/// The planner of a hole as the session takes it.
+fn as_planner<'p>(p: &'p mut Option<LearnedPlanner<'_>>) -> Option<&'p mut dyn PuttPlanner> {
+    p.as_mut().map(|p| p as &mut dyn PuttPlanner)
 }
 
 #[cfg(not(feature = "sim"))]
@@ -509,6 +831,7 @@ fn play_simulated(
     _: &mut Operator,
     _: &AtomicBool,
     _: Option<&Arc<crate::recording::SessionRecording>>,
+    _: Option<&mut Learning>,
 ) -> Result<Played, Failure> {
     Err(super::without_sim("arnie play without --rig"))
 }
@@ -543,6 +866,7 @@ fn play_on_rig(
     observer: &mut dyn SessionObserver,
     stop: &AtomicBool,
     recording: Option<&Arc<crate::recording::SessionRecording>>,
+    learning: Option<&mut Learning>,
 ) -> Result<Played, Failure> {
     use std::io::IsTerminal;
     let rig = RigFile::load(path)
@@ -633,9 +957,9 @@ fn play_on_rig(
                     inner: observer,
                     recording: rec,
                 };
-                play_holes(&mut hw, args, &cfg, &mut log, &mut observer, stop)
+                play_holes(&mut hw, args, &cfg, &mut log, &mut observer, stop, learning)
             }
-            None => play_holes(&mut hw, args, &cfg, log, observer, stop),
+            None => play_holes(&mut hw, args, &cfg, log, observer, stop, learning),
         };
         session_over.store(true, std::sync::atomic::Ordering::SeqCst);
         result
@@ -674,15 +998,56 @@ fn play_holes(
     log: &mut dyn crate::putt_log::PuttSink,
     observer: &mut dyn SessionObserver,
     stop: &AtomicBool,
+    mut learning: Option<&mut Learning>,
 ) -> Result<Played, Failure> {
     let mut played = Played::default();
+    // The base's pose on the green: as the operator surveyed it at the start, then by
+    // odometry (every turn and drive the session commands), hole after hole.
+    let mut pose = match &args.base_pose {
+        Some(p) => parse_base_pose(p)?,
+        None => GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        },
+    };
     for hole in 1..=args.holes {
         if stop.load(std::sync::atomic::Ordering::SeqCst) {
             break;
         }
-        let r = crate::session::play_hole(&mut hw.rig(), cfg, hole, log, observer, stop)
-            .with_context(|| format!("hole {hole}"))
-            .map_err(Failure::Job)?;
+        let start = pose;
+        let mut planner = learning.as_deref_mut().map(|l| l.planner(start));
+        let rig = hw.rig();
+        let mut odometer = Odometer {
+            inner: rig.base,
+            pose: &mut pose,
+        };
+        let mut rig = crate::session::Rig {
+            arm: rig.arm,
+            base: &mut odometer,
+            eyes: rig.eyes,
+            stereo: rig.stereo,
+            feeder: rig.feeder,
+            clock: rig.clock,
+        };
+        let r = crate::session::play_hole_planned(
+            &mut rig,
+            cfg,
+            hole,
+            log,
+            observer,
+            stop,
+            as_planner(&mut planner),
+        )
+        .with_context(|| format!("hole {hole}"))
+        .map_err(Failure::Job)?;
+        drop(planner);
+        if let Some(l) = learning.as_deref_mut() {
+            for n in l.model.notices.drain(..) {
+                output::line(format_args!("hole {hole:3}: green model: {n}"))
+                    .map_err(|e| Failure::Job(output::write_failed(e)))?;
+            }
+        }
         played.add(&r);
         if r.aborted
             .as_ref()
@@ -690,6 +1055,19 @@ fn play_holes(
         {
             break;
         }
+    }
+    if learning.is_some() {
+        output::line(format_args!(
+            "the base ends the session at x {:.0} mm, y {:.0} mm, heading {:.2}° on the green \
+             by odometry (--base-pose {:.0},{:.0},{:.2} to go on from here)",
+            pose.x_mm,
+            pose.y_mm,
+            pose.heading_rad.to_degrees(),
+            pose.x_mm,
+            pose.y_mm,
+            pose.heading_rad.to_degrees()
+        ))
+        .map_err(|e| Failure::Job(output::write_failed(e)))?;
     }
     Ok(played)
 }

@@ -127,6 +127,7 @@ pub(crate) fn play_recorded_sim_hole(
     log: &mut dyn crate::putt_log::PuttSink,
     observer: &mut dyn crate::session::SessionObserver,
     stop: &std::sync::atomic::AtomicBool,
+    planner: Option<&mut dyn crate::session::PuttPlanner>,
 ) -> anyhow::Result<crate::session::HoleReport> {
     use crate::sim::rendered::RenderedSimRig;
     let (distance_in, bearing) = sim.draw_cup(seed);
@@ -149,5 +150,13 @@ pub(crate) fn play_recorded_sim_hole(
         inner: observer,
         recording: rec,
     };
-    Ok(rig.play(cfg, hole, &mut log, &mut observer, stop)?)
+    Ok(crate::session::play_hole_planned(
+        &mut rig.rig(),
+        cfg,
+        hole,
+        &mut log,
+        &mut observer,
+        stop,
+        planner,
+    )?)
 }

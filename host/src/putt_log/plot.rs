@@ -170,6 +170,212 @@ pub fn plot_success(table: &StatsTable, path: &Path, format: ImageFormat) -> Res
 
 type Area<DB> = DrawingArea<DB, Shift>;
 
+/// A slope field to draw: its panel's title and its gradient (dz/dx, dz/dy) at a point of the
+/// green frame, mm.
+pub struct SlopeView<'a> {
+    pub title: String,
+    pub gradient: &'a dyn Fn([f64; 2]) -> [f64; 2],
+}
+
+/// The operator's view of a green: one panel per slope field (the learned green, and in
+/// simulation the true one beside it), each with arrows downhill over the area putted on and
+/// the putts' paths over them, in the green frame.
+pub struct GreenFigure<'a> {
+    pub title: String,
+    pub views: Vec<SlopeView<'a>>,
+    /// The putts' rolling paths, green frame, mm.
+    pub paths: Vec<Vec<[f64; 2]>>,
+    /// The cups putted at, green frame, mm.
+    pub cups: Vec<[f64; 2]>,
+    /// Arrows farther than this from every path point are drawn faint: no putt has rolled
+    /// near them, so what a learned field shows there is its prior.
+    pub seen_within_mm: f64,
+    /// Lines of text under the panels.
+    pub notes: Vec<String>,
+}
+
+/// Size of the green figure, pixels.
+pub const GREEN_FIGURE_PX: (u32, u32) = (1500, 900);
+/// Arrows across the longer side of a panel.
+const ARROWS_ACROSS: usize = 18;
+/// Colour of the arrows (downhill), and of those where nothing has been seen.
+const ARROW: RGBColor = RGBColor(20, 70, 150);
+const ARROW_FAINT: RGBColor = RGBColor(160, 175, 200);
+
+/// Draw the green figure to `path`.
+pub fn plot_green(fig: &GreenFigure<'_>, path: &Path, format: ImageFormat) -> Result<(), PlotError> {
+    ensure_font()?;
+    let result = match format {
+        ImageFormat::Png => {
+            let root = BitMapBackend::new(path, GREEN_FIGURE_PX).into_drawing_area();
+            draw_green(&root, fig).and_then(|()| root.present().map_err(|e| e.to_string()))
+        }
+        ImageFormat::Svg => {
+            let root = SVGBackend::new(path, GREEN_FIGURE_PX).into_drawing_area();
+            draw_green(&root, fig).and_then(|()| root.present().map_err(|e| e.to_string()))
+        }
+    };
+    result.map_err(draw_err(path))
+}
+
+/// The arrows' grid over `b`: points and the spacing between them, mm.
+fn arrow_grid(b: &Bounds) -> (Vec<[f64; 2]>, f64) {
+    let (w, h) = (b.x1 - b.x0, b.y1 - b.y0);
+    let step = (w.max(h) / ARROWS_ACROSS as f64).max(1.0);
+    let (nx, ny) = ((w / step).floor() as usize, (h / step).floor() as usize);
+    let (ox, oy) = (
+        b.x0 + (w - nx as f64 * step) / 2.0 + step / 2.0,
+        b.y0 + (h - ny as f64 * step) / 2.0 + step / 2.0,
+    );
+    let pts = (0..ny)
+        .flat_map(|j| (0..nx).map(move |i| [ox + i as f64 * step, oy + j as f64 * step]))
+        .collect();
+    (pts, step)
+}
+
+/// How many grade units (rise over run) an arrow one grid step long stands for: the largest
+/// slope any panel shows, rounded up to a readable step, so every panel is drawn to one scale.
+fn arrow_scale(fig: &GreenFigure<'_>, pts: &[[f64; 2]]) -> f64 {
+    let top = fig
+        .views
+        .iter()
+        .flat_map(|v| pts.iter().map(move |p| (v.gradient)(*p)))
+        .map(|g| g[0].hypot(g[1]))
+        .filter(|m| m.is_finite())
+        .fold(0.0f64, f64::max);
+    [0.002, 0.005, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.5, 1.0]
+        .into_iter()
+        .find(|s| *s >= top)
+        .unwrap_or(top.max(1e-6))
+}
+
+fn draw_green<DB: DrawingBackend>(root: &Area<DB>, fig: &GreenFigure<'_>) -> Result<(), String> {
+    root.fill(&WHITE).map_err(s)?;
+    let root = root.titled(&fig.title, (FONT, 24).into_font()).map_err(s)?;
+    let notes_h = 40 + 24 * fig.notes.len() as u32;
+    let (upper, text_area) = root.split_vertically(root.dim_in_pixel().1.saturating_sub(notes_h));
+    let panels = upper.split_evenly((1, fig.views.len().max(1)));
+    let points = fig
+        .paths
+        .iter()
+        .flatten()
+        .chain(fig.cups.iter())
+        .map(|p| (p[0], p[1]));
+    let area = Bounds::around(points)
+        .ok_or("no putts to draw the green around")?
+        .pad(500.0);
+    let (pw, ph) = panels
+        .first()
+        .map(|p| p.dim_in_pixel())
+        .ok_or("no panel")?;
+    let b = area.equal_aspect(f64::from(pw) - 90.0, f64::from(ph) - 80.0);
+    let (grid, step) = arrow_grid(&b);
+    let scale = arrow_scale(fig, &grid);
+    let seen: Vec<bool> = grid
+        .iter()
+        .map(|g| {
+            fig.paths.iter().flatten().any(|p| {
+                (p[0] - g[0]).hypot(p[1] - g[1]) <= fig.seen_within_mm
+            })
+        })
+        .collect();
+    for (panel, view) in panels.iter().zip(&fig.views) {
+        let mut chart = ChartBuilder::on(panel)
+            .caption(&view.title, (FONT, 18).into_font())
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(b.x0..b.x1, b.y0..b.y1)
+            .map_err(s)?;
+        chart.plotting_area().fill(&GREEN_BG).map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("X (mm, green frame)")
+            .y_desc("Y (mm, green frame)")
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .label_style((FONT, 13).into_font())
+            .axis_desc_style((FONT, 14).into_font())
+            .light_line_style(RGBColor(210, 225, 200))
+            .bold_line_style(RGBColor(190, 210, 180))
+            .draw()
+            .map_err(s)?;
+        // Downhill arrows: the way the slope pulls a ball, one grid step for `scale`.
+        for (g, seen) in grid.iter().zip(&seen) {
+            let d = (view.gradient)(*g);
+            if !(d[0].is_finite() && d[1].is_finite()) {
+                continue;
+            }
+            let k = step * 0.9 / scale;
+            let tip = (g[0] - d[0] * k, g[1] - d[1] * k);
+            let tail = (g[0], g[1]);
+            let colour = if *seen { ARROW } else { ARROW_FAINT };
+            let len = (tip.0 - tail.0).hypot(tip.1 - tail.1);
+            let mut lines = vec![vec![tail, tip]];
+            if len > step * 0.08 {
+                // The head: two strokes back from the tip at ±25°.
+                let a = (tail.1 - tip.1).atan2(tail.0 - tip.0);
+                let h = (step * 0.22).min(len * 0.5);
+                for da in [-0.44f64, 0.44] {
+                    lines.push(vec![
+                        tip,
+                        (tip.0 + h * (a + da).cos(), tip.1 + h * (a + da).sin()),
+                    ]);
+                }
+            }
+            for l in lines {
+                for run in b.clip_polyline(&l) {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            run,
+                            colour.stroke_width(2),
+                        )))
+                        .map_err(s)?;
+                }
+            }
+        }
+        for path in &fig.paths {
+            let pts: Vec<(f64, f64)> = path.iter().map(|p| (p[0], p[1])).collect();
+            for run in b.clip_polyline(&pts) {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        run,
+                        RGBColor(200, 90, 20).mix(0.7).stroke_width(1),
+                    )))
+                    .map_err(s)?;
+            }
+        }
+        for c in &fig.cups {
+            if b.contains((c[0], c[1])) {
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        circle_points(c[0], c[1], CUP_RADIUS_MM),
+                        BLACK.filled(),
+                    )))
+                    .map_err(s)?;
+            }
+        }
+    }
+    let mut y = 10;
+    let legend = format!(
+        "arrows: downhill, one grid step ({step:.0} mm) long for a {:.1} % slope; faint where no \
+         putt rolled within {:.0} mm    orange: the putts' rolling paths    black: cups",
+        scale * 100.0,
+        fig.seen_within_mm
+    );
+    for line in fig.notes.iter().chain(std::iter::once(&legend)) {
+        text_area
+            .draw(&Text::new(
+                line.as_str(),
+                (20, y),
+                (FONT, 16).into_font().color(&RGBColor(40, 40, 40)),
+            ))
+            .map_err(s)?;
+        y += 24;
+    }
+    Ok(())
+}
+
 fn s<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
@@ -414,9 +620,16 @@ pub fn try_caption(p: &Putt) -> String {
             None => "missed".to_owned(),
         }
     };
+    let planned = p.planned.map_or(String::new(), |b| {
+        format!(
+            " | planned: {}, P(holed) {:.0} %",
+            b.words(),
+            b.p_holed * 100.0
+        )
+    });
     format!(
         "try {}: {} speed {} pitch {} θ3 {:.2}° (adj {:+.2}°) | closest {:.0} mm ({:.1} in), \
-         rest {:.0} mm ({:.1} in) from cup | {result}",
+         rest {:.0} mm ({:.1} in) from cup | {result}{planned}",
         p.try_number,
         p.strategy,
         p.speed_code,
@@ -886,6 +1099,7 @@ mod tests {
             capture: None,
             roll: None,
             played_from: None,
+            planned: None,
         };
         // The base turned 0.1 rad left between tries: the cup, straight ahead in try 1,
         // appears 0.1 rad to the right in try 2, and so does the ball that went in.

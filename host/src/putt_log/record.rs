@@ -99,6 +99,70 @@ pub struct Putt {
     /// the ball is returned to address after a miss, and in older logs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub played_from: Option<PlayedFrom>,
+    /// The break a planning strategy (`learned`, `oracle`) planned for this putt: the aim off
+    /// the straight line and the pace past the hole (absent for the seed's strategies and in
+    /// older logs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planned: Option<PlannedBreak>,
+}
+
+/// The line and pace a planning strategy chose, as it expected them to play.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlannedBreak {
+    /// The aim off the straight line from the ball to the cup, measured across the line at
+    /// the cup's distance, mm: positive to the left (the break is expected to bring the ball
+    /// back from there).
+    pub aim_left_mm: f64,
+    /// Where the planned putt would come to rest with no hole there, mm along the line beyond
+    /// the cup: positive past the hole, negative short of it (the pace: a putt that dies at
+    /// the hole against one struck firmer through the break).
+    pub past_mm: f64,
+    /// The chance of holing the planner gave the putt under the strike scatter it plans with.
+    pub p_holed: f64,
+    /// The launch speed the stroke was chosen to give, mm/s.
+    pub launch_mm_s: f64,
+    /// Where the base stood on the green when it struck the putt, as the planner knew it
+    /// (survey and odometry): the frame its green is described in. Absent when the planner
+    /// plans in the hole's frame alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub green_pose: Option<GreenPoseLog>,
+    /// Putts the green model had learned when it planned this one (learned strategy).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_putts: Option<u32>,
+}
+
+impl PlannedBreak {
+    /// The operator's words for it: "aim 3.1 in left, dies 14 in past".
+    pub fn words(&self) -> String {
+        let aim_in = self.aim_left_mm / protocol::golf::MM_PER_IN;
+        let aim = if aim_in.abs() < 0.05 {
+            "aim straight at the cup".to_owned()
+        } else {
+            format!(
+                "aim {:.1} in {}",
+                aim_in.abs(),
+                if aim_in > 0.0 { "left" } else { "right" }
+            )
+        };
+        let past_in = self.past_mm / protocol::golf::MM_PER_IN;
+        let pace = if past_in.abs() < 0.5 {
+            "dies at the hole".to_owned()
+        } else if past_in > 0.0 {
+            format!("dies {past_in:.0} in past")
+        } else {
+            format!("dies {:.0} in short", -past_in)
+        };
+        format!("{aim}, {pace}")
+    }
+}
+
+/// A base pose on the green: the green frame's x and y of the base centre, mm, and its heading,
+/// radians counter-clockwise (heading 0: the base faces the green frame's +Y).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GreenPoseLog {
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub heading_rad: f64,
 }
 
 /// Where a stroke was played from when the robot plays the ball where it lies. The hole's

@@ -200,6 +200,7 @@ mod tests {
                 capture: None,
                 roll: None,
                 played_from: None,
+                planned: None,
             },
         )
     }

@@ -3,7 +3,8 @@
 
 use crate::session::{PlannedTry, PuttPlanner, PuttReport, PuttSituation, SessionConfig};
 use crate::strategy::learned::{plan_learned, GreenModel, Learned};
-use crate::strategy::planner::{GreenPose, PlannerConfig};
+use crate::putt_log::{GreenPoseLog, PlannedBreak};
+use crate::strategy::planner::{GreenPose, Launch, PlannerConfig};
 
 /// The Stimp of the flat green the putter table was calibrated on (`arnie calibrate putter`
 /// putts on the simulator's flat green, Stimp 10 ft), for the table's launch relation.
@@ -42,6 +43,55 @@ impl LearnedPlanner<'_> {
     }
 }
 
+/// The plan's break as the operator reads it: the aim off the straight line at the cup's
+/// distance, and where the planned launch would stop on the model with no hole there, along
+/// the line from the ball through the cup (the pace).
+pub fn planned_break(
+    model: &GreenModel,
+    struck: GreenPose,
+    address_mm: [f64; 2],
+    cup: [f64; 2],
+    p: &crate::strategy::learned::LearnedPlan,
+) -> PlannedBreak {
+    let ball = struck.to_green(address_mm);
+    // A launch straight ahead of the base leaves along its heading + 90° (green frame).
+    let direction_rad = struck.heading_rad + std::f64::consts::FRAC_PI_2;
+    let margin = 1_500.0;
+    let area = [
+        ball[0].min(cup[0]) - margin,
+        ball[0].max(cup[0]) + margin,
+        ball[1].min(cup[1]) - margin,
+        ball[1].max(cup[1]) + margin,
+    ];
+    // No cup: the rest point of the roll the hole would otherwise have swallowed.
+    let rest = model
+        .physics(area, 0.0)
+        .roll(
+            ball,
+            [f64::INFINITY; 2],
+            Launch {
+                speed_mm_s: p.launch_mm_s,
+                direction_rad,
+            },
+        )
+        .rest_mm;
+    let line = [cup[0] - ball[0], cup[1] - ball[1]];
+    let len = line[0].hypot(line[1]).max(1e-9);
+    let past_mm = ((rest[0] - cup[0]) * line[0] + (rest[1] - cup[1]) * line[1]) / len;
+    PlannedBreak {
+        aim_left_mm: p.aim_left_in * crate::strategy::MM_PER_IN,
+        past_mm,
+        p_holed: p.p_holed,
+        launch_mm_s: p.launch_mm_s,
+        green_pose: Some(GreenPoseLog {
+            x_mm: struck.x_mm,
+            y_mm: struck.y_mm,
+            heading_rad: struck.heading_rad,
+        }),
+        model_putts: u32::try_from(model.putts()).ok(),
+    }
+}
+
 impl PuttPlanner for LearnedPlanner<'_> {
     fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
         // Where the base stands now on the green: its pose in the hole frame from the pose
@@ -63,7 +113,9 @@ impl PuttPlanner for LearnedPlanner<'_> {
             TABLE_CALIBRATION_STIMP_FT,
             &self.planner,
         )?;
-        self.last = Some((now.turned(p.turn_rad), p.launch_mm_s));
+        let struck = now.turned(p.turn_rad);
+        self.last = Some((struck, p.launch_mm_s));
+        let planned = planned_break(self.model, struck, s.ball_address_mm, cup, &p);
         let past =
             (p.rest_mm[0] - cup[0]).hypot(p.rest_mm[1] - cup[1]) / crate::strategy::MM_PER_IN;
         Ok(PlannedTry {
@@ -92,6 +144,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 past,
                 p.p_holed * 100.0
             ),
+            planned: Some(planned),
         })
     }
 

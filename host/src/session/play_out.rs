@@ -853,6 +853,7 @@ pub(super) fn play_strokes(
             outcome: outcome.clone(),
             next: None,
             roll,
+            planned: planned.as_ref().and_then(|(_, t)| t.planned),
         };
         let mut record = report::putt_record(
             cfg,

@@ -100,6 +100,7 @@ pub fn putt_record(
             capture: Some(cfg.capture.name().into()),
             roll: putt.roll.clone().map(Box::new),
             played_from: None,
+            planned: putt.planned,
         },
     )
 }
@@ -206,7 +207,7 @@ pub fn putt_line(p: &PuttReport) -> String {
         .rest_distance_mm
         .map_or("  ?  ".to_string(), |d| format!("{:5.1}", d / MM_PER_IN));
     format!(
-        "hole {:3} try {}  D {:6.1} in  {:8}  speed {}  pitch {:3}  θ {:+6.2}°{}  closest {:5.1} in  rest {} in  {}",
+        "hole {:3} try {}  D {:6.1} in  {:8}  speed {}  pitch {:3}  θ {:+6.2}°{}  closest {:5.1} in  rest {} in  {}{}",
         p.hole,
         p.try_number,
         p.distance_in,
@@ -221,7 +222,9 @@ pub fn putt_line(p: &PuttReport) -> String {
         },
         o.closest_distance_mm / MM_PER_IN,
         rest,
-        result
+        result,
+        p.planned
+            .map_or(String::new(), |b| format!("  planned: {}", b.words()))
     )
 }
 

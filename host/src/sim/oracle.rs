@@ -254,6 +254,7 @@ impl OracleDecision {
                     / MM_PER_IN,
                 if plan.nominal.holed { "(holed)" } else { "from the cup" },
             ),
+            planned: None,
         }
     }
 }

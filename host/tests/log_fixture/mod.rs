@@ -71,6 +71,7 @@ pub fn putt(
             capture: None,
             roll: None,
             played_from: None,
+            planned: None,
         },
     );
     rec.time_utc =
