@@ -371,3 +371,97 @@ fn run_export(a: ExportArgs) -> JobResult {
     export::write_csv(&logs, stdout.lock()).map_err(anyhow::Error::new)?;
     Ok(())
 }
+
+#[cfg(all(test, feature = "sim"))]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::strategy::learned::PuttSeen;
+
+    /// A putt rolled straight up +Y from `x0` on a plane falling 1 % towards +X, sampled
+    /// every 0.05 s (green frame): enough of a path for the model to learn from.
+    fn rolled(x0: f64) -> PuttSeen {
+        let (a, k) = (600.0, 5.0 / 7.0 * 9_806.65);
+        let (mut p, mut v) = ([x0, 0.0f64], [0.0f64, 1_800.0f64]);
+        let mut path = Vec::new();
+        let dt = 1e-3;
+        for n in 0..20_000 {
+            let sp = v[0].hypot(v[1]);
+            if n % 50 == 0 {
+                path.push([n as f64 * dt, p[0], p[1], 1.0, sp]);
+            }
+            if sp < 20.0 {
+                break;
+            }
+            let acc = [-a * v[0] / sp + k * 0.01, -a * v[1] / sp];
+            p = [p[0] + v[0] * dt, p[1] + v[1] * dt];
+            v = [v[0] + acc[0] * dt, v[1] + acc[1] * dt];
+        }
+        PuttSeen {
+            path,
+            launch_mm_s: 2_520.0,
+            cup_mm: Some([x0, 2_500.0]),
+            direction_error_rad: None,
+            speed_ratio: None,
+            rejected: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_saved_model_is_drawn_beside_the_true_green() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("green.json");
+        let mut m = GreenModel::new(10.0);
+        for x0 in [-600.0, 0.0, 600.0] {
+            m.learn_seen(rolled(x0));
+        }
+        m.save(&file).unwrap();
+        let loaded = load_model_as_saved(&file).unwrap();
+        assert_eq!(loaded.putts(), 3);
+        // The model learned a fall towards +X where the putts rolled: its arrows point there.
+        assert!(loaded.gradient([0.0, 1_000.0])[0] < 0.0);
+        let truth = true_green(super::super::choice::Green::Rough, 7).unwrap();
+        let png = dir.path().join("green-model.png");
+        plot_green_model(&loaded, &file, Some(&truth), &png, ImageFormat::Png).unwrap();
+        let bytes = std::fs::read(&png).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "not a PNG");
+        let svg = dir.path().join("green-model.svg");
+        plot_green_model(&loaded, &file, None, &svg, ImageFormat::Svg).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains("Learned green") && !text.contains("True green"));
+    }
+
+    #[test]
+    fn a_bad_model_file_is_refused_naming_what_is_wrong() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("green.json");
+        let refused = |text: &str| {
+            std::fs::write(&file, text).unwrap();
+            match load_model_as_saved(&file) {
+                Err(Failure::Config(e)) => e.to_string(),
+                Err(e) => panic!("not a configuration error: {e:?}"),
+                Ok(_) => panic!("{text} was loaded"),
+            }
+        };
+        assert!(refused("not json").contains("not a green model file"));
+        assert!(refused(r#"{"format": "other", "version": 1}"#).contains("format"));
+        let e = refused(
+            r#"{"format": "arnie-green-model", "version": 1, "stimp_ft": -3, "prior":
+            {"tilt": 0.01, "undulation": 0.005, "length_mm": 500}, "putts": []}"#,
+        );
+        assert!(e.contains("no usable stimp_ft"), "{e}");
+        // A model with nothing learned has nothing to draw.
+        GreenModel::new(10.0).save(&file).unwrap();
+        let e = match load_model_as_saved(&file) {
+            Err(e) => format!("{e:?}"),
+            Ok(_) => panic!("an empty model was loaded"),
+        };
+        assert!(e.contains("holds no putts"), "{e}");
+        let missing = dir.path().join("none.json");
+        let e = match load_model_as_saved(&missing) {
+            Err(e) => format!("{e:?}"),
+            Ok(_) => panic!("a missing file was loaded"),
+        };
+        assert!(e.contains("reading green model"), "{e}");
+    }
+}

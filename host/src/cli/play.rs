@@ -371,6 +371,8 @@ fn check_green_flags(a: &Args, policy: crate::session::Policy) -> Result<(), Fai
 
 /// The learned strategy's state across a session: the green model, the file it came from and
 /// goes back to, and the planner's settings.
+// Without the simulated rigs nothing starts a model afresh per hole.
+#[cfg_attr(not(feature = "sim"), allow(dead_code))]
 struct Learning {
     model: GreenModel,
     file: Option<PathBuf>,
@@ -379,6 +381,7 @@ struct Learning {
     prior: GreenPrior,
 }
 
+#[cfg_attr(not(feature = "sim"), allow(dead_code))]
 impl Learning {
     /// The learned strategy's state for this session (`None` for the other strategies): the
     /// model loaded from `--green-model` if that file exists, else nothing learned yet.
@@ -1070,4 +1073,76 @@ fn play_holes(
         .map_err(|e| Failure::Job(output::write_failed(e)))?;
     }
     Ok(played)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_base_pose_is_three_numbers_and_anything_else_is_refused() {
+        let p = parse_base_pose("120, -35.5,-12.5").unwrap();
+        assert_eq!((p.x_mm, p.y_mm), (120.0, -35.5));
+        assert!((p.heading_rad - (-12.5f64).to_radians()).abs() < 1e-12);
+        for bad in ["", "1,2", "1,2,3,4", "a,b,c", "1,2,nan", "1,2,inf", "1e9,0,0", "0,0,400"] {
+            let e = match parse_base_pose(bad) {
+                Err(Failure::Config(e)) => e.to_string(),
+                other => panic!("{bad:?}: {other:?}"),
+            };
+            assert!(e.contains("--base-pose") && e.contains("X_MM,Y_MM,HEADING_DEG"), "{e}");
+        }
+    }
+
+    /// A base that does what it is told, or fails when told to.
+    struct Obedient {
+        fail: bool,
+    }
+
+    impl crate::session::BaseDrive for Obedient {
+        fn rotate(&mut self, _: f64) -> Result<(), crate::session::HardwareError> {
+            if self.fail {
+                return Err(crate::session::HardwareError::Stopped);
+            }
+            Ok(())
+        }
+        fn translate(&mut self, _: f64) -> Result<(), crate::session::HardwareError> {
+            if self.fail {
+                return Err(crate::session::HardwareError::Stopped);
+            }
+            Ok(())
+        }
+        fn stop(&mut self) -> Result<(), crate::session::HardwareError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_odometer_counts_turns_and_drives_from_the_surveyed_pose() {
+        use crate::session::BaseDrive;
+        let mut pose = GreenPose {
+            x_mm: 100.0,
+            y_mm: 200.0,
+            heading_rad: 0.0,
+        };
+        let mut base = Obedient { fail: false };
+        let mut odo = Odometer {
+            inner: &mut base,
+            pose: &mut pose,
+        };
+        // A quarter turn left, then 500 mm forward: the base now faces -X.
+        odo.rotate(std::f64::consts::FRAC_PI_2).unwrap();
+        odo.translate(500.0).unwrap();
+        assert!((pose.x_mm - (100.0 - 500.0)).abs() < 1e-9, "{pose:?}");
+        assert!((pose.y_mm - 200.0).abs() < 1e-9, "{pose:?}");
+        // A move that fails is not counted.
+        let before = pose;
+        let mut broken = Obedient { fail: true };
+        let mut odo = Odometer {
+            inner: &mut broken,
+            pose: &mut pose,
+        };
+        assert!(odo.rotate(1.0).is_err() && odo.translate(10.0).is_err());
+        assert_eq!(pose, before);
+    }
 }

@@ -157,3 +157,61 @@ impl PuttPlanner for LearnedPlanner<'_> {
         }
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_planned_break_is_the_aim_off_the_line_and_where_the_ball_would_die() {
+        let model = GreenModel::new(10.0);
+        let cfg = SessionConfig::default();
+        // The base 20° left of the line to a cup 4 m away, on a flat green.
+        let pose = GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 20f64.to_radians(),
+        };
+        let cup = [0.0, 4_000.0];
+        let p = plan_learned(
+            &model,
+            pose,
+            cfg.ball_address_mm,
+            cup,
+            &cfg.table,
+            [cfg.stroke.min_pitch_steps, cfg.stroke.max_pitch_steps],
+            TABLE_CALIBRATION_STIMP_FT,
+            &PlannerConfig::default(),
+        )
+        .unwrap();
+        let struck = pose.turned(p.turn_rad);
+        let b = planned_break(&model, struck, cfg.ball_address_mm, cup, &p);
+        // Flat: the line is the straight one, and a putt that holes is struck to reach the
+        // hole, not to die short of it (nor run metres past).
+        assert!(b.aim_left_mm.abs() < 20.0, "{b:?}");
+        assert!(p.p_holed > 0.3, "{p:?}");
+        assert!(
+            b.past_mm > -protocol::golf::CUP_RADIUS_MM && b.past_mm < 1_500.0,
+            "{b:?}"
+        );
+        assert_eq!(b.model_putts, Some(0));
+        let g = b.green_pose.unwrap();
+        assert!((g.heading_rad - struck.heading_rad).abs() < 1e-12);
+        // Its words name the side and the pace.
+        let w = b.words();
+        assert!(w.starts_with("aim ") && w.contains("dies"), "{w}");
+        let left = PlannedBreak {
+            aim_left_mm: 3.1 * 25.4,
+            past_mm: 14.0 * 25.4,
+            ..b
+        };
+        assert_eq!(left.words(), "aim 3.1 in left, dies 14 in past");
+        let right = PlannedBreak {
+            aim_left_mm: -2.0 * 25.4,
+            past_mm: -3.0 * 25.4,
+            ..b
+        };
+        assert_eq!(right.words(), "aim 2.0 in right, dies 3 in short");
+    }
+}
