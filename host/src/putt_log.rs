@@ -21,9 +21,9 @@ pub mod writer;
 pub use holes::{group_holes, Hole, HoleOutcome};
 pub use reader::{read_log, LoadedLog, LogWarning, LoggedRecord};
 pub use record::{
-    AbortReason, CallLog, FilteredSample, HoleAborted, LaunchLog, Length, LogTime, Miss, MissSide,
-    GreenPoseLog, PathSample, PlannedBreak, PlayedFrom, PointMm, PredictionLog, Putt, PuttEvent, PuttRecord, Roll, Thresholds,
-    SCHEMA_VERSION,
+    AbortReason, CallLog, FilteredSample, GreenPoseLog, HoleAborted, LaunchLog, Length, LogTime,
+    Miss, MissSide, PathSample, PlannedBreak, PlayedFrom, PointMm, PredictionLog, Putt, PuttEvent,
+    PuttRecord, Roll, Thresholds, SCHEMA_VERSION,
 };
 pub use stats::{parse_bands, Band, StatsTable};
 pub use writer::{PuttLog, PuttSink};

@@ -129,10 +129,14 @@ fn the_learned_strategy_learns_on_a_rig_saves_its_model_and_starts_warm_from_it(
         assert!(b["green_pose"]["heading_rad"].as_f64().is_some(), "{p}");
         assert_eq!(b["model_putts"].as_u64().unwrap(), k as u64, "{p}");
     }
-    let lines = out1.lines().filter(|l| l.starts_with("hole ") && l.contains(" try "));
+    let lines = out1
+        .lines()
+        .filter(|l| l.starts_with("hole ") && l.contains(" try "));
     assert!(
         lines.clone().count() == first.len()
-            && lines.clone().all(|l| l.contains("planned: aim") && l.contains("dies")),
+            && lines
+                .clone()
+                .all(|l| l.contains("planned: aim") && l.contains("dies")),
         "{out1}"
     );
     // The second hole began where the first left the base: the same spot, turned.
@@ -141,7 +145,10 @@ fn the_learned_strategy_learns_on_a_rig_saves_its_model_and_starts_warm_from_it(
         [g["x_mm"].as_f64().unwrap(), g["y_mm"].as_f64().unwrap()]
     };
     let (a, b) = (pose(&first[0]), pose(first.last().unwrap()));
-    assert!(a[0].hypot(a[1]) < 1e-6 && b[0].hypot(b[1]) < 1e-6, "{a:?} {b:?}");
+    assert!(
+        a[0].hypot(a[1]) < 1e-6 && b[0].hypot(b[1]) < 1e-6,
+        "{a:?} {b:?}"
+    );
     let saved = model_putts(&model);
     assert_eq!(saved, first.len(), "{out1}");
     assert!(out1.contains(&format!("saved: {saved} putts")), "{out1}");
@@ -261,7 +268,11 @@ fn a_simulated_one_green_session_learns_and_its_model_is_drawn_beside_the_true_g
     let fig = figs.join("green-model.png");
     assert!(listed.contains(fig.to_str().unwrap()), "{listed}");
     let png = std::fs::read(&fig).unwrap();
-    assert!(png.starts_with(b"\x89PNG") && png.len() > 20_000, "{}", png.len());
+    assert!(
+        png.starts_with(b"\x89PNG") && png.len() > 20_000,
+        "{}",
+        png.len()
+    );
 
     // A second session on the same green loads the model.
     let log2 = d.join("putts-2.jsonl");
@@ -289,7 +300,13 @@ fn a_bad_green_model_file_or_a_misplaced_flag_is_refused_before_anything_moves()
         assert!(err.contains(says), "{err}");
     };
     refused(
-        &["--one-green", "--strategy", "learned", "--green-model", bad_s],
+        &[
+            "--one-green",
+            "--strategy",
+            "learned",
+            "--green-model",
+            bad_s,
+        ],
         "not a green model file",
     );
     refused(
@@ -300,7 +317,10 @@ fn a_bad_green_model_file_or_a_misplaced_flag_is_refused_before_anything_moves()
         &["--strategy", "learned", "--green-model", bad_s],
         "needs --one-green",
     );
-    refused(&["--base-pose", "0,0,0"], "--base-pose is where the base stands");
+    refused(
+        &["--base-pose", "0,0,0"],
+        "--base-pose is where the base stands",
+    );
     refused(&["--strategy", "oracle"], "arnie sim --sim-rig fast");
     // Nothing was played or logged.
     assert!(!log.exists());

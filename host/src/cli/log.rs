@@ -183,8 +183,7 @@ fn run_plot(a: PlotArgs) -> JobResult {
         ImageFormat::Png
     };
     super::guard::check_output_dir("--out", &a.out)?;
-    let mut written =
-        plot::plot_all(&holes, &table, &a.out, format).map_err(anyhow::Error::new)?;
+    let mut written = plot::plot_all(&holes, &table, &a.out, format).map_err(anyhow::Error::new)?;
     if let (Some(m), Some(file)) = (&model, &a.green_model) {
         let path = a.out.join(format!("green-model.{}", format.extension()));
         plot_green_model(m, file, truth.as_ref(), &path, format)?;
@@ -232,8 +231,7 @@ fn load_model_as_saved(path: &std::path::Path) -> Result<GreenModel, Failure> {
         // version, a number not finite); one that is, but records no usable reading, is
         // named here.
         _ => {
-            GreenModel::load(path, 10.0, GreenPrior::default())
-                .map_err(|e| bad(e.to_string()))?;
+            GreenModel::load(path, 10.0, GreenPrior::default()).map_err(|e| bad(e.to_string()))?;
             return Err(bad(format!(
                 "green model {} has no usable stimp_ft (0-{MAX_STIMP_FT} ft) or prior \
                  (positive tilt, undulation and length_mm)",

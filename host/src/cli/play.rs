@@ -12,12 +12,12 @@ use super::choice::{Green, SimRig, Strategy};
 use super::{guard, output, Failure, JobResult};
 use crate::putt_log::{AbortReason, PuttLog};
 use crate::rig::rig_file::{self, LoadRigFile, RigFile};
+use crate::session::learned_planner::LearnedPlanner;
 use crate::session::report::{putt_line, Summary};
+use crate::session::PuttPlanner;
 use crate::session::{HoleReport, PuttReport, SessionConfig, SessionObserver};
 #[cfg(feature = "sim")]
 use crate::sim::{hole_seed, play_sim_hole, SimConfig, SimRigKind};
-use crate::session::learned_planner::LearnedPlanner;
-use crate::session::PuttPlanner;
 use crate::strategy::learned::{GreenModel, GreenPrior};
 use crate::strategy::planner::{GreenPose, PlannerConfig};
 use crate::strategy::PutterTable;
@@ -118,7 +118,9 @@ pub(crate) fn parse_base_pose(text: &str) -> Result<GreenPose, Failure> {
     // A putt log refuses positions more than 100 m from the robot; a green is far smaller.
     let limit = crate::putt_log::bounds::MAX_COORDINATE_MM;
     if x.abs() > limit || y.abs() > limit {
-        return Err(bad("a position more than 100 m from the green frame's origin"));
+        return Err(bad(
+            "a position more than 100 m from the green frame's origin",
+        ));
     }
     if h.abs() > 360.0 {
         return Err(bad("a heading outside ±360°"));
@@ -1085,12 +1087,17 @@ mod tests {
         let p = parse_base_pose("120, -35.5,-12.5").unwrap();
         assert_eq!((p.x_mm, p.y_mm), (120.0, -35.5));
         assert!((p.heading_rad - (-12.5f64).to_radians()).abs() < 1e-12);
-        for bad in ["", "1,2", "1,2,3,4", "a,b,c", "1,2,nan", "1,2,inf", "1e9,0,0", "0,0,400"] {
+        for bad in [
+            "", "1,2", "1,2,3,4", "a,b,c", "1,2,nan", "1,2,inf", "1e9,0,0", "0,0,400",
+        ] {
             let e = match parse_base_pose(bad) {
                 Err(Failure::Config(e)) => e.to_string(),
                 other => panic!("{bad:?}: {other:?}"),
             };
-            assert!(e.contains("--base-pose") && e.contains("X_MM,Y_MM,HEADING_DEG"), "{e}");
+            assert!(
+                e.contains("--base-pose") && e.contains("X_MM,Y_MM,HEADING_DEG"),
+                "{e}"
+            );
         }
     }
 

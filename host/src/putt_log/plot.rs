@@ -197,13 +197,17 @@ pub struct GreenFigure<'a> {
 /// Size of the green figure, pixels.
 pub const GREEN_FIGURE_PX: (u32, u32) = (1500, 900);
 /// Arrows across the longer side of a panel.
-const ARROWS_ACROSS: usize = 18;
+const ARROWS_ACROSS: usize = 24;
 /// Colour of the arrows (downhill), and of those where nothing has been seen.
 const ARROW: RGBColor = RGBColor(20, 70, 150);
 const ARROW_FAINT: RGBColor = RGBColor(160, 175, 200);
 
 /// Draw the green figure to `path`.
-pub fn plot_green(fig: &GreenFigure<'_>, path: &Path, format: ImageFormat) -> Result<(), PlotError> {
+pub fn plot_green(
+    fig: &GreenFigure<'_>,
+    path: &Path,
+    format: ImageFormat,
+) -> Result<(), PlotError> {
     ensure_font()?;
     let result = match format {
         ImageFormat::Png => {
@@ -264,19 +268,17 @@ fn draw_green<DB: DrawingBackend>(root: &Area<DB>, fig: &GreenFigure<'_>) -> Res
     let area = Bounds::around(points)
         .ok_or("no putts to draw the green around")?
         .pad(500.0);
-    let (pw, ph) = panels
-        .first()
-        .map(|p| p.dim_in_pixel())
-        .ok_or("no panel")?;
+    let (pw, ph) = panels.first().map(|p| p.dim_in_pixel()).ok_or("no panel")?;
     let b = area.equal_aspect(f64::from(pw) - 90.0, f64::from(ph) - 80.0);
     let (grid, step) = arrow_grid(&b);
     let scale = arrow_scale(fig, &grid);
     let seen: Vec<bool> = grid
         .iter()
         .map(|g| {
-            fig.paths.iter().flatten().any(|p| {
-                (p[0] - g[0]).hypot(p[1] - g[1]) <= fig.seen_within_mm
-            })
+            fig.paths
+                .iter()
+                .flatten()
+                .any(|p| (p[0] - g[0]).hypot(p[1] - g[1]) <= fig.seen_within_mm)
         })
         .collect();
     for (panel, view) in panels.iter().zip(&fig.views) {

@@ -1,9 +1,9 @@
 //! The learned strategy's planner for one hole: plans on the session's [`GreenModel`] from the
 //! base's surveyed pose on the green, and teaches the model every putt it sees.
 
+use crate::putt_log::{GreenPoseLog, PlannedBreak};
 use crate::session::{PlannedTry, PuttPlanner, PuttReport, PuttSituation, SessionConfig};
 use crate::strategy::learned::{plan_learned, GreenModel, Learned};
-use crate::putt_log::{GreenPoseLog, PlannedBreak};
 use crate::strategy::planner::{GreenPose, Launch, PlannerConfig};
 
 /// The Stimp of the flat green the putter table was calibrated on (`arnie calibrate putter`
