@@ -17,7 +17,7 @@ use crate::session::report::{putt_line, Summary};
 use crate::session::PuttPlanner;
 use crate::session::{HoleReport, PuttReport, SessionConfig, SessionObserver};
 #[cfg(feature = "sim")]
-use crate::sim::{hole_seed, play_sim_hole, SimConfig, SimRigKind};
+use crate::sim::{hole_seed, SimConfig, SimRigKind};
 use crate::strategy::learned::{GreenModel, GreenPrior};
 use crate::strategy::planner::{GreenPose, PlannerConfig};
 use crate::strategy::PutterTable;

@@ -177,9 +177,18 @@ pub struct SlopeView<'a> {
     pub gradient: &'a dyn Fn([f64; 2]) -> [f64; 2],
 }
 
+impl std::fmt::Debug for SlopeView<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SlopeView")
+            .field("title", &self.title)
+            .finish_non_exhaustive()
+    }
+}
+
 /// The operator's view of a green: one panel per slope field (the learned green, and in
 /// simulation the true one beside it), each with arrows downhill over the area putted on and
 /// the putts' paths over them, in the green frame.
+#[derive(Debug)]
 pub struct GreenFigure<'a> {
     pub title: String,
     pub views: Vec<SlopeView<'a>>,
