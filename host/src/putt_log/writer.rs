@@ -201,6 +201,7 @@ mod tests {
                 roll: None,
                 played_from: None,
                 ball_lost: false,
+                planned: None,
             },
         )
     }

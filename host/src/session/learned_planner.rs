@@ -10,9 +10,10 @@
 //! cup from try to try, as feedback does; where the model is right the error is small and
 //! the aim barely moves.
 
+use crate::putt_log::{GreenPoseLog, PlannedBreak};
 use crate::session::{PlannedTry, PuttPlanner, PuttReport, PuttSituation, SessionConfig};
 use crate::strategy::learned::{plan_learned, GreenModel, Learned};
-use crate::strategy::planner::{GreenPose, PlannerConfig};
+use crate::strategy::planner::{GreenPose, Launch, PlannerConfig};
 
 /// The Stimp of the flat green the putter table was calibrated on (`arnie calibrate putter`
 /// putts on the simulator's flat green, Stimp 10 ft), for the table's launch relation.
@@ -68,6 +69,55 @@ impl LearnedPlanner<'_> {
     }
 }
 
+/// The plan's break as the operator reads it: the aim off the straight line at the cup's
+/// distance, and where the planned launch would stop on the model with no hole there, along
+/// the line from the ball through the cup (the pace).
+pub fn planned_break(
+    model: &GreenModel,
+    struck: GreenPose,
+    address_mm: [f64; 2],
+    cup: [f64; 2],
+    p: &crate::strategy::learned::LearnedPlan,
+) -> PlannedBreak {
+    let ball = struck.to_green(address_mm);
+    // A launch straight ahead of the base leaves along its heading + 90° (green frame).
+    let direction_rad = struck.heading_rad + std::f64::consts::FRAC_PI_2;
+    let margin = 1_500.0;
+    let area = [
+        ball[0].min(cup[0]) - margin,
+        ball[0].max(cup[0]) + margin,
+        ball[1].min(cup[1]) - margin,
+        ball[1].max(cup[1]) + margin,
+    ];
+    // No cup: the rest point of the roll the hole would otherwise have swallowed.
+    let rest = model
+        .physics(area, 0.0)
+        .roll(
+            ball,
+            [f64::INFINITY; 2],
+            Launch {
+                speed_mm_s: p.launch_mm_s,
+                direction_rad,
+            },
+        )
+        .rest_mm;
+    let line = [cup[0] - ball[0], cup[1] - ball[1]];
+    let len = line[0].hypot(line[1]).max(1e-9);
+    let past_mm = ((rest[0] - cup[0]) * line[0] + (rest[1] - cup[1]) * line[1]) / len;
+    PlannedBreak {
+        aim_left_mm: p.aim_left_in * crate::strategy::MM_PER_IN,
+        past_mm,
+        p_holed: p.p_holed,
+        launch_mm_s: p.launch_mm_s,
+        green_pose: Some(GreenPoseLog {
+            x_mm: struck.x_mm,
+            y_mm: struck.y_mm,
+            heading_rad: struck.heading_rad,
+        }),
+        model_putts: u32::try_from(model.putts()).ok(),
+    }
+}
+
 impl PuttPlanner for LearnedPlanner<'_> {
     fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
         // Where the base stands now on the green: its pose in the hole frame from the pose
@@ -95,7 +145,9 @@ impl PuttPlanner for LearnedPlanner<'_> {
             TABLE_CALIBRATION_STIMP_FT,
             &self.planner,
         )?;
-        self.last = Some((now.turned(p.turn_rad), p.launch_mm_s));
+        let struck = now.turned(p.turn_rad);
+        self.last = Some((struck, p.launch_mm_s));
+        let planned = planned_break(self.model, struck, s.ball_address_mm, cup, &p);
         // Where the plan would leave the ball against the real cup, the model's error on
         // this line allowed for.
         let past = (p.rest_mm[0] + shift[0] - cup[0]).hypot(p.rest_mm[1] + shift[1] - cup[1])
@@ -135,6 +187,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 p.p_holed * 100.0,
                 corrected
             ),
+            planned: Some(planned),
         })
     }
 
@@ -159,5 +212,63 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_planned_break_is_the_aim_off_the_line_and_where_the_ball_would_die() {
+        let model = GreenModel::new(10.0);
+        let cfg = SessionConfig::default();
+        // The base 20° left of the line to a cup 4 m away, on a flat green.
+        let pose = GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 20f64.to_radians(),
+        };
+        let cup = [0.0, 4_000.0];
+        let p = plan_learned(
+            &model,
+            pose,
+            cfg.ball_address_mm,
+            cup,
+            &cfg.table,
+            [cfg.stroke.min_pitch_steps, cfg.stroke.max_pitch_steps],
+            TABLE_CALIBRATION_STIMP_FT,
+            &PlannerConfig::default(),
+        )
+        .unwrap();
+        let struck = pose.turned(p.turn_rad);
+        let b = planned_break(&model, struck, cfg.ball_address_mm, cup, &p);
+        // Flat: the line is the straight one, and a putt that holes is struck to reach the
+        // hole, not to die short of it (nor run metres past).
+        assert!(b.aim_left_mm.abs() < 20.0, "{b:?}");
+        assert!(p.p_holed > 0.3, "{p:?}");
+        assert!(
+            b.past_mm > -protocol::golf::CUP_RADIUS_MM && b.past_mm < 1_500.0,
+            "{b:?}"
+        );
+        assert_eq!(b.model_putts, Some(0));
+        let g = b.green_pose.unwrap();
+        assert!((g.heading_rad - struck.heading_rad).abs() < 1e-12);
+        // Its words name the side and the pace.
+        let w = b.words();
+        assert!(w.starts_with("aim ") && w.contains("dies"), "{w}");
+        let left = PlannedBreak {
+            aim_left_mm: 3.1 * 25.4,
+            past_mm: 14.0 * 25.4,
+            ..b
+        };
+        assert_eq!(left.words(), "aim 3.1 in left, dies 14 in past");
+        let right = PlannedBreak {
+            aim_left_mm: -2.0 * 25.4,
+            past_mm: -3.0 * 25.4,
+            ..b
+        };
+        assert_eq!(right.words(), "aim 2.0 in right, dies 3 in short");
     }
 }

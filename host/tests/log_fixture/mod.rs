@@ -72,6 +72,7 @@ pub fn putt(
             roll: None,
             played_from: None,
             ball_lost: false,
+            planned: None,
         },
     );
     rec.time_utc =
