@@ -402,6 +402,7 @@ mod tests {
             direction_error_rad: None,
             speed_ratio: None,
             rejected: Vec::new(),
+            raw: Vec::new(),
         }
     }
 

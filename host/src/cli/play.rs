@@ -863,6 +863,9 @@ fn finish(played: &Played, log: &Path, stopped: bool) -> JobResult {
 /// controllers with their handshakes), then play `--holes` holes. The ball is placed by the
 /// rig's feeder: the operator (asked before each try when the terminal is interactive) or the
 /// simulator's ball return.
+// The session's parts are borrowed each in its own way (the log and the model mutably, the
+// recording shared with its writer thread): a struct of them would only rename the list.
+#[allow(clippy::too_many_arguments)]
 fn play_on_rig(
     path: &Path,
     args: &Args,
