@@ -163,7 +163,7 @@ impl ExpectedSizes {
         })
     }
 
-    /// The cup as a calibrated camera sees it, at each row and at [`COLUMNS`] columns of
+    /// The cup as a calibrated camera sees it, at each row and at 17 columns of
     /// `width × height` frames: the ray through pixel (i, j) meets the green (the plane z = 0
     /// of the robot frame) at G; a cup of `g.cup_diameter_mm` centred there is projected
     /// through the camera, lens included, for its width (across the line of sight) and height
