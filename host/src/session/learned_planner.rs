@@ -245,8 +245,14 @@ mod tests {
         let struck = pose.turned(p.turn_rad);
         let b = planned_break(&model, struck, cfg.ball_address_mm, cup, &p);
         // Flat: the line is the straight one, and a putt that holes is struck to reach the
-        // hole, not to die short of it (nor run metres past).
-        assert!(b.aim_left_mm.abs() < 20.0, "{b:?}");
+        // hole, not to die short of it (nor run metres past). The planner scores each aim by
+        // sampling the strike scatter, and on a flat green that score is level (to the
+        // sampling noise) over every aim whose lines stay well inside the cup, so "straight"
+        // is within half the cup's radius: a breaking line would be off by more.
+        assert!(
+            b.aim_left_mm.abs() < protocol::golf::CUP_RADIUS_MM / 2.0,
+            "{b:?}"
+        );
         assert!(p.p_holed > 0.3, "{p:?}");
         assert!(
             b.past_mm > -protocol::golf::CUP_RADIUS_MM && b.past_mm < 1_500.0,
