@@ -6,63 +6,10 @@
 //! model file or a misplaced flag get.
 #![allow(clippy::unwrap_used)]
 
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use hil_tests::{arnie, binaries};
-
-/// Start `firmware-sim --world` with a rig directory in `dir`; returns the process and the
-/// rig file's path.
-fn start_sim(dir: &Path, world: &[&str]) -> (Child, String) {
-    let bins = binaries().unwrap();
-    let mut sim = Command::new(&bins.firmware_sim)
-        .arg("--world")
-        .args(world)
-        .args(["--time-scale", "4", "--survey-noise-px", "0.1"])
-        .arg("--cameras")
-        .arg(dir.join("cameras.sock"))
-        .arg("--rig-dir")
-        .arg(dir)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(sim.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let info: serde_json::Value = serde_json::from_str(&line).unwrap();
-    (sim, info["rig"].as_str().unwrap().to_string())
-}
-
-fn stop(mut sim: Child) {
-    drop(sim.stdin.take());
-    let _ = sim.kill();
-    let _ = sim.wait();
-}
-
-fn calibrate(dir: &Path) {
-    let cal = arnie(
-        &[
-            "calibrate",
-            "cameras",
-            "--points",
-            dir.join("survey.csv").to_str().unwrap(),
-            "--out",
-            dir.join("calibration.toml").to_str().unwrap(),
-        ],
-        Duration::from_secs(60),
-    )
-    .unwrap();
-    assert!(
-        cal.status.success(),
-        "calibrate cameras: {}",
-        String::from_utf8_lossy(&cal.stderr)
-    );
-}
+use hil_tests::{arnie, calibrate, WorldSim};
 
 /// Run `arnie` and return (exit code, stdout, stderr).
 fn run(args: &[&str], timeout_s: u64) -> (Option<i32>, String, String) {
@@ -94,8 +41,20 @@ fn model_putts(file: &Path) -> usize {
 fn the_learned_strategy_learns_on_a_rig_saves_its_model_and_starts_warm_from_it() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let (sim, rig) = start_sim(d, &["--world-seed", "3", "--cup-distance-in", "150"]);
-    calibrate(d);
+    let mut sim = WorldSim::start(
+        d,
+        &[
+            "--world-seed",
+            "3",
+            "--cup-distance-in",
+            "150",
+            "--time-scale",
+            "4",
+        ],
+    )
+    .unwrap();
+    let rig = sim.rig().to_string();
+    calibrate(d).unwrap();
     let model = d.join("green.json");
     let log1 = d.join("putts-1.jsonl");
     let (code, out1, _) = run(
@@ -181,7 +140,7 @@ fn the_learned_strategy_learns_on_a_rig_saves_its_model_and_starts_warm_from_it(
         ],
         300,
     );
-    stop(sim);
+    sim.kill();
     assert_eq!(code, Some(0), "{out2}");
     assert!(out2.contains(&format!("loaded: {saved} putts")), "{out2}");
     let second = putts(&log2);
