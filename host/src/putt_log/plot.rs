@@ -291,26 +291,12 @@ fn draw_green<DB: DrawingBackend>(root: &Area<DB>, fig: &GreenFigure<'_>) -> Res
         })
         .collect();
     for (panel, view) in panels.iter().zip(&fig.views) {
-        let mut chart = ChartBuilder::on(panel)
-            .caption(&view.title, (FONT, 18).into_font())
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(b.x0..b.x1, b.y0..b.y1)
-            .map_err(s)?;
-        chart.plotting_area().fill(&GREEN_BG).map_err(s)?;
-        chart
-            .configure_mesh()
-            .x_desc("X (mm, green frame)")
-            .y_desc("Y (mm, green frame)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .label_style((FONT, 13).into_font())
-            .axis_desc_style((FONT, 14).into_font())
-            .light_line_style(RGBColor(210, 225, 200))
-            .bold_line_style(RGBColor(190, 210, 180))
-            .draw()
-            .map_err(s)?;
+        let mut chart = green_chart(
+            panel,
+            b,
+            &view.title,
+            ("X (mm, green frame)", "Y (mm, green frame)"),
+        )?;
         // Downhill arrows: the way the slope pulls a ball, one grid step for `scale`.
         for (g, seen) in grid.iter().zip(&seen) {
             let d = (view.gradient)(*g);
@@ -385,6 +371,44 @@ fn draw_green<DB: DrawingBackend>(root: &Area<DB>, fig: &GreenFigure<'_>) -> Res
         y += 24;
     }
     Ok(())
+}
+
+/// A top view in millimetres over `b`: the caption, the green background and a light mesh
+/// with the axes named `desc` (x, y).
+fn green_chart<'a, DB: DrawingBackend>(
+    area: &'a Area<DB>,
+    b: Bounds,
+    caption: &str,
+    (x_desc, y_desc): (&str, &str),
+) -> Result<
+    ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    String,
+> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FONT, 18).into_font())
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(b.x0..b.x1, b.y0..b.y1)
+        .map_err(s)?;
+    chart.plotting_area().fill(&GREEN_BG).map_err(s)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style((FONT, 13).into_font())
+        .axis_desc_style((FONT, 14).into_font())
+        .light_line_style(RGBColor(210, 225, 200))
+        .bold_line_style(RGBColor(190, 210, 180))
+        .draw()
+        .map_err(s)?;
+    Ok(chart)
 }
 
 fn s<E: std::fmt::Display>(e: E) -> String {
@@ -758,26 +782,7 @@ fn draw_view<DB: DrawingBackend>(
     caption: &str,
     labels: bool,
 ) -> Result<(), String> {
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FONT, 18).into_font())
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(b.x0..b.x1, b.y0..b.y1)
-        .map_err(s)?;
-    chart.plotting_area().fill(&GREEN_BG).map_err(s)?;
-    chart
-        .configure_mesh()
-        .x_desc("X (mm, right)")
-        .y_desc("Y (mm, forward)")
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
-        .label_style((FONT, 13).into_font())
-        .axis_desc_style((FONT, 14).into_font())
-        .light_line_style(RGBColor(210, 225, 200))
-        .bold_line_style(RGBColor(190, 210, 180))
-        .draw()
-        .map_err(s)?;
+    let mut chart = green_chart(area, b, caption, ("X (mm, right)", "Y (mm, forward)"))?;
 
     // Robot base, and its forward (+Y) direction.
     let base: Vec<(f64, f64)> = circle_points(0.0, 0.0, BASE_RADIUS_MM)
