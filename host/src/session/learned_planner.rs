@@ -191,7 +191,23 @@ impl PuttPlanner for LearnedPlanner<'_> {
         })
     }
 
-    fn learn(&mut self, _s: &PuttSituation, _planned: &PlannedTry, putt: &PuttReport) {
+    fn learn(&mut self, s: &PuttSituation, planned: &PlannedTry, putt: &PuttReport) {
+        // Whether the stroke moved the ball: a launch the filter found, the ball holed, or a
+        // rest point more than a ball's width from where it was addressed. A ball not seen
+        // again tells nothing.
+        let launched =
+            putt.roll.as_ref().is_some_and(|r| r.launch.is_some()) || putt.outcome.holed();
+        let moved = putt.outcome.rest_mm.map(|r| {
+            (r[0] - s.ball_address_mm[0]).hypot(r[1] - s.ball_address_mm[1])
+                > 2.0 * crate::strategy::green_model::BALL_RADIUS_MM
+        });
+        if launched || moved.is_some() {
+            self.model.note_stroke(
+                planned.speed,
+                planned.pitch_steps,
+                launched || moved == Some(true),
+            );
+        }
         if let (Some((pose, v)), Some(roll)) = (self.last.take(), &putt.roll) {
             let cup = [putt.cup_mm[0], putt.cup_mm[1]];
             if let Learned::Reset(message) = self.model.learn(roll, pose, Some(cup), v) {

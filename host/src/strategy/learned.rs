@@ -75,6 +75,12 @@ const SKID_MU_LOW: f64 = 0.15;
 const MIN_SPEED_MM_S: f64 = 120.0;
 /// Windows keep this far outside the cup's rim, mm: a ball over the hole is not on the green.
 const CUP_CLEARANCE_MM: f64 = 40.0;
+/// A putt tells the launch speed only if its roll is watched this long after the first
+/// rolling sample, s: the smoothed speed there needs the frames after it. Short putts that
+/// drop within a second read low (learned tour green, 100 holes of seed 5, the launch shown
+/// against the simulated putter's: median 0.85 for rolls watched under 0.5 s on, 0.91 for
+/// 0.5–1 s, 0.99–1.02 beyond).
+const SPEED_WATCH_S: f64 = 1.0;
 /// 1 σ of what the rolling model leaves out of one window, mm (the green's grain and bumps
 /// shorter than the lattice resolves, the smoother's own bending): the measured spread of
 /// windows against the simulator's true field, above the positions' own noise.
@@ -460,6 +466,21 @@ pub struct GreenModel {
     session_from: usize,
     /// Messages for the operator not yet shown (a reset).
     pub notices: Vec<String>,
+    /// What the robot's strokes have shown at the short end of each swing speed.
+    short_strokes: Vec<ShortStrokes>,
+}
+
+/// What the strokes of one swing speed have shown at the short end of the putter table. A
+/// backswing too short for the swing to reach the putter's striking speed leaves the ball where
+/// it lay, whatever the table's quadratic says of it (fitted over the whole range, it need not
+/// hold at its end); a stroke seen to do that is not planned again, nor any shorter one.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ShortStrokes {
+    pub speed: u8,
+    /// The longest backswing, steps, seen to leave the ball where it lay.
+    pub dead_up_to: Option<i32>,
+    /// The shortest backswing seen to launch the ball.
+    pub lowest_live: Option<i32>,
 }
 
 /// What learning a putt found.
@@ -519,6 +540,7 @@ impl GreenModel {
             probation_n: 0,
             session_from: 0,
             notices: Vec::new(),
+            short_strokes: Vec::new(),
         }
     }
 
@@ -681,16 +703,23 @@ impl GreenModel {
         // keeps 5/7 of its launch speed). The rolling speed is measured over many frames, far
         // better than the launch itself, which the filter extrapolates back from the first
         // few.
-        let shown = early_rolling(&roll.path, launch_mm_s).map(|k| {
-            let (t, v) = (roll.path[k].t_s, roll.path[k].speed_mm_s);
-            let a = self.rolling_mm_s2();
-            let mut v0 = 1.4 * v;
-            for _ in 0..4 {
-                let t_skid = 2.0 * v0 / (7.0 * SKID_MU * G_MM_S2);
-                v0 = 1.4 * (v + a * (t - t_skid).max(0.0));
-            }
-            v0
-        });
+        let watched = |k: usize| {
+            roll.path
+                .last()
+                .is_some_and(|l| l.t_s - roll.path[k].t_s >= SPEED_WATCH_S)
+        };
+        let shown = early_rolling(&roll.path, launch_mm_s)
+            .filter(|&k| watched(k))
+            .map(|k| {
+                let (t, v) = (roll.path[k].t_s, roll.path[k].speed_mm_s);
+                let a = self.rolling_mm_s2();
+                let mut v0 = 1.4 * v;
+                for _ in 0..4 {
+                    let t_skid = 2.0 * v0 / (7.0 * SKID_MU * G_MM_S2);
+                    v0 = 1.4 * (v + a * (t - t_skid).max(0.0));
+                }
+                v0
+            });
         let seen = PuttSeen {
             path,
             launch_mm_s,
@@ -794,8 +823,11 @@ impl GreenModel {
                 );
                 let session: Vec<PuttSeen> = self.seen[self.session_from..].to_vec();
                 let notices = std::mem::take(&mut self.notices);
+                // The strokes are the robot's, not the green's: they survive the reset.
+                let strokes = std::mem::take(&mut self.short_strokes);
                 *self = Self::with_prior(self.stimp_ft, self.prior);
                 self.notices = notices;
+                self.short_strokes = strokes;
                 for s in session {
                     self.add(s, false);
                 }
@@ -939,6 +971,46 @@ impl GreenModel {
         )
     }
 
+    /// Note what a stroke of `speed` at `pitch_steps` did: `launched` when it moved the ball.
+    /// A stroke that left the ball where it lay marks itself and every shorter backswing of its
+    /// speed dead, unless a backswing as short or shorter has launched the ball before (then
+    /// it was a miss-hit, not a swing too short to strike); a stroke that launched revives its
+    /// backswing and every longer one.
+    pub fn note_stroke(&mut self, speed: u8, pitch_steps: i32, launched: bool) {
+        let k = match self.short_strokes.iter().position(|s| s.speed == speed) {
+            Some(k) => k,
+            None => {
+                self.short_strokes.push(ShortStrokes {
+                    speed,
+                    dead_up_to: None,
+                    lowest_live: None,
+                });
+                self.short_strokes.len() - 1
+            }
+        };
+        let s = &mut self.short_strokes[k];
+        if launched {
+            s.lowest_live = Some(s.lowest_live.map_or(pitch_steps, |l| l.min(pitch_steps)));
+            if s.dead_up_to.is_some_and(|d| d >= pitch_steps) {
+                s.dead_up_to = Some(pitch_steps - 1);
+            }
+        } else if s.lowest_live.is_none_or(|l| pitch_steps < l) {
+            s.dead_up_to = Some(s.dead_up_to.map_or(pitch_steps, |d| d.max(pitch_steps)));
+        }
+    }
+
+    /// Whether a stroke is known to leave the ball where it lies ([`Self::note_stroke`]).
+    pub fn stroke_is_dead(&self, speed: u8, pitch_steps: i32) -> bool {
+        self.short_strokes
+            .iter()
+            .any(|s| s.speed == speed && s.dead_up_to.is_some_and(|d| pitch_steps <= d))
+    }
+
+    /// What each swing speed's short strokes have shown.
+    pub fn short_strokes(&self) -> &[ShortStrokes] {
+        &self.short_strokes
+    }
+
     /// The strike scatter learned so far, and the mean launch direction error (radians, left
     /// positive) and launch speed ratio.
     pub fn strike(&self) -> (Scatter, f64, f64) {
@@ -1042,6 +1114,10 @@ struct ModelFile {
     stimp_ft: f64,
     prior: GreenPrior,
     putts: Vec<PuttSeen>,
+    /// What the robot's short strokes have shown (absent from files written before it was
+    /// kept).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    short_strokes: Vec<ShortStrokes>,
 }
 
 /// Why a green model file could not be used.
@@ -1131,6 +1207,18 @@ impl GreenModel {
             }
             m.add(p, false);
         }
+        if let Some(s) = file.short_strokes.iter().find(|s| {
+            s.dead_up_to
+                .is_some_and(|d| !(-10_000..=10_000).contains(&d))
+                || s.lowest_live
+                    .is_some_and(|l| !(-10_000..=10_000).contains(&l))
+        }) {
+            return Err(bad(format!(
+                "the short strokes of speed {} hold a backswing no arm has",
+                s.speed
+            )));
+        }
+        m.short_strokes = file.short_strokes;
         m.solve();
         m.start_session();
         Ok(m)
@@ -1150,6 +1238,7 @@ impl GreenModel {
             stimp_ft: self.stimp_ft,
             prior: self.prior,
             putts: self.seen.clone(),
+            short_strokes: self.short_strokes.clone(),
         };
         let text =
             serde_json::to_string(&file).map_err(|e| err(std::io::Error::other(e.to_string())))?;
@@ -1257,6 +1346,11 @@ pub fn table_launch_mm_s(
     ))
 }
 
+/// A stroke whose launch is this far (relative) from the pace planned is planned again at its
+/// own pace: about the strike's own speed spread (2 %, the simulated putter's contact error),
+/// beyond which the odds of the planned pace no longer tell those of the stroke.
+const STROKE_SNAP: f64 = 0.03;
+
 /// A plan on the learned model: the turn, the stroke, and what it expects.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearnedPlan {
@@ -1305,25 +1399,69 @@ pub fn plan_learned(
         cfg,
     )
     .map_err(|e| e.to_string())?;
-    // The stroke nearest the launch wanted, on the learned launch relation.
-    let mut best: Option<(u8, i32, f64)> = None;
+    // The strokes the arm can make and the launch each gives on the learned launch relation,
+    // less those seen to leave the ball where it lay.
+    let mut strokes: Vec<(u8, i32, f64)> = Vec::new();
     for curve in &table.speeds {
         for p in pitch_range[0]..=pitch_range[1] {
-            let Some(v) =
-                table_launch_mm_s(table, curve.speed, p, address_mm[1], calibration_stimp_ft)
-            else {
+            if model.stroke_is_dead(curve.speed, p) {
                 continue;
-            };
-            let v = v * ratio;
-            if best.is_none_or(|b| {
-                (v - plan.launch.speed_mm_s).abs() < (b.2 - plan.launch.speed_mm_s).abs()
-            }) {
-                best = Some((curve.speed, p, v));
+            }
+            if let Some(v) =
+                table_launch_mm_s(table, curve.speed, p, address_mm[1], calibration_stimp_ft)
+            {
+                let v = v * ratio;
+                if v > 0.0 && v.is_finite() {
+                    strokes.push((curve.speed, p, v));
+                }
             }
         }
     }
-    let (speed, pitch_steps, launch_mm_s) =
-        best.ok_or("no stroke of the putter table gives a launch speed")?;
+    let nearest = |want: f64| {
+        strokes
+            .iter()
+            .copied()
+            .min_by(|a, b| (a.2 - want).abs().total_cmp(&(b.2 - want).abs()))
+    };
+    let (mut speed, mut pitch_steps, mut launch_mm_s) = nearest(plan.launch.speed_mm_s)
+        .ok_or("no stroke of the putter table gives a launch speed")?;
+    let (mut plan, mut turn, mut ball_at) = (plan, turn, ball_at);
+    // Short putts: the strokes' launches are far apart (a backswing step adds most at the
+    // table's short end), and the pace the planner chose may lie between two of them. Then
+    // each of the two strokes either side is planned at its own pace (its line and its odds
+    // under the scatter) and the better one is played.
+    if (launch_mm_s - plan.launch.speed_mm_s).abs() > STROKE_SNAP * plan.launch.speed_mm_s {
+        let want = plan.launch.speed_mm_s;
+        let below = strokes
+            .iter()
+            .copied()
+            .filter(|s| s.2 <= want)
+            .max_by(|a, b| a.2.total_cmp(&b.2));
+        let above = strokes
+            .iter()
+            .copied()
+            .filter(|s| s.2 > want)
+            .min_by(|a, b| a.2.total_cmp(&b.2));
+        let fixed = PlannerConfig {
+            speeds: 1,
+            speed_range: [1.0, 1.0],
+            ..*cfg
+        };
+        let mut best: Option<(f64, f64)> = None;
+        for s in below.into_iter().chain(above) {
+            let Ok((p, t, at)) =
+                plan_from_pose(&physics, pose, address_mm, cup, |_| s.2, scatter, &fixed)
+            else {
+                continue;
+            };
+            let leave = (p.nominal.rest_mm[0] - cup[0]).hypot(p.nominal.rest_mm[1] - cup[1]);
+            if best.is_none_or(|(h, l)| p.p_holed > h || (p.p_holed == h && leave < l)) {
+                best = Some((p.p_holed, leave));
+                (speed, pitch_steps, launch_mm_s) = s;
+                (plan, turn, ball_at) = (p, t, at);
+            }
+        }
+    }
     let dist = (cup[0] - ball_at[0]).hypot(cup[1] - ball_at[1]);
     Ok(LearnedPlan {
         // The mean direction error is not corrected for: the filter's launch direction is
@@ -1740,6 +1878,69 @@ mod tests {
         learn_plane(&mut fresh, fall(30.0), 4);
         let r = learn_plane(&mut fresh, fall(210.0), 2);
         assert!(r.iter().all(|r| *r == Learned::Added));
+    }
+
+    #[test]
+    fn a_stroke_that_leaves_the_ball_is_not_planned_again_nor_any_shorter() {
+        let mut m = GreenModel::new(10.0);
+        m.note_stroke(252, 24, false);
+        assert!(m.stroke_is_dead(252, 24) && m.stroke_is_dead(252, 20));
+        assert!(!m.stroke_is_dead(252, 25) && !m.stroke_is_dead(250, 24));
+        m.note_stroke(252, 25, false);
+        assert!(m.stroke_is_dead(252, 25));
+        // A longer backswing launched: a later failure of it is a miss-hit, not too short.
+        m.note_stroke(252, 27, true);
+        m.note_stroke(252, 30, false);
+        assert!(!m.stroke_is_dead(252, 27) && !m.stroke_is_dead(252, 30));
+        assert!(m.stroke_is_dead(252, 25));
+        // A stroke seen to launch revives itself.
+        m.note_stroke(252, 25, true);
+        assert!(!m.stroke_is_dead(252, 25) && m.stroke_is_dead(252, 24));
+        // They are the robot's: kept in the model file.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("green.json");
+        m.save(&path).unwrap();
+        let loaded = GreenModel::load(&path, 10.0, GreenPrior::default()).unwrap();
+        assert_eq!(loaded.short_strokes(), m.short_strokes());
+    }
+
+    #[test]
+    fn a_short_putt_is_planned_with_a_stroke_that_launches_the_ball() {
+        let cfg = crate::session::SessionConfig::default();
+        let table = &cfg.table;
+        let address = cfg.ball_address_mm;
+        let pose = GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        };
+        let ball = pose.to_green(address);
+        // A cup 150 mm past the ball on the flat.
+        let cup = [ball[0], ball[1] + 150.0];
+        let range = [cfg.stroke.min_pitch_steps, cfg.stroke.max_pitch_steps];
+        let mut m = GreenModel::new(10.0);
+        // The two shortest backswings that launch by the table were seen to leave the ball.
+        let live: Vec<i32> = (range[0]..=range[1])
+            .filter(|&p| {
+                table_launch_mm_s(table, 252, p, address[1], 10.0).is_some_and(|v| v > 0.0)
+            })
+            .collect();
+        m.note_stroke(252, live[1], false);
+        let plan = plan_learned(
+            &m,
+            pose,
+            address,
+            cup,
+            table,
+            range,
+            10.0,
+            &PlannerConfig::default(),
+        )
+        .unwrap();
+        assert!(plan.pitch_steps > live[1], "{plan:?}");
+        let v = table_launch_mm_s(table, 252, plan.pitch_steps, address[1], 10.0).unwrap();
+        assert!((plan.launch_mm_s - v).abs() < 1e-9, "{plan:?}");
+        assert!(plan.holed && plan.p_holed > 0.5, "{plan:?}");
     }
 
     #[test]
