@@ -136,7 +136,8 @@ fn main() -> Result<(), String> {
             f(a.mean_putts, 2),
             f(a.tour_mean_putts, 2),
             pct(tally.three_putt_pct()),
-            f(a.strokes_gained_per_hole, 2),
+            a.strokes_gained_per_hole
+                .map_or("-".to_owned(), |v| format!("{v:+.2}")),
             pct(tally.unattended_pct()),
             if early.is_empty() {
                 "-".to_owned()

@@ -27,8 +27,9 @@ fn stroke(hole: u32, n: u32, start_ft: f64, holed: bool) -> PuttRecord {
 }
 
 /// Hole 1: one putt from 10 ft (tour 1.61: +0.61). Hole 2: two from 20 ft (1.87: −0.13).
-/// Hole 3: three from 15 ft (1.78: −1.22). Hole 4: six strokes from 12 ft, none holed (the
-/// stroke limit). Hole 5: a miss from 8 ft, then the ball left the green (aborted). Hole 6:
+/// Hole 3: three from 15 ft (1.78: −1.22). Hole 4: six strokes from 11 ft, none holed (the
+/// stroke limit), the last leaving the ball 400 mm past (1.31 ft, tour 1.0031): 7.0031 putts to
+/// hole out against the tour's 1.644 from 11 ft. Hole 5: a miss from 8 ft, then the ball left the green (aborted). Hole 6:
 /// holed in three from 100 ft, beyond the tour's 90 ft table. Hole 7: one stroke and the log
 /// ends.
 fn played_out() -> Vec<PuttRecord> {
@@ -80,32 +81,46 @@ fn played_out_holes_are_scored_against_the_tour() {
     assert_eq!(s["mode"], "play_out");
     let all = &s["all"];
     let near = |v: &serde_json::Value, want: f64| (v.as_f64().unwrap() - want).abs() < 1e-9;
-    assert_eq!(all["holes"], 3);
-    assert!(near(&all["mean_putts"], 2.0));
-    assert!(near(&all["tour_mean_putts"], (1.61 + 1.87 + 1.78) / 3.0));
-    assert!(near(&all["strokes_gained_total"], 0.61 - 0.13 - 1.22));
+    // Hole 4 picked up: its six strokes and the tour's putts from 400 mm.
+    let left = 1.0 + 0.01 * (400.0 / MM_PER_FT - 1.0);
+    let h4 = 6.0 + left;
+    let tour11 = 1.61 + (1.78 - 1.61) / 5.0;
+    assert_eq!(all["holes"], 4);
+    assert_eq!(all["picked_up"], 1);
+    assert!(near(&all["mean_putts"], (1.0 + 2.0 + 3.0 + h4) / 4.0));
     assert!(near(
-        &all["strokes_gained_per_hole"],
-        (0.61 - 0.13 - 1.22) / 3.0
+        &all["tour_mean_putts"],
+        (1.61 + 1.87 + 1.78 + tour11) / 4.0
     ));
-    assert!(near(&all["one_putt_rate"], 1.0 / 3.0));
-    assert!(near(&all["tour_one_putt_rate"], (0.40 + 0.15 + 0.23) / 3.0));
-    assert!(near(&all["three_putt_rate"], 1.0 / 3.0));
-    // Tour three-putts: 1 % from 10 and 15 ft, 2 % from 20 ft.
+    let gained = 0.61 - 0.13 - 1.22 + (tour11 - h4);
+    assert!(near(&all["strokes_gained_total"], gained));
+    assert!(near(&all["strokes_gained_per_hole"], gained / 4.0));
+    // A hole picked up is no one-putt, and six strokes are a three-putt.
+    assert!(near(&all["one_putt_rate"], 1.0 / 4.0));
+    let one11 = 0.40 + (0.23 - 0.40) / 5.0;
+    assert!(near(
+        &all["tour_one_putt_rate"],
+        (0.40 + 0.15 + 0.23 + one11) / 4.0
+    ));
+    assert!(near(&all["three_putt_rate"], 2.0 / 4.0));
+    // Tour three-putts: 1 % from 10, 11 and 15 ft, 2 % from 20 ft.
     assert!(near(
         &all["tour_three_putt_rate"],
-        (0.01 + 0.02 + 0.01) / 3.0
+        (0.01 + 0.02 + 0.01 + (tour11 - 2.0 + one11)) / 4.0
     ));
     let ns = &s["not_scored"];
-    assert_eq!(ns["limit_reached"], 1);
+    assert_eq!(ns["limit_reached"], 0);
     assert_eq!(ns["aborted"], 1);
     assert_eq!(ns["unfinished"], 1);
     assert_eq!(ns["no_baseline"], 1);
     // By band: 10 ft opens the 10-15 band, 15 ft the 15-20 band, 20 ft the 20-30 band.
     let bands = s["bands"].as_array().unwrap();
     let band = |label: &str| bands.iter().find(|b| b["label"] == label).unwrap();
-    assert_eq!(band("10-15 ft")["holes"], 1);
-    assert!(near(&band("10-15 ft")["strokes_gained_per_hole"], 0.61));
+    assert_eq!(band("10-15 ft")["holes"], 2);
+    assert!(near(
+        &band("10-15 ft")["strokes_gained_per_hole"],
+        (0.61 + tour11 - h4) / 2.0
+    ));
     assert!(near(&band("15-20 ft")["strokes_gained_per_hole"], -1.22));
     assert!(near(&band("20-30 ft")["mean_putts"], 2.0));
     assert_eq!(band("6-10 ft")["holes"], 0);
@@ -114,14 +129,21 @@ fn played_out_holes_are_scored_against_the_tour() {
     assert!(text.contains("golf scoring, play-out holes"), "{text}");
     assert!(
         text.contains(
-            "all               3      15.0   2.00   1.75    -0.25     33%     26%     33%      1%"
+            "all               4      14.0   3.25   1.73    -1.52     25%     29%     50%      1%"
         ),
         "{text}"
     );
     assert!(
         text.contains(
-            "not holed out, not scored: 1 at the stroke limit, 1 aborted, 1 unfinished; 1 holed \
-         beyond the tour's 90 ft table"
+            "picked up at the stroke limit: 1, scored as the strokes played and the tour's putts \
+             from where the ball was left"
+        ),
+        "{text}"
+    );
+    assert!(
+        text.contains(
+            "not holed out, not scored: 0 at the stroke limit with the ball not seen, 1 aborted, \
+             1 unfinished; 1 holed beyond the tour's 90 ft table"
         ),
         "{text}"
     );
@@ -151,5 +173,5 @@ fn ball_return_holes_are_scored_apart_from_the_ball_address() {
     // Three tries without holing: the try limit, not scored.
     assert_eq!(br["not_scored"]["limit_reached"], 1);
     // The play-out section is unchanged by the other session's holes.
-    assert_eq!(sections[0]["all"]["holes"], 3);
+    assert_eq!(sections[0]["all"]["holes"], 4);
 }

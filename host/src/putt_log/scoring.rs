@@ -25,12 +25,19 @@
 //! does not keep the session's address). A hole holed on stroke (try) k took k putts; its
 //! strokes gained = baseline(start) − k.
 //!
+//! A play-out hole picked up at the stroke limit is scored as golf's strokes gained scores any
+//! run of strokes: each stroke gains baseline(before) − baseline(after) − 1, so its k strokes
+//! gain baseline(start) − baseline(where the ball was left) − k, and its putts to hole out are
+//! k plus the tour's putts from there. Leaving such holes out would flatter a strategy that
+//! fails outright on some holes.
+//!
 //! Play-out holes (with `played_from`) and ball-return holes (without: after a miss the ball is
 //! put back at address) are scored apart. In ball-return mode every retry starts from the
 //! original distance, so its count is stricter than golf's, which plays the next putt from
-//! where the ball stopped. Holes that were not holed out — the stroke or try limit reached, an
-//! aborted hole, a log that stops mid-hole — are never scored: each section counts them
-//! separately by why. So are holes beyond the tour's table (90 ft).
+//! where the ball stopped. Other holes that were not holed out — the try limit of ball return,
+//! an aborted hole, a log that stops mid-hole, a picked-up ball whose rest was not seen — are
+//! not scored: each section counts them separately by why. So are holes beyond the tour's
+//! table (90 ft).
 
 use std::fmt::Write as _;
 
@@ -160,8 +167,10 @@ impl Mode {
 pub struct ScoreRow {
     /// `10-15 ft` or `all`.
     pub label: String,
-    /// Holed-out holes scored in the row.
+    /// Holes scored in the row: holed out, or picked up at the stroke limit.
     pub holes: usize,
+    /// Of them, picked up at the stroke limit (play-out), scored from where the ball was left.
+    pub picked_up: usize,
     /// Mean starting distance, feet.
     pub mean_start_ft: Option<f64>,
     /// Mean putts to hole out.
@@ -183,7 +192,8 @@ pub struct ScoreRow {
 /// Holes of a section that were not scored, by why.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct NotScored {
-    /// Every allowed stroke (play-out) or try (ball return) used without holing.
+    /// Every allowed try used without holing (ball return), or every stroke with the ball's
+    /// rest not seen (play-out).
     pub limit_reached: usize,
     /// Ended abnormally (ball off the green, unreachable, hardware, …).
     pub aborted: usize,
@@ -208,12 +218,15 @@ pub struct GolfScore {
     pub sections: Vec<ScoreSection>,
 }
 
-/// A hole holed out from a known distance.
+/// A hole holed out (or picked up) from a known distance.
 #[derive(Debug, Clone, Copy)]
 struct Scored {
     start_ft: f64,
-    putts: u32,
+    /// Putts to hole out: the strokes played, and for a ball picked up the tour's putts from
+    /// where it lay.
+    putts: f64,
     tour: f64,
+    picked_up: bool,
 }
 
 /// The hole's starting distance, mm (see the module doc).
@@ -239,6 +252,7 @@ fn mode_of(hole: &Hole) -> Mode {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct RowSums {
     holes: usize,
+    picked_up: usize,
     start_ft: f64,
     putts: f64,
     tour: f64,
@@ -251,11 +265,12 @@ struct RowSums {
 impl RowSums {
     fn add(&mut self, h: &Scored) {
         self.holes += 1;
+        self.picked_up += usize::from(h.picked_up);
         self.start_ft += h.start_ft;
-        self.putts += f64::from(h.putts);
+        self.putts += h.putts;
         self.tour += h.tour;
-        self.one_putts += usize::from(h.putts == 1);
-        self.three_putts += usize::from(h.putts >= 3);
+        self.one_putts += usize::from(!h.picked_up && h.putts == 1.0);
+        self.three_putts += usize::from(h.putts >= 3.0);
         if let Some(p) = tour_one_putt(h.start_ft) {
             self.tour_one_putt.0 += p;
             self.tour_one_putt.1 += 1;
@@ -273,6 +288,7 @@ impl RowSums {
         ScoreRow {
             label,
             holes: n,
+            picked_up: self.picked_up,
             mean_start_ft: per(self.start_ft, n),
             mean_putts: per(self.putts, n),
             tour_mean_putts: per(self.tour, n),
@@ -295,37 +311,70 @@ struct SectionSums {
 }
 
 impl SectionSums {
-    fn add(&mut self, h: &Hole) {
-        match h.outcome {
-            HoleOutcome::Made(putts) => {
-                let start_ft = start_distance_mm(h).map(|mm| mm / MM_PER_FT);
-                match start_ft.and_then(|ft| tour_putts(ft).map(|t| (ft, t))) {
-                    Some((start_ft, tour)) => {
-                        let s = Scored {
-                            start_ft,
-                            putts,
-                            tour,
-                        };
-                        self.all.add(&s);
-                        let last = SCORE_BANDS_FT.len() - 1;
-                        if let Some(i) =
-                            SCORE_BANDS_FT
-                                .iter()
-                                .enumerate()
-                                .position(|(i, &(lo, hi))| {
-                                    start_ft >= lo
-                                        && (start_ft < hi || (i == last && start_ft <= hi))
-                                })
-                        {
-                            self.bands[i].add(&s);
-                        }
+    fn add(&mut self, h: &Hole, mode: Mode) {
+        let start = || {
+            start_distance_mm(h)
+                .map(|mm| mm / MM_PER_FT)
+                .and_then(|ft| tour_putts(ft).map(|t| (ft, t)))
+        };
+        let scored = match h.outcome {
+            HoleOutcome::Made(putts) => match start() {
+                Some((start_ft, tour)) => Scored {
+                    start_ft,
+                    putts: f64::from(putts),
+                    tour,
+                    picked_up: false,
+                },
+                None => {
+                    self.not_scored.no_baseline += 1;
+                    return;
+                }
+            },
+            HoleOutcome::Missed => {
+                // Picked up: the strokes played and the tour's putts from where the last one
+                // left the ball.
+                let left = h
+                    .putts
+                    .last()
+                    .map(|p| p.rest_distance_mm() / MM_PER_FT)
+                    .and_then(tour_putts);
+                match (mode, left, start()) {
+                    (Mode::PlayOut, Some(left), Some((start_ft, tour))) => Scored {
+                        start_ft,
+                        putts: h.putts.len() as f64 + left,
+                        tour,
+                        picked_up: true,
+                    },
+                    (Mode::PlayOut, Some(_), None) => {
+                        self.not_scored.no_baseline += 1;
+                        return;
                     }
-                    None => self.not_scored.no_baseline += 1,
+                    _ => {
+                        self.not_scored.limit_reached += 1;
+                        return;
+                    }
                 }
             }
-            HoleOutcome::Missed => self.not_scored.limit_reached += 1,
-            HoleOutcome::Aborted => self.not_scored.aborted += 1,
-            HoleOutcome::Unfinished => self.not_scored.unfinished += 1,
+            HoleOutcome::Aborted => {
+                self.not_scored.aborted += 1;
+                return;
+            }
+            HoleOutcome::Unfinished => {
+                self.not_scored.unfinished += 1;
+                return;
+            }
+        };
+        self.all.add(&scored);
+        let last = SCORE_BANDS_FT.len() - 1;
+        if let Some(i) = SCORE_BANDS_FT
+            .iter()
+            .enumerate()
+            .position(|(i, &(lo, hi))| {
+                scored.start_ft >= lo
+                    && (scored.start_ft < hi || (i == last && scored.start_ft <= hi))
+            })
+        {
+            self.bands[i].add(&scored);
         }
     }
 
@@ -353,11 +402,13 @@ pub struct GolfStream {
 
 impl GolfStream {
     pub fn add(&mut self, hole: &Hole) {
-        let sums = match mode_of(hole) {
+        let mode = mode_of(hole);
+        let sums = match mode {
             Mode::PlayOut => &mut self.play_out,
             Mode::BallReturn => &mut self.ball_return,
         };
-        sums.get_or_insert_with(SectionSums::default).add(hole);
+        sums.get_or_insert_with(SectionSums::default)
+            .add(hole, mode);
     }
 
     /// A section per mode seen, play-out first.
@@ -432,15 +483,27 @@ impl GolfScore {
                     pct(r.tour_three_putt_rate)
                 );
             }
+            if sec.mode == Mode::PlayOut {
+                let _ = writeln!(
+                    s,
+                    "picked up at the stroke limit: {}, scored as the strokes played and the \
+                     tour's putts from where the ball was left",
+                    sec.all.picked_up
+                );
+            }
             let n = &sec.not_scored;
             let _ = writeln!(
                 s,
-                "not holed out, not scored: {} at the {} limit, {} aborted, {} unfinished; \
+                "not holed out, not scored: {} at the {} limit{}, {} aborted, {} unfinished; \
                  {} holed beyond the tour's 90 ft table",
                 n.limit_reached,
                 match sec.mode {
                     Mode::PlayOut => "stroke",
                     Mode::BallReturn => "try",
+                },
+                match sec.mode {
+                    Mode::PlayOut => " with the ball not seen",
+                    Mode::BallReturn => "",
                 },
                 n.aborted,
                 n.unfinished,
