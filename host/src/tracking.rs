@@ -71,6 +71,15 @@ impl Default for TrackingConfig {
 pub enum TrackingError {
     #[error("the {camera} camera saw the ball in {seen} snaps; at least 2 are needed")]
     TooFewSightings { camera: &'static str, seen: usize },
+    #[error(
+        "the cameras saw the ball in {left} left and {right} right frames, but the ball \
+         filter kept {kept} stereo points of a rolling ball from them; at least 2 are needed"
+    )]
+    TooFewFiltered {
+        left: usize,
+        right: usize,
+        kept: usize,
+    },
     #[error("the two cameras' sightings do not overlap in time")]
     NoCommonTime,
     #[error("the {camera} camera's track could not be splined: {source}")]

@@ -362,6 +362,13 @@ impl RollTracker {
                     .count()
             };
             let (l, r) = (seen(Side::Left), seen(Side::Right));
+            if l.min(r) >= 2 {
+                return Err(TrackingError::TooFewFiltered {
+                    left: l,
+                    right: r,
+                    kept: smoothed.len(),
+                });
+            }
             let (camera, seen) = if l <= r { ("left", l) } else { ("right", r) };
             return Err(TrackingError::TooFewSightings { camera, seen });
         }
