@@ -81,6 +81,14 @@ const CUP_CLEARANCE_MM: f64 = 40.0;
 /// against the simulated putter's: median 0.85 for rolls watched under 0.5 s on, 0.91 for
 /// 0.5–1 s, 0.99–1.02 beyond).
 const SPEED_WATCH_S: f64 = 1.0;
+/// A launch shown at more than twice (or less than half) the speed its stroke was planned to
+/// give is a tracking fault, not the putter: it is not learned. One such ratio among a
+/// hundred putts would otherwise move the learned launch relation, and the scatter planned
+/// under, by as much as the fault is large.
+const MAX_SPEED_RATIO: f64 = 2.0;
+/// Likewise a launch direction more than 5° off the stroke's line: ten times the face's spread
+/// of the loosest putter grip (0.55°, 1 σ, the simulated gripper's, a good amateur's).
+const MAX_DIRECTION_ERROR_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
 /// 1 σ of what the rolling model leaves out of one window, mm (the green's grain and bumps
 /// shorter than the lattice resolves, the smoother's own bending): the measured spread of
 /// windows against the simulator's true field, above the positions' own noise.
@@ -724,10 +732,13 @@ impl GreenModel {
             path,
             launch_mm_s,
             cup_mm: cup_mm.map(|c| pose.to_green(c)),
-            direction_error_rad: launch.map(|l| wrap(l.direction_rad - FRAC_PI_2)),
+            direction_error_rad: launch
+                .map(|l| wrap(l.direction_rad - FRAC_PI_2))
+                .filter(|e| e.abs() <= MAX_DIRECTION_ERROR_RAD),
             speed_ratio: shown
                 .filter(|v| predicted_launch_mm_s > 0.0 && *v > 0.0)
-                .map(|v| v / predicted_launch_mm_s),
+                .map(|v| v / predicted_launch_mm_s)
+                .filter(|r| (1.0 / MAX_SPEED_RATIO..=MAX_SPEED_RATIO).contains(r)),
             rejected: Vec::new(),
             raw: raw_in_green(&roll.raw, pose),
         };

@@ -56,6 +56,8 @@ const PY: usize = 1;
 const VX: usize = 3;
 const VY: usize = 4;
 const U: usize = 5;
+/// The least sliding friction a launch is taken back through (see [`Estimate::launch`]).
+const MIN_SKID_MU: f64 = 0.1;
 const M: usize = 6;
 const AR: usize = 7;
 const SX: usize = 8;
@@ -610,7 +612,11 @@ impl Estimate {
     pub fn launch(&self) -> Launch {
         let v = self.speed_mm_s();
         let u = self.x[U].max(0.0);
-        let m = self.x[M].max(1.0);
+        // The sliding deceleration is a random walk in the filter and may wander low when the
+        // skid is barely seen; taken back through a friction below any green's, the launch
+        // would move seconds (and metres) before the stroke. Floored at half the lowest μ
+        // Penner (2002) measured on greens (0.2).
+        let m = self.x[M].max(MIN_SKID_MU * G_MM_S2);
         let tau = ((v - u) / (2.5 * m)).max(0.0);
         let dir = self.x[VY].atan2(self.x[VX]);
         let back = v * tau + 0.5 * m * tau * tau;

@@ -664,3 +664,27 @@ fn the_sparse_sandwich_is_the_full_product() {
         }
     }
 }
+
+/// A sliding deceleration the filter let wander near zero does not put the launch seconds
+/// before the first tracked point: it is taken back through no less than a tenth of g.
+#[test]
+fn a_launch_is_never_taken_back_through_less_friction_than_a_green_has() {
+    let mut x = State::zeros();
+    x[PY] = 1_200.0;
+    x[VY] = 2_000.0;
+    x[U] = 1_000.0;
+    x[M] = 0.5;
+    let e = Estimate {
+        t_s: 0.4,
+        x,
+        p: Cov::identity(),
+    };
+    let l = e.launch();
+    let tau = (2_000.0 - 1_000.0) / (2.5 * MIN_SKID_MU * G_MM_S2);
+    assert!((l.t_s - (0.4 - tau)).abs() < 1e-9, "{l:?}");
+    assert!(l.t_s > -0.1 && l.p_mm[1] > 0.0, "{l:?}");
+    // A friction a green has is used as the filter found it.
+    x[M] = 0.25 * G_MM_S2;
+    let l = Estimate { x, ..e }.launch();
+    assert!((l.t_s - (0.4 - 1_000.0 / (2.5 * 0.25 * G_MM_S2))).abs() < 1e-9);
+}
