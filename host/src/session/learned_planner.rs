@@ -26,8 +26,9 @@ pub struct LearnedPlanner<'m> {
     /// The base's pose on the green at the start of the hole, as surveyed.
     pub pose: GreenPose,
     pub planner: PlannerConfig,
-    /// The last putt planned: its pose as struck and predicted launch speed.
-    last: Option<(GreenPose, f64)>,
+    /// The last putt planned: its pose as struck, predicted launch speed, and the putter
+    /// table's launch for its stroke.
+    last: Option<(GreenPose, f64, f64)>,
     /// Why the model was reset during this hole (it was of another green), for the operator.
     pub resets: Vec<String>,
     /// After a miss: where its roll began and the model's error at its rest (actual less
@@ -59,7 +60,7 @@ impl LearnedPlanner<'_> {
     /// The base's pose on the green as the last planned putt was struck (surveyed pose and the
     /// turns since), and the launch speed it expected.
     pub fn stroke_pose(&self) -> Option<(GreenPose, f64)> {
-        self.last
+        self.last.map(|(pose, v, _)| (pose, v))
     }
 
     /// The model's error at the last miss's rest (actual less predicted, green frame, mm),
@@ -146,7 +147,15 @@ impl PuttPlanner for LearnedPlanner<'_> {
             &self.planner,
         )?;
         let struck = now.turned(p.turn_rad);
-        self.last = Some((struck, p.launch_mm_s));
+        let table_mm_s = crate::strategy::learned::table_launch_mm_s(
+            &cfg.table,
+            p.speed,
+            p.pitch_steps,
+            s.ball_address_mm[1],
+            TABLE_CALIBRATION_STIMP_FT,
+        )
+        .unwrap_or(0.0);
+        self.last = Some((struck, p.launch_mm_s, table_mm_s));
         let planned = planned_break(self.model, struck, s.ball_address_mm, cup, &p);
         // Where the plan would leave the ball against the real cup, the model's error on
         // this line allowed for.
@@ -208,7 +217,20 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 launched || moved == Some(true),
             );
         }
-        if let (Some((pose, v)), Some(roll)) = (self.last.take(), &putt.roll) {
+        // A short roll that stopped tells its stroke's launch by how far it went.
+        if let (Some((pose, _, table_mm_s)), false, Some(rest), Some(true)) =
+            (self.last, putt.outcome.holed(), putt.outcome.rest_mm, moved)
+        {
+            self.model.note_stroke_roll(
+                planned.speed,
+                planned.pitch_steps,
+                table_mm_s,
+                pose.to_green(s.ball_address_mm),
+                pose.heading_rad + std::f64::consts::FRAC_PI_2,
+                pose.to_green([rest[0], rest[1]]),
+            );
+        }
+        if let (Some((pose, v, _)), Some(roll)) = (self.last.take(), &putt.roll) {
             let cup = [putt.cup_mm[0], putt.cup_mm[1]];
             if let Learned::Reset(message) = self.model.learn(roll, pose, Some(cup), v) {
                 self.resets.push(message);

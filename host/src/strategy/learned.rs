@@ -86,6 +86,9 @@ const SPEED_WATCH_S: f64 = 1.0;
 /// hundred putts would otherwise move the learned launch relation, and the scatter planned
 /// under, by as much as the fault is large.
 const MAX_SPEED_RATIO: f64 = 2.0;
+/// Rolls shorter than this teach their stroke's launch from where they stopped, mm: a roll of
+/// a metre and a half is over in about two seconds on a green of Stimp 10.
+pub const SHORT_ROLL_MM: f64 = 1_500.0;
 /// Likewise a launch direction more than 5° off the stroke's line: ten times the face's spread
 /// of the loosest putter grip (0.55°, 1 σ, the simulated gripper's, a good amateur's).
 const MAX_DIRECTION_ERROR_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
@@ -476,6 +479,23 @@ pub struct GreenModel {
     pub notices: Vec<String>,
     /// What the robot's strokes have shown at the short end of each swing speed.
     short_strokes: Vec<ShortStrokes>,
+    /// Launches of short strokes, read from how far they rolled.
+    stroke_launches: Vec<StrokeLaunches>,
+}
+
+/// The launches one stroke (swing speed and backswing) has given on short putts, each as its
+/// ratio to the putter table's launch for the stroke. A short roll is over before the filter
+/// reads its launch well (the rolls watched under [`SPEED_WATCH_S`] read 10–15 % slow), but
+/// where it stopped tells the launch through the model: the speed whose roll on the model
+/// stops as far from the start. The table's quadratic need not hold at its short end (the
+/// simulated arm's 26-step backswing launches 17 % below it); each stroke learns its own.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StrokeLaunches {
+    pub speed: u8,
+    pub pitch_steps: i32,
+    pub n: u32,
+    /// Sum of the launches' ratios to the table's.
+    pub sum_ratio: f64,
 }
 
 /// What the strokes of one swing speed have shown at the short end of the putter table. A
@@ -549,6 +569,7 @@ impl GreenModel {
             session_from: 0,
             notices: Vec::new(),
             short_strokes: Vec::new(),
+            stroke_launches: Vec::new(),
         }
     }
 
@@ -836,9 +857,11 @@ impl GreenModel {
                 let notices = std::mem::take(&mut self.notices);
                 // The strokes are the robot's, not the green's: they survive the reset.
                 let strokes = std::mem::take(&mut self.short_strokes);
+                let launches = std::mem::take(&mut self.stroke_launches);
                 *self = Self::with_prior(self.stimp_ft, self.prior);
                 self.notices = notices;
                 self.short_strokes = strokes;
+                self.stroke_launches = launches;
                 for s in session {
                     self.add(s, false);
                 }
@@ -1010,6 +1033,91 @@ impl GreenModel {
         }
     }
 
+    /// Learn a short stroke's launch from its roll: the ball left `from` along `direction_rad`
+    /// (green frame) and stopped at `rest` (not holed); `table_mm_s` is the putter table's
+    /// launch for the stroke. Rolls longer than [`SHORT_ROLL_MM`] are left to the launch the
+    /// filter measures.
+    pub fn note_stroke_roll(
+        &mut self,
+        speed: u8,
+        pitch_steps: i32,
+        table_mm_s: f64,
+        from: [f64; 2],
+        direction_rad: f64,
+        rest: [f64; 2],
+    ) {
+        let d = (rest[0] - from[0]).hypot(rest[1] - from[1]);
+        if !(d.is_finite() && d > 2.0 * super::green_model::BALL_RADIUS_MM && d < SHORT_ROLL_MM)
+            || !(table_mm_s.is_finite() && table_mm_s > 0.0)
+        {
+            return;
+        }
+        let reach = SHORT_ROLL_MM * 2.0;
+        let physics = self.physics(
+            [
+                from[0] - reach,
+                from[0] + reach,
+                from[1] - reach,
+                from[1] + reach,
+            ],
+            0.0,
+        );
+        let rolled = |v: f64| {
+            let r = physics
+                .roll(
+                    from,
+                    [f64::INFINITY; 2],
+                    Launch {
+                        speed_mm_s: v,
+                        direction_rad,
+                    },
+                )
+                .rest_mm;
+            (r[0] - from[0]).hypot(r[1] - from[1])
+        };
+        let (mut lo, mut hi) = (0.0, 4.0 * table_mm_s);
+        if rolled(hi) < d {
+            return;
+        }
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if rolled(mid) < d {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let ratio = 0.5 * (lo + hi) / table_mm_s;
+        if !(1.0 / MAX_SPEED_RATIO..=MAX_SPEED_RATIO).contains(&ratio) {
+            return;
+        }
+        match self
+            .stroke_launches
+            .iter_mut()
+            .find(|s| s.speed == speed && s.pitch_steps == pitch_steps)
+        {
+            Some(s) => {
+                s.n += 1;
+                s.sum_ratio += ratio;
+            }
+            None => self.stroke_launches.push(StrokeLaunches {
+                speed,
+                pitch_steps,
+                n: 1,
+                sum_ratio: ratio,
+            }),
+        }
+    }
+
+    /// A stroke's launch ratio to the putter table's: what its own short rolls showed, shrunk
+    /// towards the learned launch relation `global` by a putt's worth of prior.
+    pub fn stroke_ratio(&self, speed: u8, pitch_steps: i32, global: f64) -> f64 {
+        self.stroke_launches
+            .iter()
+            .find(|s| s.speed == speed && s.pitch_steps == pitch_steps)
+            .map_or(global, |s| (s.sum_ratio + global) / (f64::from(s.n) + 1.0))
+    }
+
     /// Whether a stroke is known to leave the ball where it lies ([`Self::note_stroke`]).
     pub fn stroke_is_dead(&self, speed: u8, pitch_steps: i32) -> bool {
         self.short_strokes
@@ -1129,6 +1237,9 @@ struct ModelFile {
     /// kept).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     short_strokes: Vec<ShortStrokes>,
+    /// Short strokes' launches, likewise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    stroke_launches: Vec<StrokeLaunches>,
 }
 
 /// Why a green model file could not be used.
@@ -1229,7 +1340,19 @@ impl GreenModel {
                 s.speed
             )));
         }
+        if let Some(s) = file
+            .stroke_launches
+            .iter()
+            .find(|s| s.n == 0 || !(s.sum_ratio / f64::from(s.n)).is_finite() || s.sum_ratio <= 0.0)
+        {
+            return Err(bad(format!(
+                "the launches of the stroke at speed {} pitch {} are not a count and a positive \
+                 sum",
+                s.speed, s.pitch_steps
+            )));
+        }
         m.short_strokes = file.short_strokes;
+        m.stroke_launches = file.stroke_launches;
         m.solve();
         m.start_session();
         Ok(m)
@@ -1250,6 +1373,7 @@ impl GreenModel {
             prior: self.prior,
             putts: self.seen.clone(),
             short_strokes: self.short_strokes.clone(),
+            stroke_launches: self.stroke_launches.clone(),
         };
         let text =
             serde_json::to_string(&file).map_err(|e| err(std::io::Error::other(e.to_string())))?;
@@ -1421,7 +1545,7 @@ pub fn plan_learned(
             if let Some(v) =
                 table_launch_mm_s(table, curve.speed, p, address_mm[1], calibration_stimp_ft)
             {
-                let v = v * ratio;
+                let v = v * model.stroke_ratio(curve.speed, p, ratio);
                 if v > 0.0 && v.is_finite() {
                     strokes.push((curve.speed, p, v));
                 }
@@ -1913,6 +2037,45 @@ mod tests {
         m.save(&path).unwrap();
         let loaded = GreenModel::load(&path, 10.0, GreenPrior::default()).unwrap();
         assert_eq!(loaded.short_strokes(), m.short_strokes());
+    }
+
+    #[test]
+    fn a_short_stroke_learns_its_launch_from_how_far_it_rolled() {
+        let mut m = GreenModel::new(10.0);
+        let from = [0.0, 300.0];
+        let dir = FRAC_PI_2;
+        // The table says 900 mm/s; the stroke really launches 720 (0.8 of it).
+        let rest = m.predict_rest(
+            from,
+            Launch {
+                speed_mm_s: 720.0,
+                direction_rad: dir,
+            },
+        );
+        assert!(rest[1] - from[1] > 100.0 && rest[1] - from[1] < SHORT_ROLL_MM);
+        assert_eq!(m.stroke_ratio(252, 26, 1.0), 1.0);
+        m.note_stroke_roll(252, 26, 900.0, from, dir, rest);
+        // One roll, shrunk towards the learned relation by a putt's worth of prior.
+        let r = m.stroke_ratio(252, 26, 1.0);
+        assert!((r - 0.9).abs() < 0.005, "{r}");
+        for _ in 0..9 {
+            m.note_stroke_roll(252, 26, 900.0, from, dir, rest);
+        }
+        let r = m.stroke_ratio(252, 26, 1.0);
+        assert!((r - (8.0 + 1.0) / 11.0).abs() < 0.005, "{r}");
+        // Other strokes keep the learned relation; a long roll teaches nothing here.
+        assert_eq!(m.stroke_ratio(252, 27, 0.97), 0.97);
+        m.note_stroke_roll(252, 60, 2_400.0, from, dir, [0.0, 300.0 + 3_000.0]);
+        assert_eq!(m.stroke_ratio(252, 60, 1.0), 1.0);
+        // Kept in the model file.
+        let dir_ = tempfile::tempdir().unwrap();
+        let path = dir_.path().join("green.json");
+        m.save(&path).unwrap();
+        let loaded = GreenModel::load(&path, 10.0, GreenPrior::default()).unwrap();
+        assert_eq!(
+            loaded.stroke_ratio(252, 26, 1.0),
+            m.stroke_ratio(252, 26, 1.0)
+        );
     }
 
     #[test]
