@@ -1047,9 +1047,9 @@ impl GreenModel {
         rest: [f64; 2],
     ) {
         let d = (rest[0] - from[0]).hypot(rest[1] - from[1]);
-        if !(d.is_finite() && d > 2.0 * super::green_model::BALL_RADIUS_MM && d < SHORT_ROLL_MM)
-            || !(table_mm_s.is_finite() && table_mm_s > 0.0)
-        {
+        let short =
+            d.is_finite() && d > 2.0 * super::green_model::BALL_RADIUS_MM && d < SHORT_ROLL_MM;
+        if !short || !table_mm_s.is_finite() || table_mm_s <= 0.0 {
             return;
         }
         let reach = SHORT_ROLL_MM * 2.0;
