@@ -485,7 +485,7 @@ pub struct GreenModel {
 
 /// The launches one stroke (swing speed and backswing) has given on short putts, each as its
 /// ratio to the putter table's launch for the stroke. A short roll is over before the filter
-/// reads its launch well (the rolls watched under [`SPEED_WATCH_S`] read 10–15 % slow), but
+/// reads its launch well (rolls watched under a second read 10–15 % slow), but
 /// where it stopped tells the launch through the model: the speed whose roll on the model
 /// stops as far from the start. The table's quadratic need not hold at its short end (the
 /// simulated arm's 26-step backswing launches 17 % below it); each stroke learns its own.
