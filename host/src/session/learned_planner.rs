@@ -147,15 +147,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
             &self.planner,
         )?;
         let struck = now.turned(p.turn_rad);
-        let table_mm_s = crate::strategy::learned::table_launch_mm_s(
-            &cfg.table,
-            p.speed,
-            p.pitch_steps,
-            s.ball_address_mm[1],
-            TABLE_CALIBRATION_STIMP_FT,
-        )
-        .unwrap_or(0.0);
-        self.last = Some((struck, p.launch_mm_s, table_mm_s));
+        self.last = Some((struck, p.launch_mm_s, p.table_launch_mm_s));
         let planned = planned_break(self.model, struck, s.ball_address_mm, cup, &p);
         // Where the plan would leave the ball against the real cup, the model's error on
         // this line allowed for.

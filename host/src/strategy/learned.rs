@@ -86,6 +86,12 @@ const SPEED_WATCH_S: f64 = 1.0;
 /// hundred putts would otherwise move the learned launch relation, and the scatter planned
 /// under, by as much as the fault is large.
 const MAX_SPEED_RATIO: f64 = 2.0;
+
+/// Whether a launch's ratio to what its stroke was expected to give is one a putter could
+/// give ([`MAX_SPEED_RATIO`]).
+fn plausible_speed_ratio(r: f64) -> bool {
+    (1.0 / MAX_SPEED_RATIO..=MAX_SPEED_RATIO).contains(&r)
+}
 /// Rolls shorter than this teach their stroke's launch from where they stopped, mm: a roll of
 /// a metre and a half is over in about two seconds on a green of Stimp 10.
 pub const SHORT_ROLL_MM: f64 = 1_500.0;
@@ -759,7 +765,7 @@ impl GreenModel {
             speed_ratio: shown
                 .filter(|v| predicted_launch_mm_s > 0.0 && *v > 0.0)
                 .map(|v| v / predicted_launch_mm_s)
-                .filter(|r| (1.0 / MAX_SPEED_RATIO..=MAX_SPEED_RATIO).contains(r)),
+                .filter(|&r| plausible_speed_ratio(r)),
             rejected: Vec::new(),
             raw: raw_in_green(&roll.raw, pose),
         };
@@ -1088,7 +1094,7 @@ impl GreenModel {
             }
         }
         let ratio = 0.5 * (lo + hi) / table_mm_s;
-        if !(1.0 / MAX_SPEED_RATIO..=MAX_SPEED_RATIO).contains(&ratio) {
+        if !plausible_speed_ratio(ratio) {
             return;
         }
         match self
@@ -1494,6 +1500,8 @@ pub struct LearnedPlan {
     pub pitch_steps: i32,
     /// Launch speed the stroke is expected to give, mm/s.
     pub launch_mm_s: f64,
+    /// The putter table's launch for the stroke, before what the model learned of it, mm/s.
+    pub table_launch_mm_s: f64,
     pub p_holed: f64,
     pub aim_left_in: f64,
     /// Predicted rest point, green frame.
@@ -1536,37 +1544,35 @@ pub fn plan_learned(
     .map_err(|e| e.to_string())?;
     // The strokes the arm can make and the launch each gives on the learned launch relation,
     // less those seen to leave the ball where it lay.
-    let mut strokes: Vec<(u8, i32, f64)> = Vec::new();
+    // (speed code, pitch, expected launch, table launch)
+    let mut strokes: Vec<(u8, i32, f64, f64)> = Vec::new();
     for curve in &table.speeds {
         for p in pitch_range[0]..=pitch_range[1] {
             if model.stroke_is_dead(curve.speed, p) {
                 continue;
             }
-            if let Some(v) =
+            if let Some(t) =
                 table_launch_mm_s(table, curve.speed, p, address_mm[1], calibration_stimp_ft)
             {
-                let v = v * model.stroke_ratio(curve.speed, p, ratio);
+                let v = t * model.stroke_ratio(curve.speed, p, ratio);
                 if v > 0.0 && v.is_finite() {
-                    strokes.push((curve.speed, p, v));
+                    strokes.push((curve.speed, p, v, t));
                 }
             }
         }
     }
-    let nearest = |want: f64| {
-        strokes
-            .iter()
-            .copied()
-            .min_by(|a, b| (a.2 - want).abs().total_cmp(&(b.2 - want).abs()))
-    };
-    let (mut speed, mut pitch_steps, mut launch_mm_s) = nearest(plan.launch.speed_mm_s)
+    let want = plan.launch.speed_mm_s;
+    let mut stroke = strokes
+        .iter()
+        .copied()
+        .min_by(|a, b| (a.2 - want).abs().total_cmp(&(b.2 - want).abs()))
         .ok_or("no stroke of the putter table gives a launch speed")?;
     let (mut plan, mut turn, mut ball_at) = (plan, turn, ball_at);
     // Short putts: the strokes' launches are far apart (a backswing step adds most at the
     // table's short end), and the pace the planner chose may lie between two of them. Then
     // each of the two strokes either side is planned at its own pace (its line and its odds
     // under the scatter) and the better one is played.
-    if (launch_mm_s - plan.launch.speed_mm_s).abs() > STROKE_SNAP * plan.launch.speed_mm_s {
-        let want = plan.launch.speed_mm_s;
+    if (stroke.2 - want).abs() > STROKE_SNAP * want {
         let below = strokes
             .iter()
             .copied()
@@ -1592,7 +1598,7 @@ pub fn plan_learned(
             let leave = (p.nominal.rest_mm[0] - cup[0]).hypot(p.nominal.rest_mm[1] - cup[1]);
             if best.is_none_or(|(h, l)| p.p_holed > h || (p.p_holed == h && leave < l)) {
                 best = Some((p.p_holed, leave));
-                (speed, pitch_steps, launch_mm_s) = s;
+                stroke = s;
                 (plan, turn, ball_at) = (p, t, at);
             }
         }
@@ -1603,9 +1609,10 @@ pub fn plan_learned(
         // extrapolated back from the first metre of the roll, which the green has already
         // bent, so its mean holds break as well as face bias.
         turn_rad: turn,
-        speed,
-        pitch_steps,
-        launch_mm_s,
+        speed: stroke.0,
+        pitch_steps: stroke.1,
+        launch_mm_s: stroke.2,
+        table_launch_mm_s: stroke.3,
         p_holed: plan.p_holed,
         aim_left_in: plan.aim_left_rad * dist / MM_PER_IN,
         rest_mm: plan.nominal.rest_mm,
