@@ -348,3 +348,26 @@ fn any_mount_full_set_with_table() {
         check(&outs, what);
     }
 }
+
+/// A cup 1.6 px tall 6 m from a 0.30 m mount, half in a hard shadow (an oblique edge across
+/// it): one level from the shaded green keeps only the shaded two thirds of it, which is
+/// narrower than the calibration expects; cut again column by column it is found whole.
+#[test]
+fn a_thin_cup_cut_by_a_shadow_edge_is_found_whole() {
+    let cam = PinholeCamera::new(1280, 720, MOUNTS[1]);
+    let extras = Extras {
+        shadow: true,
+        distractors: 6,
+        glare: 2,
+        noise_sigma: 6.0,
+    };
+    let s = scene(cam, Light::MORNING, 350, Some(6000.0), extras).unwrap();
+    let r = s.render(false);
+    let (ti, tj, _) = r.truth.unwrap();
+    let cup = calibrated(&cam).find(&r.grey).expect("the cup");
+    let exp = cup.expected.unwrap();
+    assert!(exp.height_px < 2.0, "{exp:?}");
+    assert!(f64::from(cup.bbox.width()) >= 0.8 * exp.width_px, "{cup:?}");
+    let e = (cup.centroid_i - ti).hypot(cup.centroid_j - tj);
+    assert!(e < 2.0, "error {e:.2} px: {cup:?}");
+}

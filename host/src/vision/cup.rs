@@ -52,6 +52,13 @@ pub struct CupFinderConfig {
     pub area_range: (f64, f64),
     /// Accepted width as a multiple of the expected width (min, max).
     pub width_range: (f64, f64),
+    /// The least accepted width, as a multiple of the expected width, of a cup expected under
+    /// 2.5 px tall. The half-way threshold keeps only the middle of so thin an ellipse: its
+    /// core is a pixel or two and noise darkens it (2σ at σ = 6 on a core 30–60 grey levels
+    /// below the green), so the ends of the ellipse fall short of the threshold; at 0.5–1 px
+    /// tall, 60–70 % of the width is left.
+    #[serde(default = "default_thin_width_min")]
+    pub thin_width_min: f64,
     /// Accepted height as a multiple of the expected height (min, max), ±1.5 px for far cups a
     /// pixel or two tall whose height the threshold cannot resolve.
     pub height_range: (f64, f64),
@@ -79,12 +86,45 @@ impl Default for CupFinderConfig {
             max_dark_ratio: (0.33, 0.45),
             area_range: (0.5, 2.0),
             width_range: (0.7, 1.45),
+            thin_width_min: default_thin_width_min(),
             height_range: (0.5, 2.0),
             min_fill: 0.85,
             max_box_fill: 0.92,
             max_axis_angle_deg: 20.0,
             max_perimeter_ratio: 1.35,
             max_candidates: 256,
+        }
+    }
+}
+
+fn default_thin_width_min() -> f64 {
+    0.5
+}
+
+/// Height under which a cup is thin: its threshold keeps less than its whole width, and its
+/// core is too small for the stricter contrast limit.
+const THIN_CUP_PX: f64 = 2.5;
+
+/// The dimmer side of a blob's row over the brighter for the green to count as level (no
+/// shadow edge between them): shade darkens a green by far more than this, while glare and
+/// noise over three-pixel means move it by less.
+const LEVEL_GREEN: f64 = 0.85;
+
+/// Tallest first cut (rows) of a blob beside a shadow edge that is cut again column by column
+/// ([`CupFinder::across_shadow`]): taller cups hold whole pixels of hole on both sides of the
+/// edge, under one level.
+const SHADOW_CUT_ROWS: u32 = 4;
+
+impl CupFinderConfig {
+    /// The least accepted width factor for a cup expected `height_px` tall. `level_green`: the
+    /// green is about as bright on both sides of the blob's row. Where it is not, a shadow
+    /// edge may cross the cup and cut off its shaded part, and a thin blob short of the full
+    /// width may be that part alone.
+    fn min_width_factor(&self, height_px: f64, level_green: bool) -> f64 {
+        if height_px < THIN_CUP_PX && level_green {
+            self.width_range.0.min(self.thin_width_min)
+        } else {
+            self.width_range.0
         }
     }
 }
@@ -231,6 +271,45 @@ impl Default for CupFinder {
     }
 }
 
+/// The threshold a blob is cut at: one level, or one per column (beside a shadow edge, half-way
+/// between the core's darkness and the green in each column).
+#[derive(Debug, Clone, Copy)]
+enum Level<'a> {
+    Flat(u8),
+    /// `levels[i - i0]` for column i, cut from the column's green `green[i - i0]`; columns
+    /// outside take the nearest end's.
+    Columns {
+        i0: i32,
+        levels: &'a [u8],
+        green: &'a [f64],
+    },
+}
+
+impl Level<'_> {
+    #[inline]
+    fn at(&self, i: i32) -> u8 {
+        match *self {
+            Level::Flat(l) => l,
+            Level::Columns { i0, levels, .. } => {
+                let k = (i - i0).clamp(0, levels.len() as i32 - 1).max(0) as usize;
+                levels.get(k).copied().unwrap_or(0)
+            }
+        }
+    }
+
+    /// The green a column's level was cut from, if cut column by column.
+    #[inline]
+    fn green(&self, i: i32) -> Option<f64> {
+        match *self {
+            Level::Flat(_) => None,
+            Level::Columns { i0, green, .. } => {
+                let k = (i - i0).clamp(0, green.len() as i32 - 1).max(0) as usize;
+                green.get(k).copied()
+            }
+        }
+    }
+}
+
 /// A blob that passed, with its ranking score.
 struct Candidate {
     cup: CupDetection,
@@ -300,7 +379,8 @@ impl CupFinder {
                 let rows = (0..h)
                     .map(|j| {
                         table.row_extent(j).map(|e| RowBounds {
-                            min_width_px: cfg.width_range.0 * e.min_width_px,
+                            min_width_px: cfg.min_width_factor(e.min_height_px, true)
+                                * e.min_width_px,
                             max_width_px: cfg.width_range.1 * e.max_width_px + 1.0,
                             min_height_px: (cfg.height_range.0 * e.min_height_px - 1.5).max(0.5),
                             max_height_px: cfg.height_range.1 * e.max_height_px + 1.5,
@@ -459,6 +539,7 @@ impl CupFinder {
             d += step;
         }
         let local = left.min(right).min(bg * 1.5);
+        let level_green = left.min(right) >= LEVEL_GREEN * left.max(right);
         if mean3 > cfg.candidate_ratio * local {
             return Err(None);
         }
@@ -477,7 +558,7 @@ impl CupFinder {
         let mut last = Rejection::TooLarge;
         let mut last_region = near;
         for _ in 0..4 {
-            let (contour, bbox) = match trace_blob(frame, window, level, (mi, mj)) {
+            let (contour, bbox) = match trace_blob(frame, window, Level::Flat(level), (mi, mj)) {
                 Ok(b) => b,
                 Err(r) => return Err(reject(near, r)),
             };
@@ -485,8 +566,16 @@ impl CupFinder {
                 if touches_edge(bbox, Rect::full(frame)) {
                     return Err(reject(grow(bbox, 1, w, h), Rejection::AtFrameEdge));
                 }
+                if !level_green && bbox.height() <= SHADOW_CUT_ROWS {
+                    if let Some(c) =
+                        self.across_shadow(frame, plan, window, bbox, (mi, mj, m, mean3))
+                    {
+                        return Ok(c);
+                    }
+                }
                 let (contour, bbox, lvl) = self.refine(frame, contour, bbox, level, m, bg);
-                match self.measure(frame, plan, &contour, bbox, lvl, mean3) {
+                let lvl = Level::Flat(lvl);
+                match self.measure(frame, plan, &contour, bbox, lvl, (mean3, level_green)) {
                     Ok(c) => return Ok(c),
                     // Merged with something darker than the green around it (a shadow, a
                     // leaf at its rim): try nearer the core.
@@ -530,6 +619,70 @@ impl CupFinder {
         Err(reject(last_region, last))
     }
 
+    /// A thin blob beside a shadow edge, cut again half-way between the core's darkness and the
+    /// green of each column. One level set from the dimmer green keeps only the shaded part of a
+    /// cup a few pixels tall: on the sunlit side its partly covered pixels mix the hole with a
+    /// green twice as bright or more and stay above it. The green of a column is the dimmer of the
+    /// three-pixel means two rows above and below the first cut (so a column the shadow's edge
+    /// crosses counts as shaded). Kept only when it is wider
+    /// than the first cut and passes as a cup (at the full width expected, if sizes are).
+    fn across_shadow(
+        &self,
+        frame: &GreyFrame,
+        plan: &RowPlan,
+        window: Rect,
+        first: Rect,
+        (mi, mj, m, core): (u32, u32, u8, f64),
+    ) -> Option<Candidate> {
+        let (w, h) = (frame.width() as i32, frame.height() as i32);
+        let px = frame.pixels();
+        let at = |i: i32, j: i32| f64::from(px[(j * w + i) as usize]);
+        let (ja, jb) = (first.j0 as i32 - 2, first.j1 as i32 + 1);
+        if ja < 0 || jb >= h || w < 3 {
+            return None;
+        }
+        let green = |i: i32| {
+            let mean3 = |j: i32| {
+                let i = i.clamp(1, w - 2);
+                (at(i - 1, j) + at(i, j) + at(i + 1, j)) / 3.0
+            };
+            mean3(ja).min(mean3(jb))
+        };
+        let g_core = green(mi as i32);
+        if g_core <= f64::from(m) {
+            return None;
+        }
+        // Half-way between the core's share of its green and the green itself.
+        let share = 0.5 * (f64::from(m) / g_core + 1.0);
+        let greens: Vec<f64> = (window.i0 as i32..window.i1 as i32).map(green).collect();
+        let levels: Vec<u8> = greens
+            .iter()
+            .map(|g| (share * g).clamp(0.0, 254.0) as u8)
+            .collect();
+        let level = Level::Columns {
+            i0: window.i0 as i32,
+            levels: &levels,
+            green: &greens,
+        };
+        // The cup is as tall in the sun as in the shade: the new cut stays within the first
+        // cut's rows and the one either side, or it has run off along the shadow's edge.
+        let window = Rect {
+            j0: ja as u32 + 1,
+            j1: jb as u32,
+            ..window
+        };
+        let (contour, bbox) = trace_blob(frame, window, level, (mi, mj)).ok()?;
+        if touches_edge(bbox, window) || touches_edge(bbox, Rect::full(frame)) {
+            return None;
+        }
+        if bbox.width() <= first.width() {
+            return None;
+        }
+        // Its width is the whole cup's again: the thin cup's allowance does not apply.
+        self.measure(frame, plan, &contour, bbox, level, (core, false))
+            .ok()
+    }
+
     /// The seed's threshold from the blob's own neighbourhood, kept if it outlines the same
     /// blob (the window's histogram is then bimodal: green and this blob).
     fn refine(
@@ -559,7 +712,8 @@ impl CupFinder {
             if bimodal && t.level > m && f64::from(t.level) < bg && t.level != level {
                 // The blob's own core is where the trace starts.
                 let start = contour.pixels.first().map(|&(i, j)| (i as u32, j as u32));
-                if let Some(Ok((c2, b2))) = start.map(|s| trace_blob(frame, own, t.level, s)) {
+                let flat = Level::Flat(t.level);
+                if let Some(Ok((c2, b2))) = start.map(|s| trace_blob(frame, own, flat, s)) {
                     let a0 = bbox.area() as f64;
                     let a1 = b2.area() as f64;
                     if !touches_edge(b2, own) && a1 >= 0.7 * a0 && a1 <= 1.4 * a0 {
@@ -578,8 +732,8 @@ impl CupFinder {
         plan: &RowPlan,
         contour: &Contour,
         bbox: Rect,
-        level: u8,
-        core: f64,
+        level: Level<'_>,
+        (core, level_green): (f64, bool),
     ) -> Result<Candidate, Rejected> {
         let cfg = &self.config;
         let (fw, fh) = (frame.width(), frame.height());
@@ -612,9 +766,14 @@ impl CupFinder {
             sjj += nf * jf * jf;
             sij += s1 * jf;
             let line = &px[j * w + a as usize..=j * w + b as usize];
-            for &p in line {
-                if p <= level {
-                    dark += 1;
+            match level {
+                Level::Flat(l) => dark += line.iter().filter(|&&p| p <= l).count() as u32,
+                Level::Columns { .. } => {
+                    for (t, &p) in line.iter().enumerate() {
+                        if p <= level.at(a as i32 + t as i32) {
+                            dark += 1;
+                        }
+                    }
                 }
             }
         }
@@ -656,7 +815,7 @@ impl CupFinder {
             return Err(reject(Rejection::NotDarkLocally));
         };
         let dark_ratio = core / cent.green.max(1.0);
-        let max_ratio = if minor >= 2.5 {
+        let max_ratio = if minor >= THIN_CUP_PX {
             cfg.max_dark_ratio.0
         } else {
             cfg.max_dark_ratio.1
@@ -678,7 +837,7 @@ impl CupFinder {
                         expected_px: exp_area,
                     }));
                 }
-                if (bw as f64) < cfg.width_range.0 * exp.width_px
+                if (bw as f64) < cfg.min_width_factor(exp.height_px, level_green) * exp.width_px
                     || (bw as f64) > cfg.width_range.1 * exp.width_px + 1.0
                 {
                     return Err(reject(Rejection::Width {
@@ -713,7 +872,7 @@ impl CupFinder {
         let score = (1.0 - dark_ratio.min(1.0)) * fill;
         Ok(Candidate {
             cup: CupDetection {
-                threshold: level,
+                threshold: level.at(cent.i.round() as i32),
                 centroid_i: cent.i,
                 centroid_j: cent.j,
                 area_px: area,
@@ -745,12 +904,13 @@ fn grow(b: Rect, by: i64, w: u32, h: u32) -> Rect {
     )
 }
 
-/// Follow the outer border of the blob of pixels `<= level` inside `win` that holds `start`;
+/// Follow the outer border of the blob of pixels at or below `level` inside `win` that holds
+/// `start`;
 /// its contour and bounding box.
 fn trace_blob(
     frame: &GreyFrame,
     win: Rect,
-    level: u8,
+    level: Level<'_>,
     start: (u32, u32),
 ) -> Result<(Contour, Rect), Rejection> {
     let w = frame.width() as usize;
@@ -760,7 +920,7 @@ fn trace_blob(
             && j >= win.j0 as i32
             && i < win.i1 as i32
             && j < win.j1 as i32
-            && px[j as usize * w + i as usize] <= level
+            && px[j as usize * w + i as usize] <= level.at(i)
     };
     let (ci, cj) = (start.0 as i32, start.1 as i32);
     if !dark(ci, cj) {
@@ -827,7 +987,8 @@ struct Centroid {
 /// c covered by a cup of reflectance ratio r under the same light has p = bg·(1 − c(1 − r)),
 /// so w = c(1 − r): linear in coverage whatever the light. bg on each row runs linearly
 /// between the green found left and right of the row's span, so a shadow edge across the cup
-/// moves the green under it instead of biasing the centroid.
+/// moves the green under it instead of biasing the centroid. A blob cut column by column
+/// ([`CupFinder::across_shadow`]) is weighed against each column's own green instead.
 ///
 /// The green on a side is the run of `RING` pixels (brighter than the blob's level) next to
 /// the rim, unless that run is darker than [`FRINGE_FRACTION`] of the brightest run up to the
@@ -842,7 +1003,7 @@ fn weighted_centroid(
     frame: &GreyFrame,
     sj0: i32,
     spans: &[(i32, i32)],
-    level: u8,
+    level: Level<'_>,
 ) -> Option<Centroid> {
     let (w, h) = (frame.width() as i32, frame.height() as i32);
     let px = frame.pixels();
@@ -860,7 +1021,7 @@ fn weighted_centroid(
                 return None;
             }
             let p = at(i, j);
-            if p > f64::from(level) {
+            if p > f64::from(level.at(i)) {
                 s += p;
                 n += 1;
             }
@@ -930,11 +1091,19 @@ fn weighted_centroid(
         let span = f64::from((b - a).max(1));
         for i in a.max(0)..=b.min(w - 1) {
             let t = f64::from(i - a) / span;
-            let bg = gl + t * (gr - gl);
-            if bg <= 1.0 {
-                continue;
-            }
-            let wgt = 1.0 - at(i, j) / bg;
+            let wgt = match level.green(i) {
+                // A column's green is the dimmer of two rows: a pixel brighter than it is
+                // sunlit green on a column the shadow's edge crosses, not a brighter hole.
+                Some(bg) if bg > 1.0 => (1.0 - at(i, j) / bg).max(0.0),
+                Some(_) => continue,
+                None => {
+                    let bg = gl + t * (gr - gl);
+                    if bg <= 1.0 {
+                        continue;
+                    }
+                    1.0 - at(i, j) / bg
+                }
+            };
             sw += wgt;
             si += wgt * f64::from(i);
             sj += wgt * f64::from(j);
