@@ -12,12 +12,15 @@
 //!    window that holds the largest cup possible there; a blob that runs out of the window (the
 //!    cup merged with a shadow darker than the green) is re-thresholded half-way nearer the
 //!    core. The blob's own window then gives the seed's optimal threshold (so the histogram
-//!    really is bimodal), kept when it outlines the same blob.
+//!    really is bimodal), kept when it outlines the same blob. A thin blob whose green is much
+//!    brighter on one side than the other (a shadow edge crossing the cup) is cut again with
+//!    a level per column, half-way between the core and that column's green.
 //! 4. The blob must look like a hole in the green: dark against the green right around it,
 //!    solid, an ellipse (not a box), its major axis near horizontal unless it is nearly round,
 //!    a smooth border; and of a size a cup can have there: with expected sizes (the nominal
 //!    mount or a calibration), the expected cup where it is (row and column: a rolled camera's
-//!    rows are not lines of one distance); without ([`CupFinder::any_mount`]), the size and
+//!    rows are not lines of one distance; a cup under 2.5 px tall on level green down to half
+//!    its width, which is all the half-way threshold keeps of so thin an ellipse); without ([`CupFinder::any_mount`]), the size and
 //!    aspect of a 108 mm circle seen from *some* mount of the [`MountPrior`].
 //! 5. Every blob that passes is a candidate cup; the most cup-like (darkest, most solid) wins.
 //! 6. The centroid is grey-weighted over the region and a 1-pixel rim, against the green on the
