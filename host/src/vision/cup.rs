@@ -223,6 +223,8 @@ pub struct CupSearch {
     pub cup: Option<CupDetection>,
     /// Blobs that passed every test; `cup` is the best of them.
     pub accepted: usize,
+    /// Dark samples looked at closely (those no darker than the green a cup's half width to
+    /// either side on their row are passed over first).
     pub candidates: usize,
     pub rejected: Vec<Rejected>,
 }
@@ -265,6 +267,8 @@ impl Clone for CupFinder {
 }
 
 const TILE_SHIFT: u32 = 5;
+/// A tile whose own mean is under this fraction of the 3×3 tiles' mean around it is shaded.
+const SHADED_TILE: f64 = 0.75;
 const TILE: u32 = 1 << TILE_SHIFT;
 
 impl Default for CupFinder {
@@ -430,7 +434,7 @@ impl CupFinder {
                 let end = (((i >> TILE_SHIFT) + 1) << TILE_SHIFT).min(w as usize);
                 let thr = thr_row[i >> TILE_SHIFT];
                 let seg = &line[i..end];
-                if seg.iter().copied().min().unwrap_or(u8::MAX) >= thr {
+                if segment_min(seg) >= thr {
                     i = end;
                     continue;
                 }
@@ -441,6 +445,10 @@ impl CupFinder {
                 let (ci, cj) = ((i + pos) as u32, row);
                 if let Some(r) = seen.iter().find(|r| r.contains(ci, cj)) {
                     i = (r.i1 as usize).max(ci as usize + 1);
+                    continue;
+                }
+                if !darker_than_a_side(line, ci as usize, rb.min_width_px) {
+                    i = ci as usize + 2;
                     continue;
                 }
                 out.candidates += 1;
@@ -892,6 +900,52 @@ impl CupFinder {
     }
 }
 
+/// The least pixel of a row segment. A whole tile (the scan's usual case) is taken as a
+/// fixed-size array, which the compiler turns into a few wide minimum instructions; a
+/// segment of unknown length would be compared a byte at a time.
+#[inline]
+fn segment_min(seg: &[u8]) -> u8 {
+    match <&[u8; TILE as usize]>::try_from(seg) {
+        Ok(tile) => {
+            let mut lanes = [u8::MAX; 16];
+            for half in tile.chunks_exact(16) {
+                for (l, &p) in lanes.iter_mut().zip(half) {
+                    *l = (*l).min(p);
+                }
+            }
+            lanes.iter().copied().fold(u8::MAX, u8::min)
+        }
+        Err(_) => seg.iter().copied().fold(u8::MAX, u8::min),
+    }
+}
+
+/// A candidate's three-pixel mean must be under [`SIDE_RATIO`] of the brightest three-pixel
+/// mean one, two or four times half the narrowest cup's width (at least 3 px) to its left or
+/// right on the row: the green beside a cup, on one side or the other, whichever part of the
+/// cup the sample is in. A sample in the even darkness of a shadow (darker than the coarse
+/// reference near a shadow's edge) has the same shade all round and is passed over without
+/// the close look.
+fn darker_than_a_side(line: &[u8], ci: usize, min_width_px: f64) -> bool {
+    let n = line.len();
+    if n < 3 {
+        return true;
+    }
+    let mean3 = |i: usize| {
+        let i = i.clamp(1, n - 2);
+        (u16::from(line[i - 1]) + u16::from(line[i]) + u16::from(line[i + 1])) as f64 / 3.0
+    };
+    let k = ((0.5 * min_width_px) as usize).max(3);
+    let side = [k, 2 * k, 4 * k]
+        .iter()
+        .map(|&d| mean3(ci.saturating_sub(d)).max(mean3(ci + d)))
+        .fold(0.0, f64::max);
+    mean3(ci) <= SIDE_RATIO * side
+}
+
+/// See [`darker_than_a_side`]: far looser than the close look's own test (the core at most
+/// `candidate_ratio` of the green either side), so no cup it would accept is passed over.
+const SIDE_RATIO: f64 = 0.9;
+
 fn touches_edge(b: Rect, r: Rect) -> bool {
     b.i0 <= r.i0 || b.j0 <= r.j0 || b.i1 >= r.i1 || b.j1 >= r.j1
 }
@@ -1166,6 +1220,16 @@ impl TileReference {
                 }
                 let r = if n > 0.0 { s / n } else { 0.0 };
                 green[ty * tw + tx] = r as f32;
+                // A tile much darker than the tiles around it is in a shadow: its candidates
+                // are what is dark against the shaded green itself, not every shaded pixel
+                // by a shadow's edge. (A cup, even one filling a third of a tile, darkens it
+                // by less, and its pixels are far darker than either threshold.)
+                let own = mean[ty * tw + tx];
+                let r = if own >= 0.0 && own < SHADED_TILE * r {
+                    own
+                } else {
+                    r
+                };
                 thr[ty * tw + tx] = (ratio * r).round().clamp(0.0, 255.0) as u8;
             }
         }

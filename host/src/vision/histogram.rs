@@ -93,11 +93,17 @@ impl Histogram {
             r.j1.min(frame.height()) as usize,
         );
         let px = frame.pixels();
+        // Four tallies in turn, added at the end: neighbouring pixels of one grey level would
+        // otherwise each wait for the last one's increment.
+        let mut tallies = [[0u32; 256]; 4];
         for j in (j0..j1).step_by(stride) {
             let row = &px[j * w + i0..j * w + i1];
-            for &p in row.iter().step_by(stride) {
-                h.counts[p as usize] += 1;
+            for (k, &p) in row.iter().step_by(stride).enumerate() {
+                tallies[k & 3][p as usize] += 1;
             }
+        }
+        for (v, c) in h.counts.iter_mut().enumerate() {
+            *c = tallies.iter().map(|t| t[v]).sum();
         }
         h
     }
