@@ -19,7 +19,8 @@ pub mod mount;
 pub mod synth;
 
 pub use ball::{
-    find_ball, find_ball_where, trigger_crossing, trigger_crossing_band, BallDetection, BALL_LEVEL,
+    find_ball, find_ball_in_rows, find_ball_where, row_max, trigger_crossing,
+    trigger_crossing_band, BallDetection, BALL_LEVEL,
 };
 pub use cup::{CupDetection, CupFinder, CupFinderConfig, CupSearch, Rejected, Rejection};
 pub use geometry::{CameraGeometry, ExpectedCup, ExpectedSizes, RowExtent};

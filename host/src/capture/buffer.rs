@@ -14,7 +14,7 @@ use std::time::Duration;
 use super::continuous::{ContinuousCapture, RollSighting, RollTiming, RollWatch};
 use super::{Camera, CaptureError, GreyFrame, Side, TimedFrame};
 use crate::clock::Clock;
-use crate::vision::ball::{find_ball_where, trigger_crossing_band, BallDetection, BALL_LEVEL};
+use crate::vision::ball::{find_ball_in_rows, trigger_crossing_band, BallDetection, BALL_LEVEL};
 
 /// The single 8-bit frame buffer with its write mask.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -88,6 +88,27 @@ impl FrameBuffer {
     /// Whether bit `bit` (0–7) is set at column i, row j.
     pub fn bit(&self, bit: u8, i: usize, j: usize) -> bool {
         self.pixels[j * self.width as usize + i] & (1 << (bit & 7)) != 0
+    }
+
+    /// Whether any pixel of row j has bit `bit` set (the row's bytes or-ed together, 32 at a
+    /// time); false for a row beyond the buffer.
+    pub fn row_has_bit(&self, bit: u8, j: usize) -> bool {
+        let w = self.width as usize;
+        let Some(row) = self.pixels.get(j * w..(j + 1) * w) else {
+            return false;
+        };
+        let mut lanes = [0u8; 32];
+        let mut chunks = row.chunks_exact(32);
+        for c in &mut chunks {
+            for (l, &p) in lanes.iter_mut().zip(c) {
+                *l |= p;
+            }
+        }
+        let any = lanes
+            .iter()
+            .chain(chunks.remainder())
+            .fold(0u8, |a, &p| a | p);
+        any & (1 << (bit & 7)) != 0
     }
 }
 
@@ -187,9 +208,13 @@ pub fn decode_planes(
 ) -> [BallSighting; 8] {
     std::array::from_fn(|k| {
         let s = snaps[k];
-        let ball = find_ball_where(buffer.width, buffer.height, min_area_px, |i, j| {
-            buffer.bit(s.index, i, j)
-        });
+        let ball = find_ball_in_rows(
+            buffer.width,
+            buffer.height,
+            min_area_px,
+            |i, j| buffer.bit(s.index, i, j),
+            |j| buffer.row_has_bit(s.index, j),
+        );
         BallSighting {
             snap: s.index,
             side: s.side,
@@ -393,11 +418,12 @@ impl CapturePath {
         loop {
             self.set_camera(side, clock);
             let t = self.snap()?;
-            let ball = find_ball_where(
+            let ball = find_ball_in_rows(
                 self.buffer.width,
                 self.buffer.height,
                 self.timing.ball_min_area_px,
                 |i, j| self.buffer.bit(7, i, j),
+                |j| self.buffer.row_has_bit(7, j),
             );
             let s = RollSighting {
                 side,
@@ -410,6 +436,31 @@ impl CapturePath {
                 return Ok(ContinuousCapture { sightings, end });
             }
             side = side.other();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row has a bit exactly when one of its pixels has it, wherever the pixel lies (the
+    /// chunks of 32 and the partial one after them), and a row beyond the buffer has none.
+    #[test]
+    fn a_row_has_a_bit_when_one_of_its_pixels_has_it() {
+        for w in [1u32, 31, 32, 33, 70] {
+            let mut b = FrameBuffer::new(w, 3);
+            for i in 0..w as usize {
+                for bit in 0..8u8 {
+                    b.pixels.fill(0);
+                    b.pixels[w as usize + i] = 1 << bit;
+                    for k in 0..8u8 {
+                        assert_eq!(b.row_has_bit(k, 1), k == bit, "w {w} i {i} bit {bit} k {k}");
+                        assert!(!b.row_has_bit(k, 0) && !b.row_has_bit(k, 2));
+                    }
+                }
+            }
+            assert!(!b.row_has_bit(0, 3));
         }
     }
 }

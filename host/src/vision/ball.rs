@@ -23,9 +23,13 @@ pub struct BallDetection {
 pub fn find_ball(frame: &GreyFrame, min_area_px: u32) -> Option<BallDetection> {
     let px = frame.pixels();
     let w = frame.width() as usize;
-    find_ball_where(frame.width(), frame.height(), min_area_px, |i, j| {
-        px[j * w + i] > BALL_LEVEL
-    })
+    find_ball_in_rows(
+        frame.width(),
+        frame.height(),
+        min_area_px,
+        |i, j| px[j * w + i] > BALL_LEVEL,
+        |j| row_max(frame.row(j as u32)) > BALL_LEVEL,
+    )
     .map(|mut b| {
         b.threshold = BALL_LEVEL;
         b
@@ -40,14 +44,50 @@ pub fn find_ball_where(
     min_area_px: u32,
     lit: impl Fn(usize, usize) -> bool,
 ) -> Option<BallDetection> {
+    find_ball_in_rows(width, height, min_area_px, lit, |_| true)
+}
+
+/// The brightest pixel of a row, taken 32 at a time in wide instructions.
+pub fn row_max(row: &[u8]) -> u8 {
+    let mut lanes = [0u8; 32];
+    let mut chunks = row.chunks_exact(32);
+    for c in &mut chunks {
+        for (l, &p) in lanes.iter_mut().zip(c) {
+            *l = (*l).max(p);
+        }
+    }
+    let rest = chunks.remainder().iter().copied().fold(0, u8::max);
+    lanes.iter().copied().fold(rest, u8::max)
+}
+
+/// As [`find_ball_where`], with `row_lit(j)` saying cheaply whether row j has any lit pixel:
+/// rows without one are not scanned pixel by pixel (the blob's own fill still looks at every
+/// neighbour). `row_lit` must not say false for a row that has one.
+pub fn find_ball_in_rows(
+    width: u32,
+    height: u32,
+    min_area_px: u32,
+    lit: impl Fn(usize, usize) -> bool,
+    row_lit: impl Fn(usize) -> bool,
+) -> Option<BallDetection> {
     let (w, h) = (width as usize, height as usize);
-    let mut seen = vec![false; w * h];
+    // Made at the first lit pixel: most of a frame is green.
+    let mut seen: Vec<bool> = Vec::new();
     let mut best: Option<(u32, f64, f64, (usize, usize))> = None;
     let mut stack = Vec::new();
     // Scan bottom-up so each blob's first pixel is its lowest-leftmost: a valid trace start.
     for j in (0..h).rev() {
+        if !row_lit(j) {
+            continue;
+        }
         for i in 0..w {
-            if seen[j * w + i] || !lit(i, j) {
+            if !lit(i, j) {
+                continue;
+            }
+            if seen.is_empty() {
+                seen = vec![false; w * h];
+            }
+            if seen[j * w + i] {
                 continue;
             }
             seen[j * w + i] = true;
@@ -150,6 +190,51 @@ pub fn trigger_crossing_band(frame: &GreyFrame, band_rows: u32, min_px: u32) -> 
 mod tests {
     use super::*;
     use crate::vision::synth::{Ellipse, Lighting, Scene};
+
+    /// Skipping the rows without a lit pixel changes nothing: frames of scattered bright
+    /// blobs and glints of every size, the brightest of a row anywhere in it (and in the last,
+    /// partial chunk of 32), against the scan of every pixel.
+    #[test]
+    fn skipping_dark_rows_finds_the_same_ball() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for &(w, h) in &[(67usize, 41usize), (640, 480), (33, 5), (1, 9)] {
+            for _ in 0..20 {
+                let mut px = vec![0u8; w * h];
+                for p in px.iter_mut() {
+                    *p = (next() % 240) as u8;
+                }
+                for _ in 0..(next() % 6) {
+                    let (ci, cj) = ((next() % w as u64) as usize, (next() % h as u64) as usize);
+                    let r = (next() % 5) as usize;
+                    for j in cj.saturating_sub(r)..(cj + r + 1).min(h) {
+                        for i in ci.saturating_sub(r)..(ci + r + 1).min(w) {
+                            px[j * w + i] = 251 + (next() % 5) as u8;
+                        }
+                    }
+                }
+                let frame = GreyFrame::from_pixels(w as u32, h as u32, px.clone()).unwrap();
+                let every =
+                    find_ball_where(w as u32, h as u32, 1, |i, j| px[j * w + i] > BALL_LEVEL);
+                assert_eq!(
+                    find_ball(&frame, 1),
+                    every.map(|mut b| {
+                        b.threshold = BALL_LEVEL;
+                        b
+                    })
+                );
+                for j in 0..h {
+                    let row = &px[j * w..(j + 1) * w];
+                    assert_eq!(row_max(row), row.iter().copied().max().unwrap_or(0));
+                }
+            }
+        }
+    }
 
     #[test]
     fn ball_centroid_on_a_green() {
