@@ -463,6 +463,7 @@ pub fn main() -> anyhow::Result<()> {
         Ok("default") => vec![GreenPreset::Default],
         Ok("rough") => vec![GreenPreset::Rough],
         Ok("flat") => vec![GreenPreset::Flat],
+        Ok("tour") => vec![GreenPreset::Tour],
         _ => vec![GreenPreset::Default, GreenPreset::Rough],
     };
     let names: Vec<&str> = variants().iter().map(|v| v.0).collect();
