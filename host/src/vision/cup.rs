@@ -283,36 +283,116 @@ impl Default for CupFinder {
 #[derive(Debug, Clone, Copy)]
 enum Level<'a> {
     Flat(u8),
-    /// `levels[i - i0]` for column i, cut from the column's green `green[i - i0]`; columns
-    /// outside take the nearest end's.
-    Columns {
-        i0: i32,
-        levels: &'a [u8],
-        green: &'a [f64],
-    },
+    /// Half-way between the core's share of its green and each pixel's own green, across a
+    /// shadow's edge.
+    Split(&'a ShadowSplit),
 }
 
 impl Level<'_> {
     #[inline]
-    fn at(&self, i: i32) -> u8 {
+    fn at(&self, i: i32, j: i32) -> u8 {
         match *self {
             Level::Flat(l) => l,
-            Level::Columns { i0, levels, .. } => {
-                let k = (i - i0).clamp(0, levels.len() as i32 - 1).max(0) as usize;
-                levels.get(k).copied().unwrap_or(0)
-            }
+            Level::Split(s) => (s.share * s.green(i, j)).clamp(0.0, 254.0) as u8,
         }
     }
 
-    /// The green a column's level was cut from, if cut column by column.
+    /// The green a pixel's level was cut from, if cut pixel by pixel.
     #[inline]
-    fn green(&self, i: i32) -> Option<f64> {
+    fn green(&self, i: i32, j: i32) -> Option<f64> {
         match *self {
             Level::Flat(_) => None,
-            Level::Columns { i0, green, .. } => {
-                let k = (i - i0).clamp(0, green.len() as i32 - 1).max(0) as usize;
-                green.get(k).copied()
-            }
+            Level::Split(s) => Some(s.green(i, j)),
+        }
+    }
+}
+
+/// The green around a thin blob that a shadow's edge crosses: the three-pixel means of the
+/// rows `ja` and `jb` either side of it, column by column, the dimmer and the brighter of the
+/// two, and where the edge crosses each row. A pixel's green is the brighter on the sunlit side
+/// of the edge, taken as straight between its two crossings, and the dimmer on the shaded side.
+/// (An edge that crosses the cup obliquely moves a few columns between the two rows, and in
+/// those columns one row is in shade and the other in sun.) Without two crossings of one
+/// orientation near the blob, every pixel takes the dimmer green.
+#[derive(Debug)]
+struct ShadowSplit {
+    i0: i32,
+    ja: i32,
+    jb: i32,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// The edge's column on rows `ja` and `jb`, and whether the sunlit side is to the right.
+    edge: Option<(f64, f64, bool)>,
+    /// The core's darkness as a share of its green, half-way to the green: the cut.
+    share: f64,
+}
+
+impl ShadowSplit {
+    /// `core`: the blob's core column, near which the edge is looked for.
+    fn new(frame: &GreyFrame, (i0, i1): (i32, i32), (ja, jb): (i32, i32), core: i32) -> Self {
+        let w = frame.width() as i32;
+        let px = frame.pixels();
+        let mean3 = |i: i32, j: i32| {
+            let i = i.clamp(1, w - 2);
+            let at = |i: i32| f64::from(px[(j * w + i) as usize]);
+            (at(i - 1) + at(i) + at(i + 1)) / 3.0
+        };
+        let a: Vec<f64> = (i0..i1).map(|i| mean3(i, ja)).collect();
+        let b: Vec<f64> = (i0..i1).map(|i| mean3(i, jb)).collect();
+        let lo: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x.min(*y)).collect();
+        let hi: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x.max(*y)).collect();
+        let darkest = lo.iter().copied().fold(f64::INFINITY, f64::min);
+        let brightest = hi.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mid = 0.5 * (darkest + brightest);
+        // The crossing of `mid` nearest the core: its column and whether it brightens rightward.
+        let crossing = |g: &[f64]| -> Option<(f64, bool)> {
+            g.windows(2)
+                .enumerate()
+                .filter(|(_, p)| (p[0] < mid) != (p[1] < mid))
+                .map(|(k, p)| {
+                    let f = ((mid - p[0]) / (p[1] - p[0])).clamp(0.0, 1.0);
+                    (f64::from(i0) + k as f64 + f, p[1] > p[0])
+                })
+                .min_by(|x, y| {
+                    (x.0 - f64::from(core))
+                        .abs()
+                        .total_cmp(&(y.0 - f64::from(core)).abs())
+                })
+        };
+        let edge = match (crossing(&a), crossing(&b)) {
+            (Some((ea, ra)), Some((eb, rb))) if ra == rb => Some((ea, eb, ra)),
+            _ => None,
+        };
+        ShadowSplit {
+            i0,
+            ja,
+            jb,
+            lo,
+            hi,
+            edge,
+            share: 0.5,
+        }
+    }
+
+    fn green(&self, i: i32, j: i32) -> f64 {
+        let k = (i - self.i0).clamp(0, self.lo.len() as i32 - 1).max(0) as usize;
+        let (Some(&lo), Some(&hi)) = (self.lo.get(k), self.hi.get(k)) else {
+            return 0.0;
+        };
+        let Some((ea, eb, right)) = self.edge else {
+            return lo;
+        };
+        let t = f64::from(j - self.ja) / f64::from((self.jb - self.ja).max(1));
+        let e = ea + t * (eb - ea);
+        let sunlit = if right {
+            f64::from(i) > e
+        } else {
+            f64::from(i) < e
+        };
+        if sunlit {
+            hi
+        } else {
+            lo
         }
     }
 }
@@ -646,35 +726,23 @@ impl CupFinder {
         (mi, mj, m, core): (u32, u32, u8, f64),
     ) -> Option<Candidate> {
         let (w, h) = (frame.width() as i32, frame.height() as i32);
-        let px = frame.pixels();
-        let at = |i: i32, j: i32| f64::from(px[(j * w + i) as usize]);
         let (ja, jb) = (first.j0 as i32 - 2, first.j1 as i32 + 1);
         if ja < 0 || jb >= h || w < 3 {
             return None;
         }
-        let green = |i: i32| {
-            let mean3 = |j: i32| {
-                let i = i.clamp(1, w - 2);
-                (at(i - 1, j) + at(i, j) + at(i + 1, j)) / 3.0
-            };
-            mean3(ja).min(mean3(jb))
-        };
-        let g_core = green(mi as i32);
+        let mut split = ShadowSplit::new(
+            frame,
+            (window.i0 as i32, window.i1 as i32),
+            (ja, jb),
+            mi as i32,
+        );
+        let g_core = split.green(mi as i32, mj as i32);
         if g_core <= f64::from(m) {
             return None;
         }
         // Half-way between the core's share of its green and the green itself.
-        let share = 0.5 * (f64::from(m) / g_core + 1.0);
-        let greens: Vec<f64> = (window.i0 as i32..window.i1 as i32).map(green).collect();
-        let levels: Vec<u8> = greens
-            .iter()
-            .map(|g| (share * g).clamp(0.0, 254.0) as u8)
-            .collect();
-        let level = Level::Columns {
-            i0: window.i0 as i32,
-            levels: &levels,
-            green: &greens,
-        };
+        split.share = 0.5 * (f64::from(m) / g_core + 1.0);
+        let level = Level::Split(&split);
         // The cup is as tall in the sun as in the shade: the new cut stays within the first
         // cut's rows and the one either side, or it has run off along the shadow's edge.
         let window = Rect {
@@ -779,9 +847,9 @@ impl CupFinder {
             let line = &px[j * w + a as usize..=j * w + b as usize];
             match level {
                 Level::Flat(l) => dark += line.iter().filter(|&&p| p <= l).count() as u32,
-                Level::Columns { .. } => {
+                Level::Split(_) => {
                     for (t, &p) in line.iter().enumerate() {
-                        if p <= level.at(a as i32 + t as i32) {
+                        if p <= level.at(a as i32 + t as i32, j as i32) {
                             dark += 1;
                         }
                     }
@@ -883,7 +951,7 @@ impl CupFinder {
         let score = (1.0 - dark_ratio.min(1.0)) * fill;
         Ok(Candidate {
             cup: CupDetection {
-                threshold: level.at(cent.i.round() as i32),
+                threshold: level.at(cent.i.round() as i32, cent.j.round() as i32),
                 centroid_i: cent.i,
                 centroid_j: cent.j,
                 area_px: area,
@@ -977,7 +1045,7 @@ fn trace_blob(
             && j >= win.j0 as i32
             && i < win.i1 as i32
             && j < win.j1 as i32
-            && px[j as usize * w + i as usize] <= level.at(i)
+            && px[j as usize * w + i as usize] <= level.at(i, j)
     };
     let (ci, cj) = (start.0 as i32, start.1 as i32);
     if !dark(ci, cj) {
@@ -1078,7 +1146,7 @@ fn weighted_centroid(
                 return None;
             }
             let p = at(i, j);
-            if p > f64::from(level.at(i)) {
+            if p > f64::from(level.at(i, j)) {
                 s += p;
                 n += 1;
             }
@@ -1148,7 +1216,7 @@ fn weighted_centroid(
         let span = f64::from((b - a).max(1));
         for i in a.max(0)..=b.min(w - 1) {
             let t = f64::from(i - a) / span;
-            let wgt = match level.green(i) {
+            let wgt = match level.green(i, j) {
                 // A column's green is the dimmer of two rows: a pixel brighter than it is
                 // sunlit green on a column the shadow's edge crosses, not a brighter hole.
                 Some(bg) if bg > 1.0 => (1.0 - at(i, j) / bg).max(0.0),
@@ -1250,5 +1318,47 @@ impl TileReference {
     fn green(&self, i: u32, j: u32) -> f64 {
         let k = (j >> TILE_SHIFT) as usize * self.tiles_w + (i >> TILE_SHIFT) as usize;
         f64::from(self.green.get(k).copied().unwrap_or(0.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A hard edge falling one column per row (shade 60 to its left, sun 150 to its right):
+    /// between the two rows the green is measured on, the edge is where a straight line puts
+    /// it, so the pixels the edge has passed are sunlit though one of the two rows above and
+    /// below them is in shade; with no edge every pixel takes the dimmer green.
+    #[test]
+    fn the_green_across_an_oblique_shadow_edge_follows_the_edge() {
+        let (w, h) = (64u32, 20u32);
+        let edge_at = |j: u32| 20.0 + j as f64;
+        let px: Vec<u8> = (0..h)
+            .flat_map(|j| (0..w).map(move |i| if (i as f64) < edge_at(j) { 60 } else { 150 }))
+            .collect();
+        let frame = GreyFrame::from_pixels(w, h, px).unwrap();
+        let split = ShadowSplit::new(&frame, (2, 62), (6, 12), 30);
+        let (ea, eb, right) = split.edge.unwrap();
+        assert!(right);
+        assert!(
+            (ea - 26.0).abs() < 1.0 && (eb - 32.0).abs() < 1.0,
+            "{ea} {eb}"
+        );
+        for j in 7..12 {
+            for i in 10..55 {
+                // The true green, away from the edge's own pixel.
+                let d = i as f64 - edge_at(j);
+                if d.abs() < 1.5 {
+                    continue;
+                }
+                let want = if d > 0.0 { 150.0 } else { 60.0 };
+                assert!((split.green(i, j as i32) - want).abs() < 1.0, "({i}, {j})");
+            }
+        }
+        // Uniform green: no crossing, the dimmer of the two rows everywhere.
+        let flat = GreyFrame::filled(w, h, 100).unwrap();
+        let split = ShadowSplit::new(&flat, (2, 62), (6, 12), 30);
+        assert!(split.edge.is_none());
+        assert_eq!(split.green(30, 9), 100.0);
     }
 }
