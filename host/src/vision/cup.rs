@@ -757,8 +757,11 @@ impl CupFinder {
         if bbox.width() <= first.width() {
             return None;
         }
-        // Its width is the whole cup's again: the thin cup's allowance does not apply.
-        self.measure(frame, plan, &contour, bbox, level, (core, false))
+        // Cut on both sides of the edge, a thin cup keeps the middle of its width as on level
+        // green; without the edge found, the sunlit part may still be cut off, so the thin
+        // cup's allowance does not apply.
+        let whole = split.edge.is_some();
+        self.measure(frame, plan, &contour, bbox, level, (core, whole))
             .ok()
     }
 
