@@ -51,7 +51,8 @@ pub struct CupFinderConfig {
     /// The blob's core (the darkest three pixels in a row) may be at most this fraction of the
     /// green beside it: (blobs at least 2.5 px tall, thinner ones).
     pub max_dark_ratio: (f64, f64),
-    /// Accepted blob area as a multiple of the expected cup area (min, max).
+    /// Accepted blob area as a multiple of the expected cup area (min, max); for a cup
+    /// expected under 2.5 px tall, ± 1.5 rows of the expected width (as for the height).
     pub area_range: (f64, f64),
     /// Accepted width as a multiple of the expected width (min, max).
     pub width_range: (f64, f64),
@@ -112,6 +113,12 @@ const THIN_CUP_PX: f64 = 2.5;
 /// shadow edge between them): shade darkens a green by far more than this, while glare and
 /// noise over three-pixel means move it by less.
 const LEVEL_GREEN: f64 = 0.85;
+
+/// The least darkening, as a share of the green, of a pixel a cup covers whole: 1 − r for a
+/// hole whose inside is r of the green under the same light. A hole reflects a tenth to a fifth
+/// of what the green does (r = 0.08–0.22 over the four lights of `ground::Light`, this
+/// project's own choice of lights); 0.7 allows for r = 0.3.
+const SUB_PIXEL_DARKENING: f64 = 0.7;
 
 /// Tallest first cut (rows) of a blob beside a shadow edge that is cut again column by column
 /// ([`CupFinder::across_shadow`]): taller cups hold whole pixels of hole on both sides of the
@@ -902,6 +909,17 @@ impl CupFinder {
         } else {
             cfg.max_dark_ratio.1
         };
+        // A cup expected h < 2 px tall may lie across two rows, covering as little as h/2 of
+        // the pixels of the darker one: its core can be as pale as 1 − (1 − r)·h/2 of the
+        // green, r the hole's own share.
+        let sub_pixel = match (&self.sizes, &plan.table) {
+            (Sizes::Expected(_), Some(table)) => table
+                .at(mi, mj)
+                .filter(|e| e.height_px < 2.0)
+                .map(|e| 1.0 - SUB_PIXEL_DARKENING * 0.5 * e.height_px.max(0.0)),
+            _ => None,
+        };
+        let max_ratio = max_ratio.max(sub_pixel.unwrap_or(0.0));
         if dark_ratio > max_ratio {
             return Err(reject(Rejection::Contrast { dark_ratio }));
         }
@@ -911,8 +929,15 @@ impl CupFinder {
                     return Err(reject(Rejection::NoCupExpected));
                 };
                 let exp_area = exp.area_px();
-                if (area as f64) < cfg.area_range.0 * exp_area
-                    || (area as f64) > cfg.area_range.1 * exp_area
+                // As for the height, a pixel row more or less on a cup a pixel or two tall:
+                // its region is whole rows, each as wide as the cup.
+                let rows = if exp.height_px < THIN_CUP_PX {
+                    1.5 * exp.width_px
+                } else {
+                    0.0
+                };
+                if (area as f64) < cfg.area_range.0 * exp_area - rows
+                    || (area as f64) > cfg.area_range.1 * exp_area + rows
                 {
                     return Err(reject(Rejection::Area {
                         area_px: area,
