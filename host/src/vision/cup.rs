@@ -20,7 +20,9 @@
 //!    a smooth border; and of a size a cup can have there: with expected sizes (the nominal
 //!    mount or a calibration), the expected cup where it is (row and column: a rolled camera's
 //!    rows are not lines of one distance; a cup under 2.5 px tall on level green down to half
-//!    its width, which is all the half-way threshold keeps of so thin an ellipse); without ([`CupFinder::any_mount`]), the size and
+//!    its width, which is all the half-way threshold keeps of so thin an ellipse, and a row
+//!    and a half of its width more or less in area; one under 2 px as pale as a cup lying
+//!    across two rows); without ([`CupFinder::any_mount`]), the size and
 //!    aspect of a 108 mm circle seen from *some* mount of the [`MountPrior`].
 //! 5. Every blob that passes is a candidate cup; the most cup-like (darkest, most solid) wins.
 //! 6. The centroid is grey-weighted over the region and a 1-pixel rim, against the green on the
