@@ -5,6 +5,23 @@
 
 use std::path::{Path, PathBuf};
 
+/// `op` folded over `bytes` from `init`, 32 lanes at a time so that the compiler can use wide
+/// instructions (for min, max, or: any operation where the order of the bytes does not matter,
+/// with `init` its identity). A slice of unknown length folded a byte at a time is not
+/// vectorised.
+#[inline]
+pub fn fold_bytes(bytes: &[u8], init: u8, op: impl Fn(u8, u8) -> u8) -> u8 {
+    let mut lanes = [init; 32];
+    let mut chunks = bytes.chunks_exact(32);
+    for c in &mut chunks {
+        for (l, &p) in lanes.iter_mut().zip(c) {
+            *l = op(*l, p);
+        }
+    }
+    let rest = chunks.remainder().iter().fold(init, |a, &p| op(a, p));
+    lanes.iter().fold(rest, |a, &p| op(a, p))
+}
+
 /// What can go wrong making, loading or saving a frame.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -270,6 +287,33 @@ fn luma601(r: f64, g: f64, b: f64, max: f64) -> u8 {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    /// Folded 32 at a time, min, max and or give what a byte-by-byte fold gives, for every
+    /// length around the chunk size and with the extreme byte anywhere.
+    #[test]
+    fn wide_folds_are_the_plain_folds() {
+        for n in 0..100usize {
+            for at in 0..n.max(1) {
+                let bytes: Vec<u8> = (0..n)
+                    .map(|k| {
+                        if k == at {
+                            3
+                        } else {
+                            100 + (k * 37 % 50) as u8
+                        }
+                    })
+                    .collect();
+                let plain =
+                    |init: u8, op: fn(u8, u8) -> u8| bytes.iter().fold(init, |a, &b| op(a, b));
+                assert_eq!(
+                    fold_bytes(&bytes, u8::MAX, u8::min),
+                    plain(u8::MAX, u8::min)
+                );
+                assert_eq!(fold_bytes(&bytes, 0, u8::max), plain(0, u8::max));
+                assert_eq!(fold_bytes(&bytes, 0, |a, b| a | b), plain(0, |a, b| a | b));
+            }
+        }
+    }
 
     #[test]
     fn sizes_are_validated() {

@@ -14,6 +14,7 @@ use std::time::Duration;
 use super::continuous::{ContinuousCapture, RollSighting, RollTiming, RollWatch};
 use super::{Camera, CaptureError, GreyFrame, Side, TimedFrame};
 use crate::clock::Clock;
+use crate::frame::fold_bytes;
 use crate::vision::ball::{find_ball_in_rows, trigger_crossing_band, BallDetection, BALL_LEVEL};
 
 /// The single 8-bit frame buffer with its write mask.
@@ -97,18 +98,7 @@ impl FrameBuffer {
         let Some(row) = self.pixels.get(j * w..(j + 1) * w) else {
             return false;
         };
-        let mut lanes = [0u8; 32];
-        let mut chunks = row.chunks_exact(32);
-        for c in &mut chunks {
-            for (l, &p) in lanes.iter_mut().zip(c) {
-                *l |= p;
-            }
-        }
-        let any = lanes
-            .iter()
-            .chain(chunks.remainder())
-            .fold(0u8, |a, &p| a | p);
-        any & (1 << (bit & 7)) != 0
+        fold_bytes(row, 0, |a, b| a | b) & (1 << (bit & 7)) != 0
     }
 }
 

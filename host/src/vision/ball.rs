@@ -2,7 +2,7 @@
 //! centroid; and the trigger, the ball crossing the left camera's bottom row.
 
 use super::border::{trace, Heading};
-use crate::frame::GreyFrame;
+use crate::frame::{fold_bytes, GreyFrame};
 
 /// Grey level above which a pixel is ball (seed §8: "grey shade > 250").
 pub const BALL_LEVEL: u8 = 250;
@@ -49,15 +49,7 @@ pub fn find_ball_where(
 
 /// The brightest pixel of a row, taken 32 at a time in wide instructions.
 pub fn row_max(row: &[u8]) -> u8 {
-    let mut lanes = [0u8; 32];
-    let mut chunks = row.chunks_exact(32);
-    for c in &mut chunks {
-        for (l, &p) in lanes.iter_mut().zip(c) {
-            *l = (*l).max(p);
-        }
-    }
-    let rest = chunks.remainder().iter().copied().fold(0, u8::max);
-    lanes.iter().copied().fold(rest, u8::max)
+    fold_bytes(row, 0, u8::max)
 }
 
 /// As [`find_ball_where`], with `row_lit(j)` saying cheaply whether row j has any lit pixel:

@@ -38,7 +38,7 @@ use super::border::{row_spans, trace, Contour, Heading};
 use super::geometry::{CameraGeometry, ExpectedCup, ExpectedSizes};
 use super::histogram::{Histogram, Rect, ThresholdMethod};
 use super::mount::{ImpliedMount, MountPrior, RowBounds};
-use crate::frame::GreyFrame;
+use crate::frame::{fold_bytes, GreyFrame};
 
 /// Tuning of the cup finder. The defaults suit the hardware (`CameraGeometry::default`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -523,7 +523,7 @@ impl CupFinder {
                 let end = (((i >> TILE_SHIFT) + 1) << TILE_SHIFT).min(w as usize);
                 let thr = thr_row[i >> TILE_SHIFT];
                 let seg = &line[i..end];
-                if segment_min(seg) >= thr {
+                if fold_bytes(seg, u8::MAX, u8::min) >= thr {
                     i = end;
                     continue;
                 }
@@ -995,25 +995,6 @@ impl CupFinder {
             },
             score,
         })
-    }
-}
-
-/// The least pixel of a row segment. A whole tile (the scan's usual case) is taken as a
-/// fixed-size array, which the compiler turns into a few wide minimum instructions; a
-/// segment of unknown length would be compared a byte at a time.
-#[inline]
-fn segment_min(seg: &[u8]) -> u8 {
-    match <&[u8; TILE as usize]>::try_from(seg) {
-        Ok(tile) => {
-            let mut lanes = [u8::MAX; 16];
-            for half in tile.chunks_exact(16) {
-                for (l, &p) in lanes.iter_mut().zip(half) {
-                    *l = (*l).min(p);
-                }
-            }
-            lanes.iter().copied().fold(u8::MAX, u8::min)
-        }
-        Err(_) => seg.iter().copied().fold(u8::MAX, u8::min),
     }
 }
 
