@@ -339,15 +339,11 @@ struct ShadowSplit {
 impl ShadowSplit {
     /// `core`: the blob's core column, near which the edge is looked for.
     fn new(frame: &GreyFrame, (i0, i1): (i32, i32), (ja, jb): (i32, i32), core: i32) -> Self {
-        let w = frame.width() as i32;
-        let px = frame.pixels();
-        let mean3 = |i: i32, j: i32| {
-            let i = i.clamp(1, w - 2);
-            let at = |i: i32| f64::from(px[(j * w + i) as usize]);
-            (at(i - 1) + at(i) + at(i + 1)) / 3.0
+        let means = |j: i32| -> Vec<f64> {
+            let line = frame.row(j as u32);
+            (i0..i1).map(|i| mean3(line, i64::from(i))).collect()
         };
-        let a: Vec<f64> = (i0..i1).map(|i| mean3(i, ja)).collect();
-        let b: Vec<f64> = (i0..i1).map(|i| mean3(i, jb)).collect();
+        let (a, b) = (means(ja), means(jb));
         let lo: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x.min(*y)).collect();
         let hi: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x.max(*y)).collect();
         let darkest = lo.iter().copied().fold(f64::INFINITY, f64::min);
@@ -621,10 +617,8 @@ impl CupFinder {
         // row neighbours together must be dark, against the green either side on the same
         // row (the brightest three-pixel mean out to the widest cup's half width, the dimmer
         // side of the two): green in the same shadow as the candidate is not a cup.
-        let mean3_at = |i: i64| {
-            let i = i.clamp(1, w as i64 - 2) as u32;
-            (f64::from(at(i - 1, mj)) + f64::from(at(i, mj)) + f64::from(at(i + 1, mj))) / 3.0
-        };
+        let line = frame.row(mj);
+        let mean3_at = |i: i64| mean3(line, i);
         if w < 3 {
             return Err(None);
         }
@@ -1005,20 +999,24 @@ impl CupFinder {
 /// reference near a shadow's edge) has the same shade all round and is passed over without
 /// the close look.
 fn darker_than_a_side(line: &[u8], ci: usize, min_width_px: f64) -> bool {
-    let n = line.len();
-    if n < 3 {
+    if line.len() < 3 {
         return true;
     }
-    let mean3 = |i: usize| {
-        let i = i.clamp(1, n - 2);
-        (u16::from(line[i - 1]) + u16::from(line[i]) + u16::from(line[i + 1])) as f64 / 3.0
-    };
+    let m3 = |i: usize| mean3(line, i as i64);
     let k = ((0.5 * min_width_px) as usize).max(3);
     let side = [k, 2 * k, 4 * k]
         .iter()
-        .map(|&d| mean3(ci.saturating_sub(d)).max(mean3(ci + d)))
+        .map(|&d| m3(ci.saturating_sub(d)).max(m3(ci + d)))
         .fold(0.0, f64::max);
-    mean3(ci) <= SIDE_RATIO * side
+    m3(ci) <= SIDE_RATIO * side
+}
+
+/// The mean of the three pixels of `line` centred on column i, moved inward at the ends; a line
+/// of at least 3 pixels.
+#[inline]
+fn mean3(line: &[u8], i: i64) -> f64 {
+    let i = i.clamp(1, line.len() as i64 - 2) as usize;
+    (f64::from(line[i - 1]) + f64::from(line[i]) + f64::from(line[i + 1])) / 3.0
 }
 
 /// See [`darker_than_a_side`]: far looser than the close look's own test (the core at most
