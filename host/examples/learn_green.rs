@@ -8,7 +8,10 @@
 //!   rolls it on from its first rolling sample (half a second after the launch, past the skid),
 //!   and the RMS distance from where it really stopped is reported over the putts since the
 //!   last line (missed putts only: a holed ball's rest is the cup);
-//! - first-try holes so far.
+//! - first-try holes so far;
+//! - over the holes since the last line, the model's slope error on each hole's line from
+//!   ball to cup *before* it was putted (what its plan had to go on), along the line and
+//!   across it, over the whole line and over its last metre.
 //!
 //! With `WINDOWS=1` it also prints, over the putts since the last line, how far the model's
 //! windows (the tent-weighted second differences it is fitted to) stray from what the true
@@ -130,6 +133,7 @@ fn main() -> anyhow::Result<()> {
     let mut bytes: Vec<[usize; 3]> = Vec::new();
     let windows = std::env::var("WINDOWS").is_ok_and(|v| v == "1");
     let mut strays: [Vec<[f64; 2]>; 2] = [Vec::new(), Vec::new()];
+    let mut ahead: Vec<[f64; 3]> = Vec::new();
     println!(
         "green {name}, seed {seed}: true Stimp {:.2} ft",
         sim.world.green.stimpmeter_ft
@@ -147,9 +151,22 @@ fn main() -> anyhow::Result<()> {
             let w = h.world.lock();
             let cup = w.cup_world_mm().unwrap_or([0.0; 3]);
             let p0 = w.robot().position_mm();
+            // The model's error on this hole's line before it is played, along the line and
+            // across it, over the whole line and over its last metre.
+            let d = [cup[0] - p0[0], cup[1] - p0[1]];
+            let len = d[0].hypot(d[1]).max(1.0);
+            let u = [d[0] / len, d[1] / len];
             for k in 0..=20 {
                 let t = k as f64 / 20.0;
-                points.push([p0[0] + t * (cup[0] - p0[0]), p0[1] + t * (cup[1] - p0[1])]);
+                let p = [p0[0] + t * d[0], p0[1] + t * d[1]];
+                points.push(p);
+                let g = w.green().gradient(p[0], p[1]);
+                let m = model.gradient(p);
+                let e = [m[0] - g[0], m[1] - g[1]];
+                let along = e[0] * u[0] + e[1] * u[1];
+                let across = -e[0] * u[1] + e[1] * u[0];
+                let near = (1.0 - t) * len < 1_000.0;
+                ahead.push([along * along, across * across, f64::from(u8::from(near))]);
             }
         }
         let mut records = Vec::new();
@@ -210,6 +227,22 @@ fn main() -> anyhow::Result<()> {
                 )
             };
             rest_sq.clear();
+            let rms = |near: bool, k: usize| {
+                let v: Vec<f64> = ahead
+                    .iter()
+                    .filter(|a| !near || a[2] > 0.5)
+                    .map(|a| a[k])
+                    .collect();
+                100.0 * (v.iter().sum::<f64>() / v.len().max(1) as f64).sqrt()
+            };
+            println!(
+                "       next lines before they are putted: slope error along / across % {:.3} / {:.3}, last metre {:.3} / {:.3}",
+                rms(false, 0),
+                rms(false, 1),
+                rms(true, 0),
+                rms(true, 1)
+            );
+            ahead.clear();
             println!(
                 "{made:5}  {i:5}  {:19.3}  {:18.3}  {rest:>28}  {:18.2}  {first}/{i}",
                 100.0 * (se / n_p).sqrt(),

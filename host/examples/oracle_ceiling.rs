@@ -9,7 +9,11 @@
 //! cargo run --release -p host --example oracle_ceiling                 # rough, one green
 //! GREEN=tour HOLES=100 DRAWS=2000 JOBS=2 cargo run --release -p host --example oracle_ceiling
 //! CONFIGS=0,2 HOLES=40 cargo run --release -p host --example oracle_ceiling
+//! HOST_GRID=25 CONFIGS=0 cargo run --release -p host --example oracle_ceiling   # host physics
 //! ```
+//!
+//! `HOST_GRID=MM` plans on the host's own ball physics (the learned strategy's) over the true
+//! slope sampled every MM millimetres instead of the simulator's: a perfect green model.
 //!
 //! Holes are those of `arnie sim --one-green --seed SEED` (`PER_HOLE=1`: of `arnie sim`), each
 //! planned from the base's spot as placed (before the session's own aiming turn).
@@ -103,6 +107,76 @@ fn score(h: &SimHole, d: &OracleDecision, draws: usize, seed: u64) -> f64 {
     holed as f64 / draws as f64
 }
 
+/// The oracle's decision made on the host's physics: the true slope sampled every
+/// `spacing_mm` over the green, the true rolling resistance and cup.
+fn on_host_physics(
+    h: &SimHole,
+    o: &OraclePlanner,
+    spacing_mm: f64,
+) -> Result<OracleDecision, String> {
+    use host::strategy::green_model::{ModelPhysics, SlopeGrid};
+    use host::strategy::planner::{flat_speed_for, heading_for, plan_from_pose, wrap, GreenPose};
+    let w = h.world.lock();
+    let g = w.green();
+    let [x0, x1, y0, y1] = w.config().green.extent_mm;
+    let nx = ((x1 - x0) / spacing_mm) as usize + 1;
+    let ny = ((y1 - y0) / spacing_mm) as usize + 1;
+    let mut gradient = Vec::with_capacity(nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            gradient.push(g.gradient(x0 + i as f64 * spacing_mm, y0 + j as f64 * spacing_mm));
+        }
+    }
+    let a = g.rolling_resistance_mm_s2();
+    let physics = ModelPhysics {
+        slope: SlopeGrid {
+            origin_mm: [x0, y0],
+            spacing_mm,
+            nx,
+            ny,
+            gradient,
+            outside: [0.0; 2],
+        },
+        rolling_mm_s2: a,
+        cup_radius_mm: w.config().cup.radius_mm,
+    };
+    let cup = w.cup_world_mm().ok_or("no cup on the green")?;
+    let cup = [cup[0], cup[1]];
+    let p = w.robot().position_mm();
+    let pose = GreenPose {
+        x_mm: p[0],
+        y_mm: p[1],
+        heading_rad: w.heading_rad(),
+    };
+    let (putter, robot, ball) = (w.config().putter, w.config().robot, w.config().ball);
+    let (address, _) = w.robot().address_in_robot(&putter);
+    drop(w);
+    let ball0 = pose.to_green(address);
+    let straight = (cup[1] - ball0[1]).atan2(cup[0] - ball0[0]);
+    let turn0 = wrap(heading_for(straight) - pose.heading_rad);
+    let scatter = host::sim::oracle::true_scatter(&putter, &robot, turn0);
+    let mu_g = ball.skid_friction * host::strategy::planner::G_MM_S2;
+    let (plan, turn, ball_at) = plan_from_pose(
+        &physics,
+        pose,
+        address,
+        cup,
+        |d| flat_speed_for(d, a, mu_g),
+        scatter,
+        &o.planner,
+    )
+    .map_err(|e| e.to_string())?;
+    let stroke = o.launches.nearest(plan.launch.speed_mm_s);
+    Ok(OracleDecision {
+        pose,
+        cup_mm: cup,
+        ball_mm: ball_at,
+        turn_rad: turn,
+        plan,
+        stroke,
+    })
+}
+
 fn main() -> anyhow::Result<()> {
     let green = match std::env::var("GREEN") {
         Ok(name) => GreenPreset::ALL
@@ -116,6 +190,10 @@ fn main() -> anyhow::Result<()> {
     let seed = env("SEED", 5.0) as u64;
     let jobs = env("JOBS", 1.0).max(1.0) as usize;
     let per_hole = env("PER_HOLE", 0.0) != 0.0;
+    // HOST_GRID=MM: plan on the host's own ball physics (what the learned strategy rolls its
+    // candidates through) over the true slope sampled on a grid of that spacing, and the true
+    // rolling resistance: what the learned strategy could make with a perfect green model.
+    let host_spacing = env("HOST_GRID", 0.0);
     let sim = SimConfig::new(green);
     let cfg = SessionConfig::default();
     let launches =
@@ -166,7 +244,12 @@ fn main() -> anyhow::Result<()> {
                         planner: *pc,
                     };
                     let t0 = Instant::now();
-                    let d = match o.decide() {
+                    let d = if host_spacing > 0.0 {
+                        on_host_physics(&h, &o, host_spacing)
+                    } else {
+                        o.decide()
+                    };
+                    let d = match d {
                         Ok(d) => d,
                         Err(e) => {
                             *failed.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);

@@ -72,8 +72,10 @@ pub struct PuttResult {
     /// Where the ball's centre came to rest, world frame, mm; for a holed putt, where it went
     /// over the rim.
     pub rest_mm: [f64; 2],
-    /// Closest approach of the ball's centre to the cup centre on its way, mm (for a holed putt,
-    /// up to the rim crossing; infinite without a cup).
+    /// Closest approach of the ball's centre to the cup centre on its way, mm; for a holed putt,
+    /// the nearest of its way up to the rim crossing and its line there (how near the centre it
+    /// would have passed: a putt dropped dead centre reads 0, one that caught the edge nearly
+    /// the cup's radius); infinite without a cup.
     pub closest_mm: f64,
     /// It dropped.
     pub holed: bool,
@@ -130,6 +132,17 @@ pub struct PuttRoller<'a> {
 }
 
 /// Distance from `c` to the segment `a`–`b`.
+/// Distance from `c` to the line through `p` along `v` (to `p` itself when `v` is zero).
+fn line_distance(p: [f64; 2], v: [f64; 2], c: [f64; 2]) -> f64 {
+    let d = [c[0] - p[0], c[1] - p[1]];
+    let n = v[0].hypot(v[1]);
+    if n > 0.0 {
+        (v[0] * d[1] - v[1] * d[0]).abs() / n
+    } else {
+        d[0].hypot(d[1])
+    }
+}
+
 fn segment_distance(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     let ab = [b[0] - a[0], b[1] - a[1]];
     let ac = [c[0] - a[0], c[1] - a[1]];
@@ -405,7 +418,16 @@ impl<'a> PuttRoller<'a> {
         track.steps += 1;
         track.closest = track.closest.min(self.closest_on(before, ball.pos_mm));
         match event {
-            BallEvent::Dropped => track.holed = true,
+            BallEvent::Dropped => {
+                track.holed = true;
+                // Over the rim into the cup: how near the centre its line would have passed.
+                if let Some(h) = &self.hole {
+                    track.closest =
+                        track
+                            .closest
+                            .min(line_distance(ball.pos_mm, ball.vel_mm_s, h.centre_mm));
+                }
+            }
             BallEvent::LippedOut => track.lipped_out = true,
             _ => {}
         }

@@ -390,4 +390,74 @@ mod tests {
             }
         }
     }
+
+    /// The host's ball physics (what the learned strategy plans on) rolls as the simulator's
+    /// does, given the same slope: on a 1.5 % side slope, putts of 1.3–2.5 m stop within a few
+    /// millimetres of the simulator's rest, across the line as well as along it. The skid's
+    /// fifth of a second on the slope is a fifth of a short putt's break; a model that left
+    /// it out stopped these balls 20–40 mm low of the simulator's.
+    #[test]
+    fn the_host_physics_rolls_as_the_simulator_on_a_side_slope() {
+        use crate::strategy::green_model::ModelPhysics;
+        let green = Arc::new(Green::generate(&GreenConfig::plane(0.015, 0.0), 1).unwrap());
+        let truth = TrueGreen {
+            green: green.clone(),
+            ball: BallConfig::default(),
+            cup: CupConfig::default(),
+        };
+        // The plane falls towards +X: dz/dx = −0.015.
+        let host = ModelPhysics::plane([-0.015, 0.0], green.rolling_resistance_mm_s2());
+        for v in [1_500.0, 1_800.0, 2_100.0] {
+            for a in [-0.02, 0.0, 0.02] {
+                let l = [Launch {
+                    speed_mm_s: v,
+                    direction_rad: std::f64::consts::FRAC_PI_2 + a,
+                }];
+                let (mut s, mut h) = ([Rolled::EMPTY], [Rolled::EMPTY]);
+                let far = [1e6, 1e6];
+                truth.roll_batch([0.0, 0.0], far, &l, &mut s);
+                host.roll_batch([0.0, 0.0], far, &l, &mut h);
+                let d = [
+                    h[0].rest_mm[0] - s[0].rest_mm[0],
+                    h[0].rest_mm[1] - s[0].rest_mm[1],
+                ];
+                let (sn, cs) = l[0].direction_rad.sin_cos();
+                let off_line = sn * s[0].rest_mm[0] - cs * s[0].rest_mm[1];
+                assert!(off_line > 100.0, "the slope breaks the putt: {s:?}");
+                assert!(d[0].abs() < 2.0 && d[1].abs() < 4.0, "v {v} a {a}: {d:?}");
+            }
+        }
+    }
+
+    /// A holed roll's closest approach is how near the centre its line passed, in the
+    /// simulator's roller and in the host's physics alike: dead centre reads 0, a putt that
+    /// caught the edge nearly the cup's radius. (Read as the distance where it went over the
+    /// rim, every holed line was equally near, and the planner's first pass took any of them
+    /// for the line of its pace.)
+    #[test]
+    fn a_holed_roll_is_as_close_as_its_line() {
+        use crate::strategy::green_model::ModelPhysics;
+        let green = Green::generate(&GreenConfig::flat(), 1).unwrap();
+        let a = green.rolling_resistance_mm_s2();
+        let truth = TrueGreen {
+            green: Arc::new(green),
+            ball: BallConfig::default(),
+            cup: CupConfig::default(),
+        };
+        let host = ModelPhysics::plane([0.0, 0.0], a);
+        let v = flat_speed_for(4_300.0, a, 0.25 * G_MM_S2);
+        let cup = [0.0, 4_000.0];
+        for offset in [0.0, 20.0, 45.0] {
+            let l = [Launch {
+                speed_mm_s: v,
+                direction_rad: std::f64::consts::FRAC_PI_2 - (offset / 4_000.0f64).atan(),
+            }];
+            for physics in [&truth as &dyn PuttPhysics, &host] {
+                let mut o = [Rolled::EMPTY];
+                physics.roll_batch([0.0, 0.0], cup, &l, &mut o);
+                assert!(o[0].holed, "{offset}: {o:?}");
+                assert!((o[0].closest_mm - offset).abs() < 1.0, "{offset}: {o:?}");
+            }
+        }
+    }
 }

@@ -1,11 +1,13 @@
 //! The host's own rolling-ball physics over a modelled green: what the planner rolls candidate
 //! putts through when it does not have the simulator's true green.
 //!
-//! The ball leaves the face sliding; it skids at μg (μ = 0.25, a typical ball-on-turf sliding
-//! friction, A. R. Penner, "The physics of putting", Can. J. Phys. 80 (2002)) until it rolls at
-//! 5/7 of its launch speed, then slows at the Stimp's rolling resistance v²/(2S) while the slope
-//! pulls it with 5/7·g·grade (a rolling sphere, I = 2/5·m·r²). Integrated with the midpoint rule
-//! at 5 ms steps. It drops when its centre passes within the cup's radius slowly enough to fall
+//! The ball leaves the face sliding; it skids against μg (μ = 0.25, a typical ball-on-turf
+//! sliding friction, A. R. Penner, "The physics of putting", Can. J. Phys. 80 (2002)) with the
+//! whole of gravity along the slope pulling it, until it rolls (5/7 of its launch speed on the
+//! level); then it slows at the Stimp's rolling resistance v²/(2S) while the slope pulls it with
+//! 5/7·g·grade (a rolling sphere, I = 2/5·m·r²). Integrated with the midpoint rule at 5 ms
+//! steps. Given the same slope, it stops balls within a few millimetres of the simulator's
+//! integrator (`sim::oracle` tests). It drops when its centre passes within the cup's radius slowly enough to fall
 //! by its own radius before the far rim: v < chord / √(2r/g), 1.64 m/s over the centre of a
 //! 108 mm cup (the capture speed A. R. Penner and B. Holmes give for a centred putt is
 //! 1.6 m/s).
@@ -89,14 +91,68 @@ impl ModelPhysics {
 
     /// Roll one launch.
     pub fn roll(&self, from: [f64; 2], cup: [f64; 2], l: Launch) -> Rolled {
-        let mu_g = SKID_MU * G_MM_S2;
         let (s, c) = l.direction_rad.sin_cos();
         let v0 = l.speed_mm_s.max(0.0);
-        // The skid: straight on at μg until the ball rolls at 5/7 of its speed.
-        let skid = 12.0 / 49.0 * v0 * v0 / mu_g;
-        let p = [from[0] + c * skid, from[1] + s * skid];
-        let v = [c * v0 * 5.0 / 7.0, s * v0 * 5.0 / 7.0];
-        self.roll_on(p, v, cup, seg_dist(from, p, cup))
+        let (p, v, closest) = self.skid(from, [c * v0, s * v0], cup);
+        self.roll_on(p, v, cup, closest)
+    }
+
+    /// The skid from `from` at launch velocity `v` (no spin): the sliding ball feels the whole
+    /// of gravity along the slope and the sliding friction μg against its slip (the velocity
+    /// of its contact point), which also spins it up at 5/2·μg, so the slip falls at about
+    /// 7/2·μg; when it is gone the ball rolls at (5·v + 2·u)/7, the speed that keeps its
+    /// angular momentum about the contact point (Penner 2002). On a level green that is 5/7
+    /// of the launch speed after 12/49·v₀²/(μg) of travel; on a slope the skid's fifth of a
+    /// second already bends the line (a fifth of the whole break of a 1.3 m roll on a 1.5 %
+    /// side slope). The position, velocity and closest approach to `cup` when the roll begins.
+    fn skid(&self, from: [f64; 2], v: [f64; 2], cup: [f64; 2]) -> ([f64; 2], [f64; 2], f64) {
+        let mu_g = SKID_MU * G_MM_S2;
+        let (mut p, mut v, mut u) = (from, v, [0.0; 2]);
+        let mut closest = (p[0] - cup[0]).hypot(p[1] - cup[1]);
+        // Rates of velocity and spin at (p, v, u); `None` once the slip is gone.
+        let rates = |p: [f64; 2], v: [f64; 2], u: [f64; 2]| {
+            let slip = [v[0] - u[0], v[1] - u[1]];
+            let n = slip[0].hypot(slip[1]);
+            if n <= 0.0 {
+                return None;
+            }
+            let d = [slip[0] / n, slip[1] / n];
+            let g = self.slope.at(p);
+            Some((
+                [-G_MM_S2 * g[0] - mu_g * d[0], -G_MM_S2 * g[1] - mu_g * d[1]],
+                [2.5 * mu_g * d[0], 2.5 * mu_g * d[1]],
+            ))
+        };
+        let mut t = 0.0;
+        while t < MAX_S {
+            let slip = (v[0] - u[0]).hypot(v[1] - u[1]);
+            // The slip is gone within this step: the rest of it is a fraction of a step.
+            let dt = (slip / (3.5 * mu_g)).min(DT_S);
+            let Some((a0, w0)) = rates(p, v, u) else {
+                break;
+            };
+            let h = 0.5 * dt;
+            let (mp, mv, mu) = (
+                [p[0] + v[0] * h, p[1] + v[1] * h],
+                [v[0] + a0[0] * h, v[1] + a0[1] * h],
+                [u[0] + w0[0] * h, u[1] + w0[1] * h],
+            );
+            let (am, wm) = rates(mp, mv, mu).unwrap_or((a0, w0));
+            let np = [p[0] + mv[0] * dt, p[1] + mv[1] * dt];
+            closest = closest.min(seg_dist(p, np, cup));
+            p = np;
+            v = [v[0] + am[0] * dt, v[1] + am[1] * dt];
+            u = [u[0] + wm[0] * dt, u[1] + wm[1] * dt];
+            t += dt;
+            if dt < DT_S {
+                break;
+            }
+        }
+        let rolling = [
+            (5.0 * v[0] + 2.0 * u[0]) / 7.0,
+            (5.0 * v[1] + 2.0 * u[1]) / 7.0,
+        ];
+        (p, rolling, closest)
     }
 
     /// Roll a ball already rolling at `p` with velocity `v` (mm/s) on, to rest or the cup.
@@ -136,9 +192,12 @@ impl ModelPhysics {
             if b < r {
                 let chord = 2.0 * (r * r - b * b).sqrt();
                 if sp < chord / t_fall {
+                    // Dropped: how near the centre its line would have passed.
+                    let d = [cup[0] - p[0], cup[1] - p[1]];
+                    let line = (v[0] * d[1] - v[1] * d[0]).abs() / sp.max(1e-9);
                     return Rolled {
                         rest_mm: cup,
-                        closest_mm: closest,
+                        closest_mm: closest.min(line),
                         holed: true,
                     };
                 }

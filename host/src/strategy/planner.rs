@@ -50,7 +50,9 @@ pub struct Launch {
 pub struct Rolled {
     /// Rest point (or where it dropped), green frame, mm.
     pub rest_mm: [f64; 2],
-    /// Closest approach of the ball's centre to the cup centre, mm.
+    /// Closest approach of the ball's centre to the cup centre, mm; for a holed roll, how near
+    /// the centre its line would have passed (so that among holed lines the centred one is
+    /// nearest, as the planner's first pass needs).
     pub closest_mm: f64,
     pub holed: bool,
 }
@@ -411,8 +413,8 @@ pub fn heading_for(direction_rad: f64) -> f64 {
 
 /// Plan from a base pose: the ball sits at `address_mm` in the base frame, so it moves a
 /// little as the base turns to the chosen line. Plans at the current heading, turns, and plans
-/// again from where the ball then sits (the second plan's ball is at most millimetres from
-/// the first's). Returns the plan and the turn to make, radians.
+/// again from where the ball then sits, about the first plan's aim off the straight line from
+/// there. Returns the plan and the turn to make, radians.
 pub fn plan_from_pose(
     physics: &dyn PuttPhysics,
     pose: GreenPose,
@@ -429,7 +431,10 @@ pub fn plan_from_pose(
     let turned = pose.turned(turn);
     let ball2 = turned.to_green(address_mm);
     let dist2 = (cup_mm[0] - ball2[0]).hypot(cup_mm[1] - ball2[1]);
-    // The line moved by millimetres: search a narrow fan about the first plan's line.
+    // The ball moved with the turn (by a tenth of a metre across the line for a turn of 20°
+    // with the ball 0.3 m from the base's centre), but the break barely changes over that:
+    // search a narrow fan about the first plan's aim off the new straight line.
+    let straight2 = (cup_mm[1] - ball2[1]).atan2(cup_mm[0] - ball2[0]);
     let narrow = PlannerConfig {
         span_rad: cfg.span_rad.min(4.0 * cfg.step_rad),
         ..*cfg
@@ -441,7 +446,7 @@ pub fn plan_from_pose(
         flat_speed(dist2),
         scatter,
         &narrow,
-        Some(first.launch.direction_rad),
+        Some(straight2 + first.aim_left_rad),
     )?;
     let turn2 = wrap(heading_for(second.launch.direction_rad) - pose.heading_rad);
     Ok((second, turn2, pose.turned(turn2).to_green(address_mm)))
