@@ -839,7 +839,13 @@ impl GreenModel {
     pub fn learn_seen(&mut self, seen: PuttSeen) -> Learned {
         let ws = windows(&seen, protocol::golf::CUP_RADIUS_MM);
         let mut reset = None;
-        if let (true, Some(f)) = (self.probation > 0, self.factor.take()) {
+        // The factor is taken only on probation (it is put back below): the gate needs it.
+        let probation = if self.probation > 0 {
+            self.factor.take()
+        } else {
+            None
+        };
+        if let Some(f) = probation {
             self.probation -= 1;
             for w in &ws {
                 let (rows, z, var) = self.window_rows(w);
@@ -868,10 +874,13 @@ impl GreenModel {
                 self.notices = notices;
                 self.short_strokes = strokes;
                 self.stroke_launches = launches;
-                for s in session {
-                    self.add(s, false);
+                // The session's putts again, each gated against the fit of those before it
+                // (the verdicts they had were against the model of the other green).
+                for mut s in session {
+                    s.rejected.clear();
+                    self.add(s, true);
+                    self.solve();
                 }
-                self.solve();
                 self.notices.push(message.clone());
                 reset = Some(message);
             }
@@ -1841,6 +1850,55 @@ mod tests {
             "{got:?}"
         );
         assert_eq!(moved.putts(), PROBATION_PUTTS);
+    }
+
+    /// A stretch of a roll's points shifted across the cameras' line of sight (a mismatched
+    /// stereo pairing, say) bends its windows far beyond the fit and their own uncertainty:
+    /// the gate refuses them, and the model learns the green as if the putt were clean.
+    #[test]
+    fn the_gate_refuses_windows_that_bend_beyond_the_fit() {
+        let pose = GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        };
+        let prior = GreenPrior {
+            tilt: 0.01,
+            undulation: 0.01,
+            length_mm: 600.0,
+        };
+        let mut clean = GreenModel::with_prior(10.0, prior);
+        let mut faulty = GreenModel::with_prior(10.0, prior);
+        let putts = putts_over(&hills, 0, 13);
+        for r in &putts[..12] {
+            clean.learn(r, pose, None, 0.0);
+            faulty.learn(r, pose, None, 0.0);
+        }
+        assert_eq!(faulty.rejected, clean.rejected);
+        let mut bad = putts[12].clone();
+        let t0 = bad.raw[bad.raw.len() / 3].t_s;
+        for p in bad.raw.iter_mut().filter(|p| (p.t_s - t0).abs() < 0.15) {
+            p.x_mm += 30.0;
+        }
+        clean.learn(&putts[12], pose, None, 0.0);
+        faulty.learn(&bad, pose, None, 0.0);
+        let refused = &faulty.seen.last().unwrap().rejected;
+        assert!(
+            !refused.is_empty(),
+            "no window of the shifted stretch refused"
+        );
+        assert!(
+            refused.len() <= clean.seen.last().unwrap().rejected.len() + 3,
+            "{refused:?}"
+        );
+        // The field is learned as from the clean putt.
+        for p in [[0.0, 1_500.0], [-400.0, 2_000.0], [300.0, 2_300.0]] {
+            let (c, f) = (clean.gradient(p), faulty.gradient(p));
+            assert!(
+                (c[0] - f[0]).hypot(c[1] - f[1]) < 0.001,
+                "{p:?}: clean {c:?}, with the fault {f:?}"
+            );
+        }
     }
 
     #[test]
