@@ -43,7 +43,7 @@ fn configs() -> Vec<(&'static str, PlannerConfig)> {
     vec![
         ("default", d),
         ("samples 128", PlannerConfig { samples: 128, ..d }),
-        ("speeds 16", PlannerConfig { speeds: 16, ..d }),
+        ("speeds 8", PlannerConfig { speeds: 8, ..d }),
         (
             "speeds 16, samples 128",
             PlannerConfig {
@@ -154,7 +154,10 @@ fn on_host_physics(
     let ball0 = pose.to_green(address);
     let straight = (cup[1] - ball0[1]).atan2(cup[0] - ball0[0]);
     let turn0 = wrap(heading_for(straight) - pose.heading_rad);
-    let scatter = host::sim::oracle::true_scatter(&putter, &robot, turn0);
+    let mut scatter = host::sim::oracle::true_scatter(&putter, &robot, turn0);
+    // SCATTER_SCALE=K: plan under K times the true direction scatter (a strike learned from
+    // launches measured with more spread than the strike has).
+    scatter.direction_sigma_rad *= env("SCATTER_SCALE", 1.0);
     let mu_g = ball.skid_friction * host::strategy::planner::G_MM_S2;
     let (plan, turn, ball_at) = plan_from_pose(
         &physics,
