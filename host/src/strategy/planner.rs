@@ -108,9 +108,9 @@ pub struct PlannerConfig {
 impl Default for PlannerConfig {
     fn default() -> Self {
         PlannerConfig {
-            // 16 paces 3.6 % apart: with 8 (7.9 % apart, four times the strike's 2 % speed
-            // spread) the oracle's first putts on the rough green hole 82.8 % of the time in
-            // expectation, with 16 87.5 %; 128 samples instead of 32 change nothing
+            // 16 paces 3.6 % apart: the oracle's first putts on the rough green hole 92.3 % of
+            // the time in expectation, with 8 (7.9 % apart, four times the strike's 2 % speed
+            // spread) 91.0 %; 128 samples instead of 32 gain 0.6 points at 3.5 times the time
             // (`examples/oracle_ceiling.rs`, 40 holes, seed 5).
             speeds: 16,
             speed_range: [0.85, 1.45],
