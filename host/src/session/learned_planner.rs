@@ -31,8 +31,8 @@ pub struct LearnedPlanner<'m> {
     last: Option<(GreenPose, f64, f64)>,
     /// Why the model was reset during this hole (it was of another green), for the operator.
     pub resets: Vec<String>,
-    /// After a miss: where its roll began and the model's error at its rest (actual less
-    /// predicted), green frame, mm.
+    /// After a miss: where its ball was struck from and the model's error at its rest
+    /// (actual less predicted), green frame, mm.
     correction: Option<([f64; 2], [f64; 2])>,
 }
 
@@ -228,16 +228,12 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 self.resets.push(message);
             }
             self.correction = None;
-            if let (false, Some(rest), Some(first)) = (
-                putt.outcome.holed(),
-                putt.outcome.rest_mm,
-                roll.path.first(),
-            ) {
+            if let (false, Some(rest)) = (putt.outcome.holed(), putt.outcome.rest_mm) {
                 if let Some(predicted) = self.model.predict_rest_of(roll, pose) {
                     let actual = pose.to_green([rest[0], rest[1]]);
                     let d = [actual[0] - predicted[0], actual[1] - predicted[1]];
                     if d[0].hypot(d[1]) < CORRECTION_MAX_MM {
-                        self.correction = Some((pose.to_green([first.x_mm, first.y_mm]), d));
+                        self.correction = Some((pose.to_green(s.ball_address_mm), d));
                     }
                 }
             }
@@ -306,5 +302,72 @@ mod tests {
             ..b
         };
         assert_eq!(right.words(), "aim 2.0 in right, dies 3 in short");
+    }
+
+    /// Records the notes of the tries a learned planner plans.
+    struct Notes<'m> {
+        inner: LearnedPlanner<'m>,
+        notes: Vec<String>,
+    }
+
+    impl PuttPlanner for Notes<'_> {
+        fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
+            let p = self.inner.plan(s, cfg)?;
+            self.notes.push(p.note.clone());
+            Ok(p)
+        }
+
+        fn learn(&mut self, s: &PuttSituation, p: &PlannedTry, putt: &PuttReport) {
+            self.inner.learn(s, p, putt);
+        }
+    }
+
+    /// After a miss the ball is returned to address, a few millimetres from where the miss
+    /// was struck and far from where its roll was first seen (half a second on): the next
+    /// try aims off by the model's error on the missed line.
+    #[test]
+    fn a_try_from_where_a_miss_was_struck_aims_off_for_it() {
+        use crate::sim::{hole_seed, rig_seed, GreenPreset, SimCameras, SimConfig, SimHole};
+        let sim = SimConfig::new(GreenPreset::Rough);
+        let mut cfg = SessionConfig {
+            policy: crate::session::Policy::Learned,
+            ..SessionConfig::default()
+        };
+        crate::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);
+        let prior = crate::strategy::learned::GreenPrior::from_filter(&cfg.roll.filter);
+        let cameras = SimCameras::new(&sim, rig_seed(5)).unwrap();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        // A small search: this test checks what a retry aims at, not how good the plan is.
+        let planner = PlannerConfig {
+            speeds: 4,
+            samples: 8,
+            neighbours: 1,
+            ..PlannerConfig::default()
+        };
+        for i in 0..8 {
+            let seed = hole_seed(5, i);
+            let mut h = SimHole::on_rig(&sim, &cameras, seed).unwrap();
+            let mut model = GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior);
+            let mut rec = Notes {
+                inner: LearnedPlanner::new(&mut model, h.surveyed_pose(&sim, seed), planner),
+                notes: Vec::new(),
+            };
+            let mut log = Vec::new();
+            h.play_planned(
+                &cfg,
+                1,
+                &mut log,
+                &mut crate::session::Quiet,
+                &stop,
+                Some(&mut rec),
+            )
+            .unwrap();
+            if rec.notes.len() >= 2 {
+                assert!(!rec.notes[0].contains("aimed off"), "{:?}", rec.notes);
+                assert!(rec.notes[1].contains("aimed off"), "{:?}", rec.notes);
+                return;
+            }
+        }
+        panic!("none of eight holes was missed on its first try");
     }
 }
