@@ -115,7 +115,6 @@ fn on_host_physics(
     spacing_mm: f64,
 ) -> Result<OracleDecision, String> {
     use host::strategy::green_model::{ModelPhysics, SlopeGrid};
-    use host::strategy::planner::{flat_speed_for, heading_for, plan_from_pose, wrap, GreenPose};
     let w = h.world.lock();
     let g = w.green();
     let [x0, x1, y0, y1] = w.config().green.extent_mm;
@@ -140,44 +139,10 @@ fn on_host_physics(
         rolling_mm_s2: a,
         cup_radius_mm: w.config().cup.radius_mm,
     };
-    let cup = w.cup_world_mm().ok_or("no cup on the green")?;
-    let cup = [cup[0], cup[1]];
-    let p = w.robot().position_mm();
-    let pose = GreenPose {
-        x_mm: p[0],
-        y_mm: p[1],
-        heading_rad: w.heading_rad(),
-    };
-    let (putter, robot, ball) = (w.config().putter, w.config().robot, w.config().ball);
-    let (address, _) = w.robot().address_in_robot(&putter);
     drop(w);
-    let ball0 = pose.to_green(address);
-    let straight = (cup[1] - ball0[1]).atan2(cup[0] - ball0[0]);
-    let turn0 = wrap(heading_for(straight) - pose.heading_rad);
-    let mut scatter = host::sim::oracle::true_scatter(&putter, &robot, turn0);
     // SCATTER_SCALE=K: plan under K times the true direction scatter (a strike learned from
     // launches measured with more spread than the strike has).
-    scatter.direction_sigma_rad *= env("SCATTER_SCALE", 1.0);
-    let mu_g = ball.skid_friction * host::strategy::planner::G_MM_S2;
-    let (plan, turn, ball_at) = plan_from_pose(
-        &physics,
-        pose,
-        address,
-        cup,
-        |d| flat_speed_for(d, a, mu_g),
-        scatter,
-        &o.planner,
-    )
-    .map_err(|e| e.to_string())?;
-    let stroke = o.launches.nearest(plan.launch.speed_mm_s);
-    Ok(OracleDecision {
-        pose,
-        cup_mm: cup,
-        ball_mm: ball_at,
-        turn_rad: turn,
-        plan,
-        stroke,
-    })
+    o.decide_on(&physics, a, env("SCATTER_SCALE", 1.0))
 }
 
 fn main() -> anyhow::Result<()> {

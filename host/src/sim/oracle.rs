@@ -175,17 +175,34 @@ pub struct OraclePlanner {
 impl OraclePlanner {
     /// Plan the next try from the world as it truly stands.
     pub fn decide(&self) -> Result<OracleDecision, String> {
-        let (physics, pose, cup, putter, robot, ball, address) = {
+        let physics = {
+            let w = self.world.lock();
+            TrueGreen {
+                green: w.green_shared(),
+                ball: w.config().ball,
+                cup: w.config().cup,
+            }
+        };
+        let a = physics.green.rolling_resistance_mm_s2();
+        self.decide_on(&physics, a, 1.0)
+    }
+
+    /// Plan the next try from the world as it stands, rolling the candidates on `physics`
+    /// (whose rolling resistance is `rolling_mm_s2`) instead of the true green, under the true
+    /// scatter with its direction spread `direction_scale` times as wide: how the plan fares
+    /// on another model of the same green, or with a strike known less well.
+    pub fn decide_on(
+        &self,
+        physics: &dyn PuttPhysics,
+        rolling_mm_s2: f64,
+        direction_scale: f64,
+    ) -> Result<OracleDecision, String> {
+        let (pose, cup, putter, robot, ball, address) = {
             let w = self.world.lock();
             let cup = w.cup_world_mm().ok_or("no cup on the green")?;
             let p = w.robot().position_mm();
             let (address, _) = w.robot().address_in_robot(&w.config().putter);
             (
-                TrueGreen {
-                    green: w.green_shared(),
-                    ball: w.config().ball,
-                    cup: w.config().cup,
-                },
                 GreenPose {
                     x_mm: p[0],
                     y_mm: p[1],
@@ -203,15 +220,15 @@ impl OraclePlanner {
         let ball0 = pose.to_green(address);
         let straight = (cup[1] - ball0[1]).atan2(cup[0] - ball0[0]);
         let turn0 = wrap(heading_for(straight) - pose.heading_rad);
-        let scatter = true_scatter(&putter, &robot, turn0);
-        let a = physics.green.rolling_resistance_mm_s2();
+        let mut scatter = true_scatter(&putter, &robot, turn0);
+        scatter.direction_sigma_rad *= direction_scale;
         let mu_g = ball.skid_friction * G_MM_S2;
         let (plan, turn, ball_at) = plan_from_pose(
-            &physics,
+            physics,
             pose,
             address,
             cup,
-            |d| flat_speed_for(d, a, mu_g),
+            |d| flat_speed_for(d, rolling_mm_s2, mu_g),
             scatter,
             &self.planner,
         )

@@ -1635,6 +1635,19 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// The base at the green's origin, facing along its y axis.
+    const AT_ORIGIN: GreenPose = GreenPose {
+        x_mm: 0.0,
+        y_mm: 0.0,
+        heading_rad: 0.0,
+    };
+    /// The prior of the hilly test greens: a 1 % tilt and 1 % hills 600 mm across.
+    const HILLY: GreenPrior = GreenPrior {
+        tilt: 0.01,
+        undulation: 0.01,
+        length_mm: 600.0,
+    };
+
     #[test]
     fn cholesky_solves_a_small_system() {
         let a = [4.0, 2.0, 2.0, 3.0];
@@ -1814,16 +1827,8 @@ mod tests {
     #[ignore = "not yet met: two putts' windows do not tell these hills from the same hills moved \
                 half a metre; cargo test --release -p host --lib another_hilly -- --ignored"]
     fn a_model_of_another_hilly_green_as_rough_is_reset() {
-        let pose = GreenPose {
-            x_mm: 0.0,
-            y_mm: 0.0,
-            heading_rad: 0.0,
-        };
-        let prior = GreenPrior {
-            tilt: 0.01,
-            undulation: 0.01,
-            length_mm: 600.0,
-        };
+        let pose = AT_ORIGIN;
+        let prior = HILLY;
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("green.json");
         let mut m = GreenModel::with_prior(10.0, prior);
@@ -1857,16 +1862,8 @@ mod tests {
     /// the gate refuses them, and the model learns the green as if the putt were clean.
     #[test]
     fn the_gate_refuses_windows_that_bend_beyond_the_fit() {
-        let pose = GreenPose {
-            x_mm: 0.0,
-            y_mm: 0.0,
-            heading_rad: 0.0,
-        };
-        let prior = GreenPrior {
-            tilt: 0.01,
-            undulation: 0.01,
-            length_mm: 600.0,
-        };
+        let pose = AT_ORIGIN;
+        let prior = HILLY;
         let mut clean = GreenModel::with_prior(10.0, prior);
         let mut faulty = GreenModel::with_prior(10.0, prior);
         let putts = putts_over(&hills, 0, 13);
@@ -1904,16 +1901,8 @@ mod tests {
     #[test]
     fn hills_are_learned_from_the_triangulated_points_where_the_smoothed_path_misleads() {
         let a = rolling_resistance_mm_s2(10.0);
-        let pose = GreenPose {
-            x_mm: 0.0,
-            y_mm: 0.0,
-            heading_rad: 0.0,
-        };
-        let prior = GreenPrior {
-            tilt: 0.01,
-            undulation: 0.01,
-            length_mm: 600.0,
-        };
+        let pose = AT_ORIGIN;
+        let prior = HILLY;
         // Putts across the hills from a circle round them, and points along their lines.
         let mut lines = Vec::new();
         let putts: Vec<Roll> = (0..24)
@@ -2028,11 +2017,7 @@ mod tests {
     /// `putts` putts rolled on the plane `g`, learned into `m`; the results of learning.
     fn learn_plane(m: &mut GreenModel, g: [f64; 2], putts: usize) -> Vec<Learned> {
         let a = rolling_resistance_mm_s2(10.0);
-        let pose = GreenPose {
-            x_mm: 0.0,
-            y_mm: 0.0,
-            heading_rad: 0.0,
-        };
+        let pose = AT_ORIGIN;
         (0..putts)
             .map(|i| {
                 let dir = (i as f64 * 137.5f64).to_radians();
@@ -2148,11 +2133,7 @@ mod tests {
         let cfg = crate::session::SessionConfig::default();
         let table = &cfg.table;
         let address = cfg.ball_address_mm;
-        let pose = GreenPose {
-            x_mm: 0.0,
-            y_mm: 0.0,
-            heading_rad: 0.0,
-        };
+        let pose = AT_ORIGIN;
         let ball = pose.to_green(address);
         // A cup 150 mm past the ball on the flat.
         let cup = [ball[0], ball[1] + 150.0];
