@@ -224,6 +224,9 @@ impl PuttPlanner for LearnedPlanner<'_> {
         }
         if let (Some((pose, v, _)), Some(roll)) = (self.last.take(), &putt.roll) {
             let cup = [putt.cup_mm[0], putt.cup_mm[1]];
+            if let (false, Some(rest)) = (putt.outcome.holed(), putt.outcome.rest_mm) {
+                self.model.note_prediction(roll, pose, [rest[0], rest[1]]);
+            }
             if let Learned::Reset(message) = self.model.learn(roll, pose, Some(cup), v) {
                 self.resets.push(message);
             }

@@ -105,6 +105,17 @@ const WINDOW_MODEL_SIGMA_MM: f64 = 1.5;
 /// Share of the undulations' pull over a window that the smoothed path does not show
 /// faithfully (see [`GreenModel::window_rows`]): measured on the simulator's rough green.
 const UNDULATION_SHARE: f64 = 1.2;
+/// Half the span of samples a replayed roll's first velocity is read over, s.
+const REPLAY_HALF_SPAN_S: f64 = 0.2;
+/// The model's own scatter is taken over this many of its latest misses: enough for a spread
+/// to a sixth of itself (1/√(2n)), few enough to follow the model as it learns.
+const OWN_ERROR_PUTTS: usize = 20;
+/// And is not used until this many misses have shown it.
+const MIN_OWN_ERRORS: usize = 3;
+/// A rest this far from where the model rolls the putt is a tracking fault, not the model's
+/// error, mm: a 2 % side slope breaks a dying 4 m putt at Stimp 10 by about a metre
+/// (5/7·g·0.02·T²/2 with T = 3.8 s), and this is half as much again.
+const MAX_OWN_ERROR_MM: f64 = 1_500.0;
 /// The gate on a window: χ² of two degrees of freedom at p = 0.001.
 const GATE_CHI2: f64 = 13.8;
 /// No green's slope is steeper than this where a ball is putted (the steepest the tour preset
@@ -487,6 +498,10 @@ pub struct GreenModel {
     short_strokes: Vec<ShortStrokes>,
     /// Launches of short strokes, read from how far they rolled.
     stroke_launches: Vec<StrokeLaunches>,
+    /// The model's own errors on the session's missed putts, each noted before the putt was
+    /// learned ([`GreenModel::note_prediction`]): the launch speed's share and the launch
+    /// direction (radians) that would have moved the model's rest to the real one.
+    own_errors: Vec<[f64; 2]>,
 }
 
 /// The launches one stroke (swing speed and backswing) has given on short putts, each as its
@@ -576,6 +591,7 @@ impl GreenModel {
             notices: Vec::new(),
             short_strokes: Vec::new(),
             stroke_launches: Vec::new(),
+            own_errors: Vec::new(),
         }
     }
 
@@ -1199,7 +1215,17 @@ impl GreenModel {
     pub fn predict_rest_of(&self, roll: &Roll, pose: GreenPose) -> Option<[f64; 2]> {
         let launch = roll.launch.as_ref().map_or(0.0, |l| l.speed_mm_s);
         let k = early_rolling(&roll.path, launch)?;
-        let (a, b) = (roll.path[k - 1], roll.path[k + 1]);
+        // The velocity from the samples [`REPLAY_HALF_SPAN_S`] either side (at least the
+        // neighbours): a chord's direction is the tangent's at its middle to second order,
+        // and its noise falls as the span grows (±1 mm over a 0.1 s chord of a ball at
+        // 1.8 m/s is 0.9° of direction; over 0.4 s, 0.2°).
+        // As many samples either side, so that the chord is centred on the sample.
+        let reach = k.min(roll.path.len() - 1 - k);
+        let m = (1..=reach)
+            .find(|&m| roll.path[k + m].t_s - roll.path[k - m].t_s >= 2.0 * REPLAY_HALF_SPAN_S)
+            .unwrap_or(reach)
+            .max(1);
+        let (a, b) = (roll.path[k - m], roll.path[k + m]);
         let dt = b.t_s - a.t_s;
         if dt <= 0.0 {
             return None;
@@ -1217,6 +1243,55 @@ impl GreenModel {
                 .roll_rolling(p, v, [f64::INFINITY; 2])
                 .rest_mm,
         )
+    }
+
+    /// Note the model's error on a missed putt before it is learned: where the model rolls it
+    /// on from its first rolling sample ([`Self::predict_rest_of`]) against `rest_mm`, where it
+    /// really stopped (base frame of `pose`). The miss is along and across the roll; along, a
+    /// distance error δD of a roll D long is the launch speed off by δD/2D (distance goes as
+    /// the speed squared); across, δ is a launch direction off by δ/D. Rolls shorter than
+    /// [`SHORT_ROLL_MM`] are not noted (a millimetre of tracking is a large share of them),
+    /// nor rests more than [`MAX_OWN_ERROR_MM`] from the model's (a tracking fault, not the
+    /// model).
+    pub fn note_prediction(&mut self, roll: &Roll, pose: GreenPose, rest_mm: [f64; 2]) {
+        let (Some(first), Some(predicted)) = (roll.path.first(), self.predict_rest_of(roll, pose))
+        else {
+            return;
+        };
+        let start = pose.to_green([first.x_mm, first.y_mm]);
+        let actual = pose.to_green(rest_mm);
+        let run = [actual[0] - start[0], actual[1] - start[1]];
+        let d = run[0].hypot(run[1]);
+        if d.is_nan() || d < SHORT_ROLL_MM {
+            return;
+        }
+        let u = [run[0] / d, run[1] / d];
+        let e = [actual[0] - predicted[0], actual[1] - predicted[1]];
+        let speed = (e[0] * u[0] + e[1] * u[1]) / (2.0 * d);
+        let direction = (u[0] * e[1] - u[1] * e[0]) / d;
+        if speed.is_finite() && direction.is_finite() && e[0].hypot(e[1]) < MAX_OWN_ERROR_MM {
+            self.own_errors.push([speed, direction]);
+        }
+    }
+
+    /// The model's own scatter: the RMS of its errors on the last [`OWN_ERROR_PUTTS`] misses
+    /// noted, as launch speed share and direction, none until [`MIN_OWN_ERRORS`] have been.
+    /// The planner plans under it and the strike's together: a line the model is unsure of
+    /// is as uncertain as one the putter strikes unsurely.
+    pub fn own_scatter(&self) -> Scatter {
+        let recent = &self.own_errors[self.own_errors.len().saturating_sub(OWN_ERROR_PUTTS)..];
+        if recent.len() < MIN_OWN_ERRORS {
+            return Scatter {
+                direction_sigma_rad: 0.0,
+                speed_sigma: 0.0,
+            };
+        }
+        let n = recent.len() as f64;
+        let rms = |k: usize| (recent.iter().map(|e| e[k] * e[k]).sum::<f64>() / n).sqrt();
+        Scatter {
+            direction_sigma_rad: rms(1),
+            speed_sigma: rms(0),
+        }
     }
 
     /// Where the model rolls a launch from `from` (green frame), ignoring any cup.
@@ -1539,7 +1614,12 @@ pub fn plan_learned(
         ball[1].max(cup[1]) + margin,
     ];
     let physics = model.physics(area, protocol::golf::CUP_RADIUS_MM);
-    let (scatter, _bias, ratio) = model.strike();
+    let (strike, _bias, ratio) = model.strike();
+    let own = model.own_scatter();
+    let scatter = Scatter {
+        direction_sigma_rad: strike.direction_sigma_rad.hypot(own.direction_sigma_rad),
+        speed_sigma: strike.speed_sigma.hypot(own.speed_sigma),
+    };
     let a = physics.rolling_mm_s2;
     let (plan, turn, ball_at) = plan_from_pose(
         &physics,
@@ -1705,6 +1785,48 @@ mod tests {
             rejected: 0,
             raw: Vec::new(),
         }
+    }
+
+    /// A flat model of a green tilted 1 % across the putts: every miss it is shown, rolled on
+    /// from its first rolling sample, stops short of the break the green gave. The model
+    /// notes that as its own scatter, across the line far more than along it, and the
+    /// planner's scatter then holds it; before three misses it holds none.
+    #[test]
+    fn the_model_notes_its_own_errors_on_misses_as_scatter() {
+        let a = rolling_resistance_mm_s2(10.0);
+        let mut m = GreenModel::new(10.0);
+        let zero = m.own_scatter();
+        assert_eq!((zero.direction_sigma_rad, zero.speed_sigma), (0.0, 0.0));
+        for i in 0..3 {
+            // Putts along +y, the green falling to +x.
+            let dir = FRAC_PI_2 + (i as f64 - 1.0) * 0.05;
+            let roll = rolled_on_plane([-0.01, 0.0], a, 2_000.0, dir);
+            let last = roll.path.last().unwrap();
+            m.note_prediction(&roll, AT_ORIGIN, [last.x_mm, last.y_mm]);
+            if i < 2 {
+                assert_eq!(m.own_scatter().direction_sigma_rad, 0.0);
+            }
+        }
+        let own = m.own_scatter();
+        // The break of a 1 % slope over a 4 m roll: a few degrees of launch direction.
+        assert!(
+            own.direction_sigma_rad > 1f64.to_radians()
+                && own.direction_sigma_rad < 10f64.to_radians(),
+            "{own:?}"
+        );
+        assert!(own.speed_sigma < 0.01, "{own:?}");
+        // A model that knows the tilt notes next to nothing.
+        let mut knows = GreenModel::new(10.0);
+        learn_plane(&mut knows, [-0.01, 0.0], 20);
+        for i in 0..3 {
+            let dir = FRAC_PI_2 + (i as f64 - 1.0) * 0.05;
+            let roll = rolled_on_plane([-0.01, 0.0], a, 2_000.0, dir);
+            let last = roll.path.last().unwrap();
+            knows.note_prediction(&roll, AT_ORIGIN, [last.x_mm, last.y_mm]);
+        }
+        let own = knows.own_scatter();
+        assert!(own.direction_sigma_rad < 0.2f64.to_radians(), "{own:?}");
+        assert!(own.speed_sigma < 0.005, "{own:?}");
     }
 
     /// A hilly field: a 0.8 % tilt and four bumps 12 mm high of σ 450 mm (slopes to about
