@@ -27,6 +27,13 @@
 //! what the putter table predicted. Their means correct the putter's launch relation; their
 //! spreads (after a few putts' worth of prior) are the scatter the planner plans under.
 //!
+//! **The model's own scatter.** Before a missed putt is learned, the model rolls it on from
+//! its first rolling sample and notes how far from the real rest it stops, along the roll
+//! and across it, as the launch speed share and direction that error amounts to. The RMS of
+//! the last twenty is the model's own scatter, and the planner plans under it and the
+//! strike's together: where the model is unsure of the green, a line that holds only if the
+//! model is right is not chosen.
+//!
 //! **Another green.** A model brought from a file is on probation for its first putts: their
 //! windows are compared with what it predicts, against the windows' variance and the model's
 //! own posterior variance. If they disagree far beyond both, the model is of another green
