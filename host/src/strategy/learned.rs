@@ -1258,7 +1258,7 @@ impl GreenModel {
     /// distance error δD of a roll D long is the launch speed off by δD/2D (distance goes as
     /// the speed squared); across, δ is a launch direction off by δ/D. Rolls shorter than
     /// [`SHORT_ROLL_MM`] are not noted (a millimetre of tracking is a large share of them),
-    /// nor rests more than [`MAX_OWN_ERROR_MM`] from the model's (a tracking fault, not the
+    /// nor rests more than `MAX_OWN_ERROR_MM` from the model's (a tracking fault, not the
     /// model).
     pub fn note_prediction(&mut self, roll: &Roll, pose: GreenPose, rest_mm: [f64; 2]) {
         let (Some(first), Some(predicted)) = (roll.path.first(), self.predict_rest_of(roll, pose))
@@ -1281,8 +1281,8 @@ impl GreenModel {
         }
     }
 
-    /// The model's own scatter: the RMS of its errors on the last [`OWN_ERROR_PUTTS`] misses
-    /// noted, as launch speed share and direction, none until [`MIN_OWN_ERRORS`] have been.
+    /// The model's own scatter: the RMS of its errors on the last `OWN_ERROR_PUTTS` misses
+    /// noted, as launch speed share and direction, none until `MIN_OWN_ERRORS` have been.
     /// The planner plans under it and the strike's together: a line the model is unsure of
     /// is as uncertain as one the putter strikes unsurely.
     pub fn own_scatter(&self) -> Scatter {
