@@ -326,6 +326,14 @@ fn least_squares(
         a.set_row(k, &n.transpose());
         b[k] = n.dot(&(c - origin));
     }
+    // The normal equations AᵀA·Q = Aᵀb first: on a well-conditioned system (two cameras
+    // seeing a point from well apart, every triangulation of a roll) they lose nothing that
+    // matters and cost a fraction of the QR. Their matrix squares A's condition number, so
+    // they are taken only where ‖AᵀA‖_F·‖(AᵀA)⁻¹‖_F < 10⁸ (A's condition below about 10⁴, a
+    // relative error near 10⁻⁸ at most); any other system goes to the QR below.
+    if let Some(q) = normal_equations(&a, &b) {
+        return Ok(Point3::from(origin + q));
+    }
     // Householder QR: A = QR, the least-squares Q = R⁻¹·(Qᵀb)[0..3]. A and R have the same
     // singular values, and ‖R‖_F·‖R⁻¹‖_F lies between the 2-norm condition number and three
     // times it, so refusing it above 10¹² refuses every system whose smallest singular value
@@ -344,6 +352,29 @@ fn least_squares(
         .solve_upper_triangular(&Vector3::new(qtb[0], qtb[1], qtb[2]))
         .ok_or(TriangulationError::Singular)?;
     Ok(Point3::from(origin + q))
+}
+
+/// The least-squares solution of A·q = b by the normal equations, if AᵀA is well
+/// conditioned (see [`least_squares`]).
+fn normal_equations(a: &Matrix4x3<f64>, b: &Vector4<f64>) -> Option<Vector3<f64>> {
+    let m = a.transpose() * a;
+    let rhs = a.transpose() * b;
+    // The inverse by cofactors (m is symmetric).
+    let c00 = m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)];
+    let c01 = m[(1, 2)] * m[(2, 0)] - m[(1, 0)] * m[(2, 2)];
+    let c02 = m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)];
+    let det = m[(0, 0)] * c00 + m[(0, 1)] * c01 + m[(0, 2)] * c02;
+    if !(det > 0.0) {
+        return None;
+    }
+    let c11 = m[(0, 0)] * m[(2, 2)] - m[(0, 2)] * m[(2, 0)];
+    let c12 = m[(0, 1)] * m[(2, 0)] - m[(0, 0)] * m[(2, 1)];
+    let c22 = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+    let inv = Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, c22) / det;
+    if !(m.norm() * inv.norm() < 1e8) {
+        return None;
+    }
+    Some(inv * rhs)
 }
 
 /// Distance of the right ideal pixel from the epipolar line of the left one, right-image
@@ -396,4 +427,56 @@ fn rig_id(left: &CalibratedCamera, right: &CalibratedCamera, created: OffsetDate
         created.second(),
         folded
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn qr_solution(a: &Matrix4x3<f64>, b: &Vector4<f64>) -> Vector3<f64> {
+        let qr = a.qr();
+        let mut qtb = *b;
+        qr.q_tr_mul(&mut qtb);
+        qr.r()
+            .solve_upper_triangular(&Vector3::new(qtb[0], qtb[1], qtb[2]))
+            .unwrap_or_else(Vector3::zeros)
+    }
+
+    #[test]
+    fn the_normal_equations_agree_with_the_qr_where_they_are_taken() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut taken = 0;
+        for _ in 0..1_000 {
+            let mut a = Matrix4x3::<f64>::from_fn(|_, _| rng.gen_range(-1.0..1.0));
+            for k in 0..4 {
+                let n = a.row(k).norm();
+                a.set_row(k, &(a.row(k) / n));
+            }
+            let b = Vector4::from_fn(|_, _| rng.gen_range(-3_000.0..3_000.0));
+            let reference = qr_solution(&a, &b);
+            if let Some(q) = normal_equations(&a, &b) {
+                let scale = reference.norm().max(1.0);
+                assert!((q - reference).norm() < 1e-7 * scale, "{q} vs {reference}");
+                taken += 1;
+            }
+        }
+        // Random planes are nearly all well conditioned.
+        assert!(taken > 900, "{taken} of 1000 by the normal equations");
+    }
+
+    #[test]
+    fn nearly_parallel_planes_go_to_the_qr() {
+        // Four planes through almost the same line: A is rank 2 to within 1e-6.
+        let mut a = Matrix4x3::<f64>::zeros();
+        for (k, e) in [0.0, 1e-6, -1e-6, 2e-6].into_iter().enumerate() {
+            let n = Vector3::new(1.0, e, 0.0).normalize();
+            let m = Vector3::new(0.0, e, 1.0).normalize();
+            a.set_row(k, &(if k % 2 == 0 { n } else { m }).transpose());
+        }
+        assert_eq!(
+            normal_equations(&a, &Vector4::new(1.0, 2.0, 3.0, 4.0)),
+            None
+        );
+    }
 }
