@@ -21,8 +21,7 @@ const LOGGED_PATH_SAMPLES: usize = 40;
 /// 2 m/s, curving gently) at about a third of the stereo pairs of continuous capture.
 pub const ROLL_SAMPLE_INTERVAL_S: f64 = 0.05;
 
-/// The times after launch at which the prediction is logged with its error, seconds.
-pub const PREDICTION_TIMES_S: [f64; 4] = [0.25, 0.5, 1.0, 2.0];
+pub use crate::tracking::roll::PREDICTION_TIMES_S;
 
 /// Lateral misses below this are "centre" in the log: the tracker cannot resolve less.
 const CENTRE_MM: f64 = 1.0;
@@ -110,9 +109,7 @@ pub fn putt_record(
 /// [`ROLL_SAMPLE_INTERVAL_S`], the launch, and the prediction at [`PREDICTION_TIMES_S`] with
 /// its error against where the ball ended (`outcome`).
 pub fn roll_log(r: &RollTrack, outcome: &PuttOutcome) -> Roll {
-    let t0 = r
-        .launch
-        .map_or_else(|| r.smoothed.first().map_or(0.0, |e| e.t_s), |l| l.t_s);
+    let t0 = r.launch_time_s();
     let mut path = Vec::new();
     let mut next = f64::NEG_INFINITY;
     let last = r.smoothed.len().saturating_sub(1);

@@ -245,6 +245,10 @@ trait Tangent {
     fn zero() -> Self::R;
     /// Σ cₖ·rₖ.
     fn lin<const K: usize>(terms: [(f64, Self::R); K]) -> Self::R;
+    /// Steer each step's friction by the velocity half way through it (the explicit
+    /// midpoint rule: second order in the step) rather than by the velocity at its start.
+    /// Only for steps that carry no gradient, whose formulas are the start's.
+    const MIDPOINT: bool = false;
 }
 
 struct NoTangent;
@@ -259,6 +263,23 @@ impl Tangent for NoTangent {
     fn zero() {}
     #[inline(always)]
     fn lin<const K: usize>(_: [(f64, ()); K]) {}
+}
+
+/// No gradient, and the friction steered by the midpoint velocity ([`Tangent::MIDPOINT`]):
+/// the prediction's roll-outs, whose steps are long.
+struct Lookahead;
+
+impl Tangent for Lookahead {
+    type R = ();
+    #[inline(always)]
+    fn get(&self, _: usize) {}
+    #[inline(always)]
+    fn set(&mut self, _: usize, _: ()) {}
+    #[inline(always)]
+    fn zero() {}
+    #[inline(always)]
+    fn lin<const K: usize>(_: [(f64, ()); K]) {}
+    const MIDPOINT: bool = true;
 }
 
 /// Rows of ∂ state / ∂ starting state.
@@ -427,7 +448,11 @@ fn advance<T: Tangent>(x: &mut State, t: &mut T, h: f64, dh: T::R, decel: f64, d
         }
         return;
     }
-    let (dx, dy) = (vx / speed, vy / speed);
+    let (dx, dy) = if T::MIDPOINT {
+        midpoint_direction([vx, vy], speed, [sx, sy], decel, h)
+    } else {
+        (vx / speed, vy / speed)
+    };
     let dspeed = T::lin([(dx, dvx), (dy, dvy)]);
     let s2 = speed * speed;
     let ddx = T::lin([(1.0 / speed, dvx), (-vx / s2, dspeed)]);
@@ -483,6 +508,22 @@ fn advance<T: Tangent>(x: &mut State, t: &mut T, h: f64, dh: T::R, decel: f64, d
     x[VY] += ay * h;
     t.set(VX, T::lin([(1.0, dvx), (h, dax), (ax, dh)]));
     t.set(VY, T::lin([(1.0, dvy), (h, day), (ay, dh)]));
+}
+
+/// The direction of the velocity half way through a step of `h` s from `v` (speed `speed`,
+/// not zero) under the pull `pull` and friction `decel` along the motion; the start's if the
+/// ball would stop or turn back within the first half.
+#[inline(always)]
+fn midpoint_direction(v: [f64; 2], speed: f64, pull: [f64; 2], decel: f64, h: f64) -> (f64, f64) {
+    let (ux, uy) = (v[0] / speed, v[1] / speed);
+    let hx = v[0] + (pull[0] - decel * ux) * 0.5 * h;
+    let hy = v[1] + (pull[1] - decel * uy) * 0.5 * h;
+    let n = norm(hx, hy);
+    if hx * v[0] + hy * v[1] > 0.0 && n > 0.0 {
+        (hx / n, hy / n)
+    } else {
+        (ux, uy)
+    }
 }
 
 /// The model's Jacobian over `dt` by central differences: the reference the analytic one
@@ -667,6 +708,8 @@ struct Step {
     post: Estimate,
     /// Jacobian from the previous step's posterior to this prior.
     f: Cov,
+    /// The slope felt along the rolled path up to this point.
+    felt: SlopeFelt,
 }
 
 /// The extended Kalman filter. Feed it points in time order with [`BallFilter::update`].
@@ -749,6 +792,20 @@ impl BallFilter {
     /// Points taken so far.
     pub fn accepted(&self) -> usize {
         self.steps.len()
+    }
+
+    /// The filter as it stood once it had taken accepted point `k` (from 0): the estimate
+    /// then, and what a prediction could then assume of the green ahead.
+    pub fn at_point(&self, k: usize) -> Option<(&Estimate, GreenAhead)> {
+        let s = self.steps.get(k)?;
+        Some((&s.post, GreenAhead::from_felt(&self.cfg, &s.felt)))
+    }
+
+    /// The last accepted point taken at or before `t_s`, if any.
+    pub fn last_point_by(&self, t_s: f64) -> Option<usize> {
+        self.steps
+            .partition_point(|s| s.post.t_s <= t_s)
+            .checked_sub(1)
     }
 
     pub fn update(&mut self, m: &Measurement) -> Update {
@@ -839,6 +896,7 @@ impl BallFilter {
                 p: pn,
             },
             f,
+            felt: self.felt,
         });
         Update::Accepted { d2 }
     }
@@ -959,6 +1017,7 @@ impl BallFilter {
             prior: first,
             post: first,
             f: Cov::identity(),
+            felt: self.felt,
         });
         self.pending.clear();
         self.update(&b);
@@ -1132,14 +1191,16 @@ impl Default for PredictConfig {
         PredictConfig {
             samples: 64,
             kappa: 1.0,
-            // The ball moves at most 60 mm per step, a tenth of the undulations' length, and
-            // each step ends exactly where friction stops the ball.
+            // A step holds the undulations' pull from its middle and steers the friction by
+            // the velocity half way through it (both second order in the step), integrates
+            // the constant pull exactly and ends exactly where friction stops the ball. At
+            // 150 mm (three tenths of the undulations' length) and 0.2 s per step at most,
+            // the rest point is within 0.2 mm (median; 0.5 mm p90) and the chance of holing
+            // within 0.6 % (p90) of steps ten times finer
+            // (`the_roll_outs_steps_barely_move_the_prediction`).
             step_s: 0.02,
-            step_length_fraction: 0.1,
-            // Each step ends exactly where friction stops the ball, and the constant pull
-            // within a step is integrated exactly; the limit bounds how long a step holds the
-            // direction of the friction on a ball the slope is turning.
-            max_step_s: 0.1,
+            step_length_fraction: 0.3,
+            max_step_s: 0.2,
             max_s: 20.0,
         }
     }
@@ -1194,11 +1255,38 @@ impl GreenAhead {
     /// unknown part in standard deviations, `share` the fraction of the field's variance that
     /// survives averaging over the remaining path.
     fn undulation(&self, now: [f64; 2], s: f64, xi: [f64; 2], share: f64) -> [f64; 2] {
-        let rho = (-s / self.length_mm).exp();
+        self.undulation_correlated(now, (-s / self.length_mm).exp(), xi, share)
+    }
+
+    /// [`GreenAhead::undulation`] where the correlation with the pull felt now is `rho`,
+    /// e^(−s/ℓ).
+    #[inline(always)]
+    fn undulation_correlated(&self, now: [f64; 2], rho: f64, xi: [f64; 2], share: f64) -> [f64; 2] {
+        if xi == [0.0, 0.0] {
+            return [now[0] * rho, now[1] * rho];
+        }
         let sd = self.undulation_sigma_mm_s2 * (share * (1.0 - rho * rho)).max(0.0).sqrt();
         [now[0] * rho + xi[0] * sd, now[1] * rho + xi[1] * sd]
     }
 }
+
+/// e^(−x) for x ≥ 0, by its Taylor series to the 7th power where x ≤ 1/4 (a relative error
+/// below 4·10⁻¹⁰, where the roll-outs' steps keep it) and the library's `exp` beyond.
+#[inline(always)]
+fn exp_neg(x: f64) -> f64 {
+    if x > 0.25 || x.is_nan() {
+        return (-x).exp();
+    }
+    let y = -x;
+    1.0 + y
+        * (1.0
+            + y * (1.0 / 2.0
+                + y * (1.0 / 6.0
+                    + y * (1.0 / 24.0
+                        + y * (1.0 / 120.0 + y * (1.0 / 720.0 + y * (1.0 / 5040.0)))))))
+}
+
+impl GreenAhead {}
 
 /// Variance of the mean over a length `l` of a unit-variance field with correlation e^(−s/ℓ),
 /// 2(ℓ/l)²(l/ℓ − 1 + e^(−l/ℓ)): 1 for a short stretch, 2ℓ/l for a long one.
@@ -1269,37 +1357,49 @@ fn roll_ahead(
     let mut heading = [x[VX], x[VY]];
     let start_along = gate.map(|g| g.along([x[PX], x[PY]]));
     let max_step = cfg.max_step_s.max(cfg.step_s);
-    let cup_distance = |p: [f64; 2]| norm(p[0] - cup.centre_mm[0], p[1] - cup.centre_mm[1]);
-    let mut over = cup_distance([x[PX], x[PY]]) < cup.radius_mm;
+    let cup_distance2 = |p: [f64; 2]| {
+        let (a, b) = (p[0] - cup.centre_mm[0], p[1] - cup.centre_mm[1]);
+        a * a + b * b
+    };
+    let r2 = cup.radius_mm * cup.radius_mm;
+    let mut over = cup_distance2([x[PX], x[PY]]) < r2;
     let mut lipped = false;
+    // e^(−s/ℓ) of the distance rolled, kept step by step.
+    let mut rho = 1.0;
     while t < cfg.max_s {
-        let w = ahead.undulation(now, s, xi, share);
-        x[WX] = w[0];
-        x[WY] = w[1];
-        if at_rest(&x) {
-            break;
-        }
-        let before = [x[PX], x[PY]];
-        // The undulation is set above from the distance rolled; the step holds it.
         let speed = norm(x[VX], x[VY]);
         let h = if speed > 0.0 {
             (cfg.step_length_fraction * ahead.length_mm / speed).clamp(cfg.step_s, max_step)
         } else {
             cfg.step_s
         };
-        step(&mut x, &mut NoTangent, h, f64::INFINITY);
+        // The undulation the step holds is the one half way along it (by the distance the
+        // ball would roll at its present speed): the pull varies along the path, and held
+        // at the step's middle it is integrated to second order in the step.
+        let inv_ell = 1.0 / ahead.length_mm;
+        let rho_mid = rho * exp_neg(0.5 * speed * h * inv_ell);
+        let w = ahead.undulation_correlated(now, rho_mid, xi, share);
+        x[WX] = w[0];
+        x[WY] = w[1];
+        if at_rest(&x) {
+            break;
+        }
+        let before = [x[PX], x[PY]];
+        step(&mut x, &mut Lookahead, h, f64::INFINITY);
         t += h;
         let here = [x[PX], x[PY]];
         let ds = norm(here[0] - before[0], here[1] - before[1]);
         s += ds;
+        rho *= exp_neg(ds * inv_ell);
         if x[VX] != 0.0 || x[VY] != 0.0 {
             heading = [x[VX], x[VY]];
         }
-        let d = cup_distance(here);
-        if d < closest.0 {
-            closest = (d, heading, norm(x[VX], x[VY]));
+        let d2 = cup_distance2(here);
+        if d2 < closest.0 {
+            closest = (d2, heading, norm(x[VX], x[VY]));
         }
-        if d < cup.radius_mm && !over && ds > 0.0 {
+        let on_hole = d2 < r2;
+        if on_hole && !over && ds > 0.0 {
             // Over the hole: slower than the capture speed of its line it drops, faster it
             // lips out or rolls over, keeping the speed the fall it could not complete did not
             // take, v_out² = v² − v_c² (Holmes 1991, as the simulator's cup has it).
@@ -1316,7 +1416,7 @@ fn roll_ahead(
                 }
             }
         }
-        over = d < cup.radius_mm;
+        over = on_hole;
         if let (Some(g), None) = (gate, crossed) {
             let (a0, a1) = (g.along(before), g.along(here));
             if a0 < 0.0 && a1 >= 0.0 {

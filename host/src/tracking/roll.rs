@@ -141,6 +141,21 @@ impl Call {
     }
 }
 
+/// The times after launch at which the prediction is logged with its error, seconds: each
+/// is the prediction from the filter as it stood at the last point it had taken by then.
+pub const PREDICTION_TIMES_S: [f64; 4] = [0.25, 0.5, 1.0, 2.0];
+
+/// No prediction from fewer points than this.
+const MIN_POINTS_TO_PREDICT: usize = 4;
+
+fn cup_model(hole: &RollHole) -> CupModel {
+    CupModel {
+        centre_mm: [hole.cup_mm[0], hole.cup_mm[1]],
+        radius_mm: hole.cup_radius_mm,
+        cov_mm2: hole.cup_cov_mm2,
+    }
+}
+
 /// The tracker's settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RollConfig {
@@ -150,12 +165,8 @@ pub struct RollConfig {
     pub sigma_px: f64,
     /// Longest span a camera's centroid is interpolated across, s.
     pub max_pair_gap_s: f64,
-    /// Predict at every k-th accepted point (1: every point).
+    /// Until the call, predict at every k-th accepted point (1: every point).
     pub predict_every: usize,
-    /// Once the call is made, predictions go on only until this long after the first tracked
-    /// point: the putt log keeps the predictions up to 2 s after launch
-    /// (`session::report::PREDICTION_TIMES_S`), and the launch is before the first point.
-    pub predict_after_call_s: f64,
     /// The call is made once the chance of holing is this close to 1 (in) or 0 (a miss whose
     /// length is more than two standard deviations clear of the cup).
     pub call_confidence: f64,
@@ -175,10 +186,6 @@ impl Default for RollConfig {
             // Every third point (20 a second at 60 points a second): the call comes at most
             // 33 ms later than it would predicting every point.
             predict_every: 3,
-            predict_after_call_s: {
-                use crate::session::report::PREDICTION_TIMES_S as T;
-                T[T.len() - 1]
-            },
             call_confidence: 0.95,
             min_points_for_call: 10,
             path_spacing_mm: 5.0,
@@ -216,7 +223,9 @@ pub struct RollTrack {
     /// The RTS-smoothed estimate at every accepted point.
     pub smoothed: Vec<Estimate>,
     pub launch: Option<Launch>,
-    /// The prediction made at each predicted point, in time order (capture clock).
+    /// The predictions made as the ball rolled (every `predict_every`-th point until the
+    /// call) and those the log keeps ([`PREDICTION_TIMES_S`] after the launch), in time order
+    /// (capture clock).
     pub predictions: Vec<RestPrediction>,
     /// The call and when it was made (capture clock, s).
     pub call: Option<(f64, Call)>,
@@ -234,6 +243,13 @@ impl RollTrack {
     /// The last prediction made at or before `t_s` (capture clock).
     pub fn prediction_at(&self, t_s: f64) -> Option<&RestPrediction> {
         self.predictions.iter().rev().find(|p| p.t_s <= t_s)
+    }
+
+    /// When the ball was launched (capture clock): the launch taken back from the first
+    /// smoothed point, or that point itself.
+    pub fn launch_time_s(&self) -> f64 {
+        self.launch
+            .map_or_else(|| self.smoothed.first().map_or(0.0, |e| e.t_s), |l| l.t_s)
     }
 }
 
@@ -255,11 +271,7 @@ impl RollTracker {
     }
 
     fn cup(&self) -> CupModel {
-        CupModel {
-            centre_mm: [self.hole.cup_mm[0], self.hole.cup_mm[1]],
-            radius_mm: self.hole.cup_radius_mm,
-            cov_mm2: self.hole.cup_cov_mm2,
-        }
+        cup_model(&self.hole)
     }
 
     /// The filter so far.
@@ -299,18 +311,18 @@ impl RollTracker {
             return None;
         }
         let n = self.filter.accepted();
-        if n < 4 || !n.is_multiple_of(self.cfg.predict_every.max(1)) {
-            return None;
-        }
-        let first_t = self.filter.first_time()?;
-        if self.call.is_some() && m.t_s - first_t > self.cfg.predict_after_call_s {
-            // Called, and past what the log keeps: nothing reads a new prediction.
+        // Called: nothing reads a new prediction as the ball rolls (those the log keeps are
+        // made at the end, from the filter as it stood at their times).
+        if self.call.is_some()
+            || n < MIN_POINTS_TO_PREDICT
+            || !n.is_multiple_of(self.cfg.predict_every.max(1))
+        {
             return None;
         }
         let est = *self.filter.current()?;
         let pred = predict(&est, &self.filter.ahead(), &self.cup(), &self.cfg.predict);
         self.predictions.push(pred);
-        if self.call.is_some() || n < self.cfg.min_points_for_call {
+        if n < self.cfg.min_points_for_call {
             return None;
         }
         let call = self.confident_call(&pred)?;
@@ -373,6 +385,26 @@ impl RollTracker {
             return Err(TrackingError::TooFewSightings { camera, seen });
         }
         let launch = smoothed.first().map(Estimate::launch);
+        let t0 = launch.map_or(smoothed[0].t_s, |l| l.t_s);
+        let mut predictions = self.predictions;
+        let cup = cup_model(&self.hole);
+        for after in PREDICTION_TIMES_S {
+            let Some(k) = self.filter.last_point_by(t0 + after) else {
+                continue;
+            };
+            if k + 1 < MIN_POINTS_TO_PREDICT {
+                continue;
+            }
+            let Some((est, ahead)) = self.filter.at_point(k) else {
+                continue;
+            };
+            // Made as the ball rolled already (every third point until the call).
+            if predictions.iter().any(|p| p.t_s == est.t_s) {
+                continue;
+            }
+            predictions.push(predict(est, &ahead, &cup, &self.cfg.predict));
+        }
+        predictions.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
         let mut kept: Vec<PathPoint> = Vec::new();
         for (k, e) in smoothed.iter().enumerate() {
             let p = PathPoint {
@@ -393,7 +425,7 @@ impl RollTracker {
         Ok(RollTrack {
             smoothed,
             launch,
-            predictions: self.predictions,
+            predictions,
             call: self.call,
             end,
             points: self.points.len(),
@@ -501,6 +533,78 @@ mod tests {
         assert!(p.push(&frame(Side::Right, 0.083, 4.0)).is_some());
         // A 0.2 s gap is too long to interpolate across.
         assert!(p.push(&frame(Side::Left, 0.3, 5.0)).is_none());
+    }
+
+    /// Frames of a ball rolling straight up +Y from (0, 300) at 2.5 m/s, slowing at
+    /// 0.6 m/s², cameras alternating every 1/60 s until 0.6 s after it stops; the left camera's
+    /// pixel is the ball's (x, y) in mm, the right's shifted by 40.
+    fn straight_roll() -> Vec<RollFrame> {
+        let (v0, a) = (2_500.0, 600.0);
+        let stop = v0 / a;
+        (0..)
+            .map(|k| k as f64 / 60.0)
+            .take_while(|t| *t < stop + 0.6)
+            .enumerate()
+            .map(|(k, t)| {
+                let tt = t.min(stop);
+                let y = 300.0 + v0 * tt - 0.5 * a * tt * tt;
+                let side = if k % 2 == 0 { Side::Left } else { Side::Right };
+                let shift = if side == Side::Left { 0.0 } else { 40.0 };
+                RollFrame {
+                    side,
+                    t_s: t,
+                    ball: Some(Pixel {
+                        i_px: shift,
+                        j_px: y,
+                    }),
+                }
+            })
+            .collect()
+    }
+
+    fn tracked(cfg: RollConfig, frames: &[RollFrame]) -> RollTrack {
+        let hole = RollHole {
+            start_mm: [0.0, 300.0, 21.0],
+            cup_mm: [60.0, 5_500.0, 0.0],
+            cup_radius_mm: 54.0,
+            cup_cov_mm2: [[0.0; 2]; 2],
+        };
+        let mut t = RollTracker::new(cfg, hole);
+        for f in frames {
+            t.push(f, |l, _| Ok::<_, ()>([l.i_px, l.j_px, 21.0]));
+        }
+        t.finish(RollEnd::Still).unwrap()
+    }
+
+    #[test]
+    fn the_logged_predictions_are_the_filters_as_it_stood_at_their_times() {
+        let frames = straight_roll();
+        let track = tracked(RollConfig::default(), &frames);
+        // Predicting at every point and never calling: every state of the filter predicted.
+        let every = tracked(
+            RollConfig {
+                predict_every: 1,
+                call_confidence: 2.0,
+                ..RollConfig::default()
+            },
+            &frames,
+        );
+        assert!(track.call.is_some(), "the call is made: {:?}", track.call);
+        let t0 = track.launch_time_s();
+        assert_eq!(t0, every.launch_time_s());
+        for after in PREDICTION_TIMES_S {
+            let (a, b) = (
+                track.prediction_at(t0 + after),
+                every.prediction_at(t0 + after),
+            );
+            assert_eq!(a, b, "{after} s after launch");
+            assert!(a.is_some(), "{after} s");
+        }
+        // Only the call's predictions and the logged ones are made.
+        let called = track.call.unwrap().0;
+        let after_call = track.predictions.iter().filter(|p| p.t_s > called).count();
+        assert!(after_call <= PREDICTION_TIMES_S.len(), "{after_call}");
+        assert!(every.predictions.len() > 3 * track.predictions.len() / 2);
     }
 
     #[test]

@@ -688,3 +688,58 @@ fn a_launch_is_never_taken_back_through_less_friction_than_a_green_has() {
     let l = Estimate { x, ..e }.launch();
     assert!((l.t_s - (0.4 - 1_000.0 / (2.5 * 0.25 * G_MM_S2))).abs() < 1e-9);
 }
+
+/// Rest points and chances of holing of the default roll-out steps against steps ten times
+/// finer, from the filter's estimates along tilted putts with cups near their paths.
+fn step_disagreement() -> (Vec<f64>, Vec<f64>) {
+    let fine = PredictConfig {
+        step_s: 0.002,
+        step_length_fraction: 0.01,
+        max_step_s: 0.01,
+        ..PredictConfig::default()
+    };
+    let (mut rest, mut chance) = (Vec::new(), Vec::new());
+    for (i, s) in tilted_putts().iter().enumerate() {
+        let f = run(&s.points(0.06, 2.0, 60 + i as u64));
+        for t in [0.5, 1.0, 2.0] {
+            let Some(e) = f.filtered().into_iter().find(|e| e.t_s >= t) else {
+                continue;
+            };
+            // A cup on the rest and one a little to the side of it.
+            for off in [0.0, 60.0] {
+                let cup = CupModel::exact([s.rest[0] + off, s.rest[1]], 54.0);
+                let a = predict(&e, &f.ahead(), &cup, &PredictConfig::default());
+                let b = predict(&e, &f.ahead(), &cup, &fine);
+                let (ra, rb) = (
+                    a.miss_rest_mm.unwrap_or(a.rest_mm),
+                    b.miss_rest_mm.unwrap_or(b.rest_mm),
+                );
+                rest.push((ra[0] - rb[0]).hypot(ra[1] - rb[1]));
+                chance.push((a.p_holed - b.p_holed).abs());
+            }
+        }
+    }
+    rest.sort_by(f64::total_cmp);
+    chance.sort_by(f64::total_cmp);
+    (rest, chance)
+}
+
+#[test]
+fn the_roll_outs_steps_barely_move_the_prediction() {
+    let (rest, chance) = step_disagreement();
+    let n = rest.len();
+    // Against steps ten times finer the rest moves by a fraction of a millimetre and the
+    // chance of holing by under a percent: nothing next to what the estimate leaves open.
+    assert!(n >= 60, "{n} predictions");
+    assert!(rest[n / 2] < 0.5, "rest median {:.2} mm", rest[n / 2]);
+    assert!(
+        rest[n * 9 / 10] < 1.5,
+        "rest p90 {:.2} mm",
+        rest[n * 9 / 10]
+    );
+    assert!(
+        chance[n * 9 / 10] < 0.01,
+        "chance p90 {:.4}",
+        chance[n * 9 / 10]
+    );
+}
