@@ -4,17 +4,22 @@
 //! Everything in a green pixel's grey but where its ray lands is independent of the pose: the
 //! shading of the surface's normal, the light and dark patches, the mowing stripes and the
 //! fine grass grain. The green is cut into tiles of 16 × 16 grain cells (96 mm square); a tile
-//! holds the grain's lattice values (the same hashed values [`super::Octave`] draws, smoothed
-//! between the same way) and the slowly varying base grey and detail weight on nodes 24 mm
-//! apart, bilinear between them. Tiles are filled the first time a ray lands on them, by
-//! whichever thread draws that row: filling is a pure function of the tile, so frames are the
-//! same whatever the order or the number of threads.
+//! holds the green's grey at the corners of its grain cells: the grain's value there (the same
+//! hashed values [`super::Octave`] draws) times the detail weight, plus the base grey, both of
+//! those worked out on nodes 24 mm apart and bilinear between them. A pixel's grey is its
+//! cell's corners smoothed between as [`super::Octave`] smooths the grain; the base terms,
+//! which change over tens of centimetres, are then smoothed rather than bilinear across the
+//! 6 mm cell, a difference well under a grey level (`tests/world_render.rs` holds the frames
+//! to the reference renderer's within a grey level). Tiles are filled the first time a ray
+//! lands on them, by whichever thread draws that row: filling is a pure function of the tile,
+//! so frames are the same whatever the order or the number of threads.
 //!
 //! A new pose then costs, per pixel, the ray's closed-form hit on the tilt plane, the hills'
 //! lift of that hit interpolated from a grid of Newton-refined samples (8 pixels apart along a
-//! row; 8 rows apart near the robot, every row far out), and two table lookups. A row is drawn
-//! in three passes over arrays — hits, places in the tiles, tile reads — the first two
-//! branch-free in single precision so they vectorise, the reads independent of each other.
+//! row; 8 rows apart near the robot, every row far out), and one tile read of four corners. A
+//! row is drawn in three passes over arrays — hits, places in the tiles, tile reads — the first
+//! two branch-free in single precision so they vectorise, the reads independent of each other
+//! (neighbouring pixels mostly read the same tile, which is looked up once for them).
 //! The lab floor beyond the green has no hills, so its rays meet the bare tilt exactly and
 //! only its grain is read per pixel, as before.
 
@@ -52,13 +57,11 @@ const MAX_SLOTS: usize = 1 << 21;
 /// drawn by the row-span method instead.
 const MAX_CELL: i64 = 1 << 22;
 
-/// One tile: grain lattice values and base terms on its nodes.
+/// One tile: the green's grey at its grain lattice's corners, the grain's hashed value
+/// there weighted and added to the base grey, both bilinear between the base nodes.
 #[derive(Clone)]
 struct Tile {
-    lattice: [f32; LAT * LAT],
-    /// Base grey and detail weight per node, side by side so one pixel's read touches as
-    /// few cache lines as it can.
-    terms: [[f32; 2]; NODES * NODES],
+    grey: [f32; LAT * LAT],
 }
 
 /// The tiles of one green under one lighting, filled as rays reach them.
@@ -85,15 +88,14 @@ impl std::fmt::Debug for GreenTiles {
     }
 }
 
-/// A row's points on the green located in the tiles ([`GreenTiles::locate`]), one array
-/// per field so the row's locating vectorises.
+/// A row's points on the green located in the tiles ([`GreenTiles::locate_row`]), one
+/// array per field so the row's locating vectorises.
 #[derive(Debug, Clone, Default)]
 struct Spots {
     /// The tile's slot.
     slot: Vec<u32>,
-    /// The grain cell within the tile.
-    la: Vec<u8>,
-    lb: Vec<u8>,
+    /// The grain cell's low corner in the tile's lattice (column + [`LAT`] × row).
+    corner: Vec<u16>,
     /// The point's place in its grain cell.
     tx: Vec<f32>,
     ty: Vec<f32>,
@@ -103,8 +105,7 @@ impl Spots {
     fn new(w: usize) -> Spots {
         Spots {
             slot: vec![0; w],
-            la: vec![0; w],
-            lb: vec![0; w],
+            corner: vec![0; w],
             tx: vec![0.0; w],
             ty: vec![0.0; w],
         }
@@ -152,17 +153,9 @@ impl GreenTiles {
     fn fill(&self, r: &Renderer, p: i64, q: i64) -> Tile {
         let fine = r.seed ^ 0x11;
         let (a, b) = (self.a0 + p * TILE_CELLS, self.b0 + q * TILE_CELLS);
-        let mut t = Tile {
-            lattice: [0.0; LAT * LAT],
-            terms: [[0.0; 2]; NODES * NODES],
-        };
-        for n in 0..LAT {
-            for m in 0..LAT {
-                t.lattice[m + LAT * n] = lattice(fine, a + m as i64, b + n as i64);
-            }
-        }
         let tg = self.green.tilt_gradient();
         let mut tex = Texture::new(r.seed);
+        let mut terms = [[0.0f32; 2]; NODES * NODES];
         for l in 0..NODES {
             for k in 0..NODES {
                 let x = (a + (k * NODE_CELLS) as i64) as f64 * GRAIN_MM;
@@ -170,83 +163,110 @@ impl GreenTiles {
                 let [_, hx, hy] = self.green.hills_fast(x, y);
                 let shade = r.shade([tg[0] + hx as f64, tg[1] + hy as f64]);
                 let (base, gain) = r.green_terms(&mut tex, x, y, shade);
-                t.terms[k + NODES * l] = [base, gain];
+                terms[k + NODES * l] = [base, gain];
+            }
+        }
+        let mut t = Tile {
+            grey: [0.0; LAT * LAT],
+        };
+        for n in 0..LAT {
+            for m in 0..LAT {
+                // The base terms bilinear between the nodes around this corner.
+                let (k, l) = (
+                    (m / NODE_CELLS).min(NODES - 2),
+                    (n / NODE_CELLS).min(NODES - 2),
+                );
+                let u = (m - k * NODE_CELLS) as f32 * (1.0 / NODE_CELLS as f32);
+                let v = (n - l * NODE_CELLS) as f32 * (1.0 / NODE_CELLS as f32);
+                let i = k + NODES * l;
+                let (p00, p10, p01, p11) = (
+                    terms[i],
+                    terms[i + 1],
+                    terms[i + NODES],
+                    terms[i + NODES + 1],
+                );
+                let bil = |e: usize| {
+                    let top = p00[e] + (p10[e] - p00[e]) * u;
+                    let bot = p01[e] + (p11[e] - p01[e]) * u;
+                    top + (bot - top) * v
+                };
+                let grain = lattice(fine, a + m as i64, b + n as i64);
+                t.grey[m + LAT * n] = bil(0) + bil(1) * grain;
             }
         }
         t
     }
 
-    /// Where the point (x, y) on the green lies in the tiles, into `spots[i]`: its slot,
-    /// its grain cell in the tile and its place in that cell (0–1 each way). Returns whether
-    /// the point is on the tiles. Branch-free single precision, so a row of them vectorises:
-    /// hit points within 60 m are kept to well under a micrometre.
-    #[inline(always)]
-    fn locate(&self, x: f32, y: f32, spots: &mut Spots, i: usize) -> bool {
+    /// Where each point (`xs[i]`, `ys[i]`) on the green lies in the tiles, into `spots`:
+    /// its slot, its grain cell in the tile and its place in that cell (0–1 each way); a
+    /// point of kind 2 (on the green) that is off the tiles becomes kind 1 (the floor).
+    /// Branch-free single precision over slices of one length, so it vectorises: hit points
+    /// within 60 m are kept to well under a micrometre.
+    fn locate_row(&self, xs: &[f32], ys: &[f32], kinds: &mut [u8], spots: &mut Spots) {
+        let n = xs.len().min(ys.len()).min(kinds.len());
+        let (xs, ys, kinds) = (&xs[..n], &ys[..n], &mut kinds[..n]);
+        let slots = &mut spots.slot[..n];
+        let corners = &mut spots.corner[..n];
+        let txs = &mut spots.tx[..n];
+        let tys = &mut spots.ty[..n];
         let inv = (1.0 / GRAIN_MM) as f32;
-        let (fx, fy) = (x * inv, y * inv);
         let floor = |v: f32| -> (f32, i32) {
             let t = v as i32;
             let f = t as f32;
             let below = (f > v) as i32;
             (f - below as f32, t - below)
         };
-        let (flx, ix) = floor(fx);
-        let (fly, iy) = floor(fy);
-        let (a, b) = (ix - self.a0 as i32, iy - self.b0 as i32);
-        let on = (a >= 0) & (b >= 0) & (a < self.na as i32) & (b < self.nb as i32);
-        let (a, b) = (a.max(0), b.max(0));
+        let (a0, b0) = (self.a0 as i32, self.b0 as i32);
+        let (na, nb) = (self.na as i32, self.nb as i32);
+        let tp = self.tp as u32;
         let shift = TILE_CELLS.trailing_zeros();
-        let (p, q) = (a >> shift, b >> shift);
         let mask = TILE_CELLS as i32 - 1;
-        spots.slot[i] = (q as u32)
-            .wrapping_mul(self.tp as u32)
-            .wrapping_add(p as u32);
-        spots.la[i] = (a & mask) as u8;
-        spots.lb[i] = (b & mask) as u8;
-        spots.tx[i] = fx - flx;
-        spots.ty[i] = fy - fly;
-        on
+        for i in 0..n {
+            let (fx, fy) = (xs[i] * inv, ys[i] * inv);
+            let (flx, ix) = floor(fx);
+            let (fly, iy) = floor(fy);
+            let (a, b) = (ix - a0, iy - b0);
+            let on = (a >= 0) & (b >= 0) & (a < na) & (b < nb);
+            let (a, b) = (a.max(0), b.max(0));
+            slots[i] = ((b >> shift) as u32)
+                .wrapping_mul(tp)
+                .wrapping_add((a >> shift) as u32);
+            corners[i] = ((a & mask) + LAT as i32 * (b & mask)) as u16;
+            txs[i] = fx - flx;
+            tys[i] = fy - fly;
+            kinds[i] -= (kinds[i] == 2 && !on) as u8;
+        }
     }
 
-    /// Grey of the green at located point `i`: the base terms bilinear between the tile's
-    /// nodes, the grain by [`super::Octave::at`]'s arithmetic (the tile filled first if no
-    /// ray reached it before). `None` off the tiles.
+    /// The tile in `slot`, filled first if no ray reached it before; `None` off the tiles.
     #[inline(always)]
-    fn grey(&self, r: &Renderer, s: &Spots, i: usize) -> Option<f32> {
-        let slot = s.slot[i] as usize;
+    fn tile(&self, r: &Renderer, slot: u32) -> Option<&Tile> {
+        let slot = slot as usize;
         let cell = self.tiles.get(slot)?;
-        let tile: &Tile = match cell.get() {
+        Some(match cell.get() {
             Some(t) => t,
             None => cell.get_or_init(|| {
                 let p = (slot % self.tp) as i64;
                 let q = (slot / self.tp) as i64;
                 Box::new(self.fill(r, p, q))
             }),
-        };
-        let (la, lb) = (s.la[i] as usize, s.lb[i] as usize);
-        let (tx, ty) = (s.tx[i], s.ty[i]);
-        // The grain: value noise on the lattice, smoothed as `Octave::at` does.
-        let n = la + LAT * lb;
-        let (ca, cb) = (tile.lattice[n], tile.lattice[n + 1]);
-        let (cc, cd) = (tile.lattice[n + LAT], tile.lattice[n + LAT + 1]);
+        })
+    }
+}
+
+impl Tile {
+    /// Grey at place (`tx`, `ty`) in the grain cell whose low corner is `corner`: the
+    /// corners' greys smoothed between as [`super::Octave::at`] smooths the grain.
+    #[inline(always)]
+    fn grey(&self, corner: u16, tx: f32, ty: f32) -> f32 {
+        let n = (corner as usize).min(LAT * (LAT - 1) - 2);
+        let g = &self.grey[n..n + LAT + 2];
+        let (ca, cb, cc, cd) = (g[0], g[1], g[LAT], g[LAT + 1]);
         let sx = tx * tx * (3.0 - 2.0 * tx);
         let sy = ty * ty * (3.0 - 2.0 * ty);
         let top = ca + (cb - ca) * sx;
         let bot = cc + (cd - cc) * sx;
-        let detail = top + (bot - top) * sy;
-        // The base terms, bilinear between nodes.
-        let (k, l) = (la / NODE_CELLS, lb / NODE_CELLS);
-        let u = ((la % NODE_CELLS) as f32 + tx) * (1.0 / NODE_CELLS as f32);
-        let v = ((lb % NODE_CELLS) as f32 + ty) * (1.0 / NODE_CELLS as f32);
-        let m = k + NODES * l;
-        let f = &tile.terms;
-        let (p00, p10, p01, p11) = (f[m], f[m + 1], f[m + NODES], f[m + NODES + 1]);
-        let bil = |e: usize| {
-            let top = p00[e] + (p10[e] - p00[e]) * u;
-            let bot = p01[e] + (p11[e] - p01[e]) * u;
-            top + (bot - top) * v
-        };
-        Some(bil(0) + bil(1) * detail)
+        top + (bot - top) * sy
     }
 }
 
@@ -395,16 +415,29 @@ impl Renderer {
             } else {
                 0.0
             };
-            // This row's lift at every pixel, linear between the grid's columns.
+            // This row's lift at every pixel, linear between the grid's columns: whole
+            // spans of the grid in fixed-length runs, the last (shorter) span alone.
             for (s, pair) in top.windows(2).zip(bot.windows(2)).enumerate() {
                 let (pa, pb) = (pair.0, pair.1);
                 let a = pa[0] + (pb[0] - pa[0]) * fj;
                 let b = pa[1] + (pb[1] - pa[1]) * fj;
                 let i0 = s * LIFT_GRID;
                 let i1 = (i0 + LIFT_GRID).min(w - 1);
-                let inv = 1.0 / (i1 - i0) as f64;
-                for (i, l) in lift[i0..=i1].iter_mut().enumerate() {
-                    *l = (a + (b - a) * (i as f64 * inv)) as f32;
+                if i1 - i0 == LIFT_GRID {
+                    let (a, d) = (a as f32, ((b - a) / LIFT_GRID as f64) as f32);
+                    let run: &mut [f32; LIFT_GRID] = match (&mut lift[i0..i1]).try_into() {
+                        Ok(r) => r,
+                        Err(_) => continue,
+                    };
+                    for (k, l) in run.iter_mut().enumerate() {
+                        *l = a + d * k as f32;
+                    }
+                    lift[i1] = b as f32;
+                } else {
+                    let inv = 1.0 / (i1 - i0) as f64;
+                    for (i, l) in lift[i0..=i1].iter_mut().enumerate() {
+                        *l = (a + (b - a) * (i as f64 * inv)) as f32;
+                    }
                 }
             }
             // Pass 1, branch-free so it vectorises: every pixel's hit on the tilt plane,
@@ -430,16 +463,21 @@ impl Renderer {
             }
             // Pass 2: where each pixel lies in the tiles (arithmetic only, so that the tile
             // reads of the next pass are independent of each other and overlap).
-            for i in 0..w {
-                let on = tiles.locate(xs[i], ys[i], &mut spots, i);
-                kinds[i] -= (kinds[i] == 2 && !on) as u8;
-            }
-            // Pass 3: the green from its tiles, the floor from its grain.
+            tiles.locate_row(&xs, &ys, &mut kinds, &mut spots);
+            // Pass 3: the green from its tiles, the floor from its grain. Neighbouring pixels
+            // mostly fall in the same tile: the last one found is kept.
+            let mut last: Option<(u32, &Tile)> = None;
             for (i, px) in row.iter_mut().enumerate() {
                 match kinds[i] {
                     2 => {
-                        if let Some(g) = tiles.grey(self, &spots, i) {
-                            *px = grey(g);
+                        let slot = spots.slot[i];
+                        let tile = match last {
+                            Some((s, t)) if s == slot => Some(t),
+                            _ => tiles.tile(self, slot),
+                        };
+                        if let Some(t) = tile {
+                            last = Some((slot, t));
+                            *px = grey(t.grey(spots.corner[i], spots.tx[i], spots.ty[i]));
                             continue;
                         }
                     }
