@@ -381,7 +381,8 @@ fn step<T: Tangent>(x: &mut State, t: &mut T, h: f64, length_mm: f64) {
 fn roll_step<T: Tangent>(x: &mut State, t: &mut T, h: f64) {
     let (u, du) = clamped(x, t, U);
     let (m, dm) = clamped(x, t, M);
-    if u > 0.0 && m > 0.0 && norm(x[VX], x[VY]) > 0.0 {
+    // (Moving: the square of the speed is positive exactly when the speed is.)
+    if u > 0.0 && m > 0.0 && x[VX] * x[VX] + x[VY] * x[VY] > 0.0 {
         // The slip vanishes after u / (7/2·m): skid until then, roll for the rest of the step,
         // so the model (and its Jacobian) is continuous in u.
         let skid = u / (3.5 * m);
@@ -1396,7 +1397,7 @@ fn roll_ahead(
         }
         let d2 = cup_distance2(here);
         if d2 < closest.0 {
-            closest = (d2, heading, norm(x[VX], x[VY]));
+            closest = (d2, heading, x[VX] * x[VX] + x[VY] * x[VY]);
         }
         let on_hole = d2 < r2;
         if on_hole && !over && ds > 0.0 {
@@ -1442,7 +1443,7 @@ fn roll_ahead(
         rest,
         length_mm: s,
         at_gate,
-        closest: (h > 0.0).then(|| ([heading[0] / h, heading[1] / h], closest.2)),
+        closest: (h > 0.0).then(|| ([heading[0] / h, heading[1] / h], closest.2.sqrt())),
     }
 }
 

@@ -311,10 +311,11 @@ impl RollTracker {
             return None;
         }
         let n = self.filter.accepted();
-        // Called: nothing reads a new prediction as the ball rolls (those the log keeps are
-        // made at the end, from the filter as it stood at their times).
+        // The predictions made as the ball rolls are the call's: none before it may be made,
+        // none once it is (those the log keeps are made at the end, from the filter as it
+        // stood at their times).
         if self.call.is_some()
-            || n < MIN_POINTS_TO_PREDICT
+            || n < MIN_POINTS_TO_PREDICT.max(self.cfg.min_points_for_call)
             || !n.is_multiple_of(self.cfg.predict_every.max(1))
         {
             return None;
@@ -322,9 +323,6 @@ impl RollTracker {
         let est = *self.filter.current()?;
         let pred = predict(&est, &self.filter.ahead(), &self.cup(), &self.cfg.predict);
         self.predictions.push(pred);
-        if n < self.cfg.min_points_for_call {
-            return None;
-        }
         let call = self.confident_call(&pred)?;
         self.call = Some((pred.t_s, call));
         Some(call)
