@@ -386,7 +386,8 @@ fn epipolar_distance(l: &KakCamera, r: &KakCamera, il: (f64, f64), ir: (f64, f64
     let epipole = pr * l.c.push(1.0);
     let vanishing = pr * dir.push(0.0);
     let line = epipole.cross(&vanishing);
-    let norm = line.x.hypot(line.y);
+    // A line through image points: its coefficients are nowhere near overflow.
+    let norm = (line.x * line.x + line.y * line.y).sqrt();
     if !(norm > 0.0) {
         return None;
     }
