@@ -470,9 +470,11 @@ fn a_ball_too_fast_over_the_hole_is_predicted_to_stop_short_of_where_it_would_wi
     let vc = capture_speed_mm_s(0.0, r);
     let expected = entry + (v_entry2 - vc * vc) / (2.0 * ar);
     let rest = p.miss_rest_mm.unwrap();
-    // The entry is found at the end of a model step (a tenth of the undulation length).
+    // The loss is taken at the end of the first model step over the hole, not at its edge;
+    // on the flat the speed's square falls linearly with the distance rolled, so the rest
+    // does not depend on where in the hole it is taken.
     assert!(
-        (rest[1] - expected).abs() < 60.0,
+        (rest[1] - expected).abs() < 1.0,
         "rest {rest:?}, expected y {expected:.0}"
     );
     assert!(rest[0].abs() < 1.0);
