@@ -2,6 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use firmware_sim::world::camera::Side;
+use firmware_sim::world::green::GreenConfig;
 use firmware_sim::world::render::{BackgroundMethod, LightingPreset, Renderer};
 use firmware_sim::world::{World, WorldConfig};
 
@@ -182,6 +183,58 @@ fn frames_are_bit_identical_to_the_reference_renderer() {
         }
     }
     assert_eq!(compared, 3 * (4 + 12) * 2);
+}
+
+/// The ball from 1.3 m to six metres out, on the default and the rough green: the
+/// renderer leaves the sub-samples of the ball's white middle untraced, and draws it exactly
+/// as the reference renderer's full trace does.
+#[test]
+fn the_ball_is_drawn_as_the_full_trace_draws_it_near_and_far() {
+    use firmware_sim::world::render::reference::ReferenceRenderer;
+    for (n, green) in [GreenConfig::default(), GreenConfig::outdoor()]
+        .into_iter()
+        .enumerate()
+    {
+        let mut w = World::new(WorldConfig {
+            green,
+            seed: 5 + n as u64,
+            ..WorldConfig::default()
+        })
+        .unwrap();
+        w.set_cup_from_robot(4_000.0, 0.1).unwrap();
+        let mut fast = Renderer::new(&w).with_method(BackgroundMethod::RowSpans);
+        let mut slow = ReferenceRenderer::new(&w);
+        let mut seen = 0;
+        for (x, y) in [
+            (0.0, 1_300.0),
+            (120.0, 1_800.0),
+            (-200.0, 2_500.0),
+            (300.0, 4_200.0),
+            (-100.0, 6_000.0),
+        ] {
+            w.place_ball(x, y).unwrap();
+            w.advance_by(33_333);
+            for side in Side::BOTH {
+                let a = fast.render(&w, side);
+                let b = slow.render(&w, side);
+                assert!(a == b, "green {n}, ball at ({x}, {y}) {side:?} differs");
+                let ball = w.ball_world_mm().unwrap();
+                let (i, j) = fast.project_world(&w, side, ball).unwrap();
+                let (i, j) = (i.round() as usize, j.round() as usize);
+                assert!(
+                    i < a.width as usize && j < a.height as usize,
+                    "({x}, {y}) out of view"
+                );
+                let centre = a.pixels[j * a.width as usize + i];
+                assert!(
+                    centre > 240,
+                    "green {n}, ({x}, {y}) {side:?}: ball centre {centre}"
+                );
+                seen += 1;
+            }
+        }
+        assert_eq!(seen, 10);
+    }
 }
 
 /// The green-tile background (the default) against the reference renderer on the same frames:

@@ -1057,12 +1057,45 @@ impl Renderer {
             let e = [e[0] / dist, e[1] / dist, e[2] / dist];
             (e, reach.min(std::f64::consts::PI).cos())
         });
+        // Pixels well inside the ball's outline, whose centre ray meets the ball well above
+        // the surface, are white to the last sub-sample where the ball's grey is at least
+        // 255 before shading (a sub-sample above the surface is never darker than that): the
+        // full trace would give them 255, as they get here without it. Well inside: within
+        // 80 % of the outline's angular radius less the sub-samples' reach (there the rays
+        // meet the sphere at 53° or less from its normal, so across a pixel the hit moves
+        // by under 1.2 pixels' width at the ball's range); well above: by four such widths
+        // and the surface's rise over them.
+        let solid = cull.filter(|_| {
+            l.ball_grey >= 255.0 && (0.0..=1.0).contains(&l.ambient) && !world.ball_in_cup()
+        });
+        let solid = solid.and_then(|(e, _)| {
+            let to_ball = [b[0] - c[0], b[1] - c[1], b[2] - c[2]];
+            let dist = dot(to_ball, to_ball).sqrt();
+            let f = cam.intrinsics.fx().min(cam.intrinsics.fy());
+            let inner = 0.8 * (r / dist).asin() - 2.0 / f;
+            let pixel_mm = dist / f;
+            let margin = 4.0 * pixel_mm * (1.0 + sg[0].abs() + sg[1].abs());
+            (inner > 0.0).then(|| (e, inner.cos(), margin))
+        });
         for j in j0..=j1 {
             for i in i0..=i1 {
                 if let Some((e, cos_reach)) = cull {
                     let d = rays.at(i as f64, j as f64);
                     if dot(d, e) < cos_reach * dot(d, d).sqrt() {
                         continue;
+                    }
+                }
+                if let Some((e, cos_inner, margin)) = solid {
+                    let d = rays.at(i as f64, j as f64);
+                    if dot(d, e) >= cos_inner * dot(d, d).sqrt() {
+                        if let Some(t_b) = sphere_hit(c, d, b, r) {
+                            let q = [c[0] + t_b * d[0], c[1] + t_b * d[1], c[2] + t_b * d[2]];
+                            let surf = sp[2] + sg[0] * (q[0] - sp[0]) + sg[1] * (q[1] - sp[1]);
+                            if q[2] - surf > margin {
+                                out[(j * width + i) as usize] = 255;
+                                continue;
+                            }
+                        }
                     }
                 }
                 let mut sum = 0f64;
