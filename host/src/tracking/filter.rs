@@ -210,7 +210,7 @@ impl Measurement {
 /// over `length_mm` of roll.
 pub fn propagate(x: &State, dt: f64, substep_s: f64, length_mm: f64) -> State {
     let mut x = *x;
-    propagate_in(&mut x, &mut NoTangent, dt, substep_s, length_mm);
+    propagate_in(&mut x, &mut NoTangent::<false>, dt, substep_s, length_mm);
     x
 }
 
@@ -251,9 +251,11 @@ trait Tangent {
     const MIDPOINT: bool = false;
 }
 
-struct NoTangent;
+/// No gradient; with `MIDPOINT` the friction steered by the midpoint velocity
+/// ([`Tangent::MIDPOINT`]), as the prediction's roll-outs, whose steps are long, take it.
+struct NoTangent<const MIDPOINT: bool>;
 
-impl Tangent for NoTangent {
+impl<const MIDPOINT: bool> Tangent for NoTangent<MIDPOINT> {
     type R = ();
     #[inline(always)]
     fn get(&self, _: usize) {}
@@ -263,23 +265,7 @@ impl Tangent for NoTangent {
     fn zero() {}
     #[inline(always)]
     fn lin<const K: usize>(_: [(f64, ()); K]) {}
-}
-
-/// No gradient, and the friction steered by the midpoint velocity ([`Tangent::MIDPOINT`]):
-/// the prediction's roll-outs, whose steps are long.
-struct Lookahead;
-
-impl Tangent for Lookahead {
-    type R = ();
-    #[inline(always)]
-    fn get(&self, _: usize) {}
-    #[inline(always)]
-    fn set(&mut self, _: usize, _: ()) {}
-    #[inline(always)]
-    fn zero() {}
-    #[inline(always)]
-    fn lin<const K: usize>(_: [(f64, ()); K]) {}
-    const MIDPOINT: bool = true;
+    const MIDPOINT: bool = MIDPOINT;
 }
 
 /// Rows of ∂ state / ∂ starting state.
@@ -1134,7 +1120,7 @@ pub fn roll_out(x: &State, cup: &CupModel, max_s: f64, step_s: f64) -> Option<[f
         }
         let before = [x[PX], x[PY]];
         // The pull the filter holds now, over the whole roll-out.
-        step(&mut x, &mut NoTangent, step_s, f64::INFINITY);
+        step(&mut x, &mut NoTangent::<false>, step_s, f64::INFINITY);
         t += step_s;
         let d = (x[PX] - cup.centre_mm[0]).hypot(x[PY] - cup.centre_mm[1]);
         if d < cup.radius_mm {
@@ -1386,7 +1372,7 @@ fn roll_ahead(
             break;
         }
         let before = [x[PX], x[PY]];
-        step(&mut x, &mut Lookahead, h, f64::INFINITY);
+        step(&mut x, &mut NoTangent::<true>, h, f64::INFINITY);
         t += h;
         let here = [x[PX], x[PY]];
         let ds = norm(here[0] - before[0], here[1] - before[1]);
