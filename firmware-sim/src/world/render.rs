@@ -1065,29 +1065,30 @@ impl Renderer {
         // meet the sphere at 53° or less from its normal, so across a pixel the hit moves
         // by under 1.2 pixels' width at the ball's range); well above: by four such widths
         // and the surface's rise over them.
-        let solid = cull.filter(|_| {
-            l.ball_grey >= 255.0 && (0.0..=1.0).contains(&l.ambient) && !world.ball_in_cup()
-        });
-        let solid = solid.and_then(|(e, _)| {
-            let to_ball = [b[0] - c[0], b[1] - c[1], b[2] - c[2]];
-            let dist = dot(to_ball, to_ball).sqrt();
-            let f = cam.intrinsics.fx().min(cam.intrinsics.fy());
-            let inner = 0.8 * (r / dist).asin() - 2.0 / f;
-            let pixel_mm = dist / f;
-            let margin = 4.0 * pixel_mm * (1.0 + sg[0].abs() + sg[1].abs());
-            (inner > 0.0).then(|| (e, inner.cos(), margin))
-        });
+        let solid = cull
+            .filter(|_| {
+                l.ball_grey >= 255.0 && (0.0..=1.0).contains(&l.ambient) && !world.ball_in_cup()
+            })
+            .and_then(|_| {
+                let to_ball = [b[0] - c[0], b[1] - c[1], b[2] - c[2]];
+                let dist = dot(to_ball, to_ball).sqrt();
+                let f = cam.intrinsics.fx().min(cam.intrinsics.fy());
+                let inner = 0.8 * (r / dist).asin() - 2.0 / f;
+                let pixel_mm = dist / f;
+                let margin = 4.0 * pixel_mm * (1.0 + sg[0].abs() + sg[1].abs());
+                (inner > 0.0).then(|| (inner.cos(), margin))
+            });
         for j in j0..=j1 {
             for i in i0..=i1 {
                 if let Some((e, cos_reach)) = cull {
                     let d = rays.at(i as f64, j as f64);
-                    if dot(d, e) < cos_reach * dot(d, d).sqrt() {
+                    let along = dot(d, e);
+                    let length = dot(d, d).sqrt();
+                    if along < cos_reach * length {
                         continue;
                     }
-                }
-                if let Some((e, cos_inner, margin)) = solid {
-                    let d = rays.at(i as f64, j as f64);
-                    if dot(d, e) >= cos_inner * dot(d, d).sqrt() {
+                    let inside = solid.filter(|&(cos_inner, _)| along >= cos_inner * length);
+                    if let Some((_, margin)) = inside {
                         if let Some(t_b) = sphere_hit(c, d, b, r) {
                             let q = [c[0] + t_b * d[0], c[1] + t_b * d[1], c[2] + t_b * d[2]];
                             let surf = sp[2] + sg[0] * (q[0] - sp[0]) + sg[1] * (q[1] - sp[1]);

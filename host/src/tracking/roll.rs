@@ -148,6 +148,11 @@ pub const PREDICTION_TIMES_S: [f64; 4] = [0.25, 0.5, 1.0, 2.0];
 /// No prediction from fewer points than this.
 const MIN_POINTS_TO_PREDICT: usize = 4;
 
+/// [`RollTrack::launch_time_s`] of a roll's launch and smoothed path.
+fn launch_time_s(launch: Option<&Launch>, smoothed: &[Estimate]) -> f64 {
+    launch.map_or_else(|| smoothed.first().map_or(0.0, |e| e.t_s), |l| l.t_s)
+}
+
 fn cup_model(hole: &RollHole) -> CupModel {
     CupModel {
         centre_mm: [hole.cup_mm[0], hole.cup_mm[1]],
@@ -248,8 +253,7 @@ impl RollTrack {
     /// When the ball was launched (capture clock): the launch taken back from the first
     /// smoothed point, or that point itself.
     pub fn launch_time_s(&self) -> f64 {
-        self.launch
-            .map_or_else(|| self.smoothed.first().map_or(0.0, |e| e.t_s), |l| l.t_s)
+        launch_time_s(self.launch.as_ref(), &self.smoothed)
     }
 }
 
@@ -268,10 +272,6 @@ impl RollTracker {
             predictions: Vec::new(),
             call: None,
         }
-    }
-
-    fn cup(&self) -> CupModel {
-        cup_model(&self.hole)
     }
 
     /// The filter so far.
@@ -321,7 +321,12 @@ impl RollTracker {
             return None;
         }
         let est = *self.filter.current()?;
-        let pred = predict(&est, &self.filter.ahead(), &self.cup(), &self.cfg.predict);
+        let pred = predict(
+            &est,
+            &self.filter.ahead(),
+            &cup_model(&self.hole),
+            &self.cfg.predict,
+        );
         self.predictions.push(pred);
         let call = self.confident_call(&pred)?;
         self.call = Some((pred.t_s, call));
@@ -383,7 +388,7 @@ impl RollTracker {
             return Err(TrackingError::TooFewSightings { camera, seen });
         }
         let launch = smoothed.first().map(Estimate::launch);
-        let t0 = launch.map_or(smoothed[0].t_s, |l| l.t_s);
+        let t0 = launch_time_s(launch.as_ref(), &smoothed);
         let mut predictions = self.predictions;
         let cup = cup_model(&self.hole);
         for after in PREDICTION_TIMES_S {
