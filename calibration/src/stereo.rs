@@ -359,18 +359,8 @@ fn least_squares(
 fn normal_equations(a: &Matrix4x3<f64>, b: &Vector4<f64>) -> Option<Vector3<f64>> {
     let m = a.transpose() * a;
     let rhs = a.transpose() * b;
-    // The inverse by cofactors (m is symmetric).
-    let c00 = m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)];
-    let c01 = m[(1, 2)] * m[(2, 0)] - m[(1, 0)] * m[(2, 2)];
-    let c02 = m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)];
-    let det = m[(0, 0)] * c00 + m[(0, 1)] * c01 + m[(0, 2)] * c02;
-    if !(det > 0.0) {
-        return None;
-    }
-    let c11 = m[(0, 0)] * m[(2, 2)] - m[(0, 2)] * m[(2, 0)];
-    let c12 = m[(0, 1)] * m[(2, 0)] - m[(0, 0)] * m[(2, 1)];
-    let c22 = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
-    let inv = Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, c22) / det;
+    // nalgebra inverts a 3 × 3 by cofactors.
+    let inv = m.try_inverse()?;
     if !(m.norm() * inv.norm() < 1e8) {
         return None;
     }

@@ -1258,7 +1258,8 @@ impl GreenAhead {
 }
 
 /// e^(−x) for x ≥ 0, by its Taylor series to the 7th power where x ≤ 1/4 (a relative error
-/// below 4·10⁻¹⁰, where the roll-outs' steps keep it) and the library's `exp` beyond.
+/// below 5·10⁻¹⁰, the first term left out over e^(−1/4); the roll-outs' steps keep x there)
+/// and the library's `exp` beyond.
 #[inline(always)]
 fn exp_neg(x: f64) -> f64 {
     if x > 0.25 || x.is_nan() {
@@ -1272,8 +1273,6 @@ fn exp_neg(x: f64) -> f64 {
                     + y * (1.0 / 24.0
                         + y * (1.0 / 120.0 + y * (1.0 / 720.0 + y * (1.0 / 5040.0)))))))
 }
-
-impl GreenAhead {}
 
 /// Variance of the mean over a length `l` of a unit-variance field with correlation e^(−s/ℓ),
 /// 2(ℓ/l)²(l/ℓ − 1 + e^(−l/ℓ)): 1 for a short stretch, 2ℓ/l for a long one.
@@ -1353,6 +1352,7 @@ fn roll_ahead(
     let mut lipped = false;
     // e^(−s/ℓ) of the distance rolled, kept step by step.
     let mut rho = 1.0;
+    let inv_ell = 1.0 / ahead.length_mm;
     while t < cfg.max_s {
         let speed = norm(x[VX], x[VY]);
         let h = if speed > 0.0 {
@@ -1363,7 +1363,6 @@ fn roll_ahead(
         // The undulation the step holds is the one half way along it (by the distance the
         // ball would roll at its present speed): the pull varies along the path, and held
         // at the step's middle it is integrated to second order in the step.
-        let inv_ell = 1.0 / ahead.length_mm;
         let rho_mid = rho * exp_neg(0.5 * speed * h * inv_ell);
         let w = ahead.undulation_correlated(now, rho_mid, xi, share);
         x[WX] = w[0];
