@@ -505,9 +505,10 @@ pub struct GreenModel {
     short_strokes: Vec<ShortStrokes>,
     /// Launches of short strokes, read from how far they rolled.
     stroke_launches: Vec<StrokeLaunches>,
-    /// The model's own errors on the session's missed putts, each noted before the putt was
-    /// learned ([`GreenModel::note_prediction`]): the launch speed's share and the launch
-    /// direction (radians) that would have moved the model's rest to the real one.
+    /// The model's own errors on the session's latest `OWN_ERROR_PUTTS` missed putts, each
+    /// noted before the putt was learned ([`GreenModel::note_prediction`]): the launch speed's
+    /// share and the launch direction (radians) that would have moved the model's rest to the
+    /// real one.
     own_errors: Vec<[f64; 2]>,
 }
 
@@ -1277,6 +1278,10 @@ impl GreenModel {
         let speed = (e[0] * u[0] + e[1] * u[1]) / (2.0 * d);
         let direction = (u[0] * e[1] - u[1] * e[0]) / d;
         if speed.is_finite() && direction.is_finite() && e[0].hypot(e[1]) < MAX_OWN_ERROR_MM {
+            // Only the latest are read: the session's misses need not all be kept.
+            if self.own_errors.len() == OWN_ERROR_PUTTS {
+                self.own_errors.remove(0);
+            }
             self.own_errors.push([speed, direction]);
         }
     }
@@ -1286,7 +1291,7 @@ impl GreenModel {
     /// The planner plans under it and the strike's together: a line the model is unsure of
     /// is as uncertain as one the putter strikes unsurely.
     pub fn own_scatter(&self) -> Scatter {
-        let recent = &self.own_errors[self.own_errors.len().saturating_sub(OWN_ERROR_PUTTS)..];
+        let recent = &self.own_errors;
         if recent.len() < MIN_OWN_ERRORS {
             return Scatter {
                 direction_sigma_rad: 0.0,
