@@ -22,6 +22,30 @@ pub fn fold_bytes(bytes: &[u8], init: u8, op: impl Fn(u8, u8) -> u8) -> u8 {
     lanes.iter().fold(rest, |a, &p| op(a, p))
 }
 
+/// Whether any byte of `bytes` is below the threshold at the same index of `thresholds` (the
+/// shorter slice sets the length). Each lane ORs `threshold − byte` saturated at zero, which is
+/// non-zero exactly where the byte is below its threshold: no comparison or branch per byte,
+/// and no reduction until the end, so the compiler can use wide instructions.
+#[inline]
+pub fn any_below(bytes: &[u8], thresholds: &[u8]) -> bool {
+    let n = bytes.len().min(thresholds.len());
+    let (bytes, thresholds) = (&bytes[..n], &thresholds[..n]);
+    let mut lanes = [0u8; 32];
+    let mut b = bytes.chunks_exact(32);
+    let mut t = thresholds.chunks_exact(32);
+    for (cb, ct) in (&mut b).zip(&mut t) {
+        for ((l, &p), &q) in lanes.iter_mut().zip(cb).zip(ct) {
+            *l |= q.saturating_sub(p);
+        }
+    }
+    let rest = b
+        .remainder()
+        .iter()
+        .zip(t.remainder())
+        .any(|(&p, &q)| p < q);
+    rest || lanes.iter().fold(0, |a, &l| a | l) != 0
+}
+
 /// What can go wrong making, loading or saving a frame.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -313,6 +337,24 @@ mod tests {
                 assert_eq!(fold_bytes(&bytes, 0, |a, b| a | b), plain(0, |a, b| a | b));
             }
         }
+    }
+
+    /// Below its own threshold anywhere, at any length around the chunk size: as a plain scan.
+    #[test]
+    fn any_below_is_the_plain_scan() {
+        for n in 0..100usize {
+            let thr: Vec<u8> = (0..n).map(|k| 50 + (k * 13 % 40) as u8).collect();
+            let above: Vec<u8> = thr.iter().map(|&t| t + (t % 3)).collect();
+            assert!(!any_below(&above, &thr), "{n}");
+            for at in 0..n {
+                let mut b = above.clone();
+                b[at] = thr[at] - 1;
+                assert!(any_below(&b, &thr), "{n} {at}");
+                // The shorter slice sets the length.
+                assert!(!any_below(&b, &thr[..at]), "{n} {at}");
+            }
+        }
+        assert!(!any_below(&[], &[]));
     }
 
     #[test]

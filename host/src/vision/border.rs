@@ -82,6 +82,8 @@ pub enum TraceError {
     StartNotDark,
     #[error("border longer than {0} moves")]
     TooLong(usize),
+    #[error("border reached ({0}, {1}), where it was to stop")]
+    Stopped(i32, i32),
 }
 
 /// Trace the border through `start`, which must be dark, starting with heading `heading` such
@@ -93,8 +95,24 @@ pub fn trace<F: Fn(i32, i32) -> bool>(
     heading: Heading,
     max_moves: usize,
 ) -> Result<Contour, TraceError> {
+    trace_until(dark, start, heading, max_moves, |_, _| false)
+}
+
+/// [`trace`], giving up as soon as the border reaches a pixel where `stop` holds (e.g. the
+/// edge of the window a blob must fit in, which its border reaches if and only if the blob
+/// does: the outer border holds the blob's extreme pixels).
+pub fn trace_until<F: Fn(i32, i32) -> bool, S: Fn(i32, i32) -> bool>(
+    dark: F,
+    start: (i32, i32),
+    heading: Heading,
+    max_moves: usize,
+    stop: S,
+) -> Result<Contour, TraceError> {
     if !dark(start.0, start.1) {
         return Err(TraceError::StartNotDark);
+    }
+    if stop(start.0, start.1) {
+        return Err(TraceError::Stopped(start.0, start.1));
     }
     let mut c = Contour {
         pixels: vec![start],
@@ -146,6 +164,9 @@ pub fn trace<F: Fn(i32, i32) -> bool>(
         }
         p = next;
         d = new_d;
+        if stop(p.0, p.1) {
+            return Err(TraceError::Stopped(p.0, p.1));
+        }
         if p != start {
             c.pixels.push(p);
         }
@@ -326,6 +347,32 @@ mod tests {
                 if touches {
                     prop_assert!(set.contains(&(x, y)), "missed border pixel {:?}", (x, y));
                 }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        /// Told to stop on a line of pixels (a window's edge), the trace stops exactly when the
+        /// start's component reaches that line, and otherwise gives the plain trace's border.
+        #[test]
+        fn a_trace_stops_where_the_blob_reaches_the_line(img in blob_strategy(), k in 0i32..14, column in any::<bool>()) {
+            let Some(s) = img.bottom_up_start() else { return Ok(()); };
+            let on_line = |i: i32, j: i32| if column { i == k } else { j == k };
+            let comp = img.component(s);
+            let reaches = comp.iter().any(|&(i, j)| on_line(i, j));
+            let plain = trace(|i, j| img.dark(i, j), s, Heading::NORTH, 100_000).unwrap();
+            match trace_until(|i, j| img.dark(i, j), s, Heading::NORTH, 100_000, on_line) {
+                Err(TraceError::Stopped(i, j)) => {
+                    prop_assert!(reaches);
+                    prop_assert!(on_line(i, j) && comp.contains(&(i, j)));
+                }
+                Ok(c) => {
+                    prop_assert!(!reaches, "{img:?} line {k} column {column}");
+                    prop_assert_eq!(c.pixels, plain.pixels);
+                }
+                Err(e) => prop_assert!(false, "{e}"),
             }
         }
     }

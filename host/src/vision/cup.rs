@@ -34,11 +34,11 @@
 
 use std::sync::{Arc, Mutex};
 
-use super::border::{row_spans, trace, Contour, Heading};
+use super::border::{row_spans, trace_until, Contour, Heading, TraceError};
 use super::geometry::{CameraGeometry, ExpectedCup, ExpectedSizes};
 use super::histogram::{Histogram, Rect, ThresholdMethod};
 use super::mount::{ImpliedMount, MountPrior, RowBounds};
-use crate::frame::{fold_bytes, GreyFrame};
+use crate::frame::{any_below, fold_bytes, GreyFrame};
 
 /// Tuning of the cup finder. The defaults suit the hardware (`CameraGeometry::default`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -502,6 +502,9 @@ impl CupFinder {
         let mut seen: Vec<Rect> = Vec::new();
         let mut examined = 0usize;
         let px = frame.pixels();
+        // The candidate threshold of every pixel of the tile row being scanned.
+        let mut thr_px = vec![0u8; w as usize];
+        let mut thr_px_tile_row = None;
         let mut j = h as i64 - 1;
         'rows: while j >= 0 {
             let row = j as u32;
@@ -512,6 +515,19 @@ impl CupFinder {
             let row_step = ((0.45 * rb.min_height_px) as i64).max(1);
             let thr_row = refs.row(row);
             let line = &px[row as usize * w as usize..(row as usize + 1) * w as usize];
+            // Most rows hold no candidate at all: the whole row against its pixels' thresholds
+            // at once (which vectorises), then the tiles of a row that does.
+            let tile_row = row >> TILE_SHIFT;
+            if thr_px_tile_row != Some(tile_row) {
+                for (tile, &t) in thr_px.chunks_mut(TILE as usize).zip(thr_row) {
+                    tile.fill(t);
+                }
+                thr_px_tile_row = Some(tile_row);
+            }
+            if !any_below(line, &thr_px) {
+                j -= row_step;
+                continue;
+            }
             // Every pixel of the row, a tile at a time: the tile's minimum (which vectorises)
             // says whether any pixel is a candidate.
             let mut i = 0usize;
@@ -625,17 +641,57 @@ impl CupFinder {
         let mean3 = mean3_at(mi as i64);
         let reach = (0.7 * rb.max_width_px).max(4.0) as i64;
         let step = ((0.25 * rb.min_width_px) as i64).max(2);
-        let (mut left, mut right) = (0f64, 0f64);
-        let mut d = step;
-        while d <= reach {
-            left = left.max(mean3_at(mi as i64 - d));
-            right = right.max(mean3_at(mi as i64 + d));
-            d += step;
+        // The brightest three-pixel mean going `dir` (−1 left, +1 right) out to the reach.
+        let brightest = |dir: i64| {
+            let mut best = 0u16;
+            let mut d = step;
+            while d <= reach {
+                best = best.max(sum3(line, mi as i64 + dir * d));
+                d += step;
+            }
+            f64::from(best) / 3.0
+        };
+        // The side that starts dimmer first: a candidate in a shadow by its edge (the many
+        // rejected here) is rejected on that side alone, whatever the other holds.
+        let dim_dir = if sum3(line, mi as i64 - step) <= sum3(line, mi as i64 + step) {
+            -1
+        } else {
+            1
+        };
+        let dim = brightest(dim_dir);
+        if mean3 > cfg.candidate_ratio * dim.min(bg * 1.5) {
+            return Err(None);
         }
+        let other = brightest(-dim_dir);
+        let (left, right) = if dim_dir < 0 {
+            (dim, other)
+        } else {
+            (other, dim)
+        };
         let local = left.min(right).min(bg * 1.5);
         let level_green = left.min(right) >= LEVEL_GREEN * left.max(right);
         if mean3 > cfg.candidate_ratio * local {
             return Err(None);
+        }
+        // Too pale to pass as a hole's core whatever its outline: against the green beside
+        // the blob, which the brighter side's brightest mean bounds from above (the dimmer
+        // side's may be a shadow while `measure` weighs both), no cup is paler than the thin
+        // limit, except a sub-pixel cup where sizes expect one under 2.5 px tall (whose
+        // allowance `measure` works out at the blob's centroid).
+        let sub_pixel_possible = match (&self.sizes, &plan.table) {
+            (Sizes::Expected(_), Some(table)) => table
+                .at(f64::from(mi), f64::from(mj))
+                .is_none_or(|e| e.height_px < THIN_CUP_PX),
+            _ => false,
+        };
+        let brighter = left.max(right);
+        if !sub_pixel_possible && mean3 > cfg.max_dark_ratio.1 * brighter {
+            return Err(reject(
+                near,
+                Rejection::Contrast {
+                    dark_ratio: mean3 / brighter,
+                },
+            ));
         }
         let bg = local;
         // Room for the largest cup possible here, with green around it.
@@ -652,57 +708,53 @@ impl CupFinder {
         let mut last = Rejection::TooLarge;
         let mut last_region = near;
         for _ in 0..4 {
-            let (contour, bbox) = match trace_blob(frame, window, Level::Flat(level), (mi, mj)) {
-                Ok(b) => b,
+            match trace_blob(frame, window, Level::Flat(level), (mi, mj)) {
+                // Merged with a shadow darker than the green, or cut by the frame: try nearer
+                // the core.
+                Err(r @ (Rejection::TooLarge | Rejection::AtFrameEdge)) => {
+                    last = r;
+                    last_region = near;
+                }
                 Err(r) => return Err(reject(near, r)),
-            };
-            if !touches_edge(bbox, window) {
-                if touches_edge(bbox, Rect::full(frame)) {
-                    return Err(reject(grow(bbox, 1, w, h), Rejection::AtFrameEdge));
-                }
-                if !level_green && bbox.height() <= SHADOW_CUT_ROWS {
-                    if let Some(c) =
-                        self.across_shadow(frame, plan, window, bbox, (mi, mj, m, mean3))
-                    {
-                        return Ok(c);
+                Ok((contour, bbox)) => {
+                    if !level_green && bbox.height() <= SHADOW_CUT_ROWS {
+                        if let Some(c) =
+                            self.across_shadow(frame, plan, window, bbox, (mi, mj, m, mean3))
+                        {
+                            return Ok(c);
+                        }
+                    }
+                    let (contour, bbox, lvl) = self.refine(frame, contour, bbox, level, m, bg);
+                    let lvl = Level::Flat(lvl);
+                    match self.measure(frame, plan, &contour, bbox, lvl, (mean3, level_green)) {
+                        Ok(c) => return Ok(c),
+                        // Merged with something darker than the green around it (a shadow, a
+                        // leaf at its rim): try nearer the core.
+                        Err(Rejected {
+                            region,
+                            reason:
+                                r @ (Rejection::Fill { .. }
+                                | Rejection::Ragged { .. }
+                                | Rejection::Boxy { .. }
+                                | Rejection::Tilted { .. }),
+                        }) => {
+                            last = r;
+                            // A merged blob's box may hold the cup: skip only its core's row.
+                            last_region = if matches!(r, Rejection::Fill { .. }) {
+                                near
+                            } else {
+                                region
+                            };
+                        }
+                        // Too pale: only this candidate's neighbourhood is done with (shaded
+                        // green around a cup in the same shadow must not hide the cup).
+                        Err(Rejected {
+                            reason: r @ Rejection::Contrast { .. },
+                            ..
+                        }) => return Err(reject(near, r)),
+                        Err(r) => return Err(Some(r)),
                     }
                 }
-                let (contour, bbox, lvl) = self.refine(frame, contour, bbox, level, m, bg);
-                let lvl = Level::Flat(lvl);
-                match self.measure(frame, plan, &contour, bbox, lvl, (mean3, level_green)) {
-                    Ok(c) => return Ok(c),
-                    // Merged with something darker than the green around it (a shadow, a
-                    // leaf at its rim): try nearer the core.
-                    Err(Rejected {
-                        region,
-                        reason:
-                            r @ (Rejection::Fill { .. }
-                            | Rejection::Ragged { .. }
-                            | Rejection::Boxy { .. }
-                            | Rejection::Tilted { .. }),
-                    }) => {
-                        last = r;
-                        // A merged blob's box may hold the cup: skip only its core's row.
-                        last_region = if matches!(r, Rejection::Fill { .. }) {
-                            near
-                        } else {
-                            region
-                        };
-                    }
-                    // Too pale: only this candidate's neighbourhood is done with (shaded
-                    // green around a cup in the same shadow must not hide the cup).
-                    Err(Rejected {
-                        reason: r @ Rejection::Contrast { .. },
-                        ..
-                    }) => return Err(reject(near, r)),
-                    Err(r) => return Err(Some(r)),
-                }
-            } else if touches_edge(bbox, Rect::full(frame)) {
-                last = Rejection::AtFrameEdge;
-                last_region = near;
-            } else {
-                last = Rejection::TooLarge;
-                last_region = near;
             }
             let next = ((u16::from(m) + u16::from(level)) / 2) as u8;
             if next <= m || next == level {
@@ -1015,8 +1067,14 @@ fn darker_than_a_side(line: &[u8], ci: usize, min_width_px: f64) -> bool {
 /// of at least 3 pixels.
 #[inline]
 fn mean3(line: &[u8], i: i64) -> f64 {
+    f64::from(sum3(line, i)) / 3.0
+}
+
+/// The sum of the three pixels around `i`, clamped to the row (at least three wide).
+#[inline(always)]
+fn sum3(line: &[u8], i: i64) -> u16 {
     let i = i.clamp(1, line.len() as i64 - 2) as usize;
-    (f64::from(line[i - 1]) + f64::from(line[i]) + f64::from(line[i + 1])) / 3.0
+    u16::from(line[i - 1]) + u16::from(line[i]) + u16::from(line[i + 1])
 }
 
 /// See [`darker_than_a_side`]: far looser than the close look's own test (the core at most
@@ -1062,14 +1120,32 @@ fn trace_blob(
     }
     // Walk down to the blob's lower border; a white run met on the way that turns out to be a
     // hole (its border runs anticlockwise) is stepped over.
+    // A blob that reaches the window's edge is too large for it (or cut by the frame's edge):
+    // its border is not followed further.
+    let on_edge = |i: i32, j: i32| {
+        i == win.i0 as i32 || j == win.j0 as i32 || i == win.i1 as i32 - 1 || j == win.j1 as i32 - 1
+    };
+    let (fw, fh) = (frame.width() as i32, frame.height() as i32);
+    let ran_out = |i: i32, j: i32| {
+        if i == 0 || j == 0 || i == fw - 1 || j == fh - 1 {
+            Rejection::AtFrameEdge
+        } else {
+            Rejection::TooLarge
+        }
+    };
     let mut s = (ci, cj);
     let contour = loop {
         while dark(s.0, s.1 + 1) {
             s.1 += 1;
         }
+        if on_edge(s.0, s.1) {
+            return Err(ran_out(s.0, s.1));
+        }
         let max_moves = 4 * win.area() as usize + 16;
-        let Ok(c) = trace(dark, s, Heading::WEST, max_moves) else {
-            return Err(Rejection::Trace);
+        let c = match trace_until(dark, s, Heading::WEST, max_moves, on_edge) {
+            Ok(c) => c,
+            Err(TraceError::Stopped(i, j)) => return Err(ran_out(i, j)),
+            Err(_) => return Err(Rejection::Trace),
         };
         if c.signed_area2() >= 0 || c.pixels.len() < 4 {
             break c;
@@ -1267,13 +1343,19 @@ impl TileReference {
         let mut sum = vec![0u32; tw * th];
         let mut cnt = vec![0u32; tw * th];
         let px = frame.pixels();
+        // A tile's samples are summed in a register and stored once per sampled row: adding
+        // each sample into memory would chain every sample of a tile through a store and load.
         for j in (4..h).step_by(8) {
             let trow = (j >> TILE_SHIFT) * tw;
             let line = &px[j * w..(j + 1) * w];
-            for i in (4..w).step_by(8) {
-                let t = trow + (i >> TILE_SHIFT);
-                sum[t] += line[i] as u32;
-                cnt[t] += 1;
+            for (t, tile) in line.chunks(TILE as usize).enumerate() {
+                let (mut s, mut c) = (0u32, 0u32);
+                for k in (4..tile.len()).step_by(8) {
+                    s += u32::from(tile[k]);
+                    c += 1;
+                }
+                sum[trow + t] += s;
+                cnt[trow + t] += c;
             }
         }
         let mean: Vec<f64> = sum
@@ -1307,7 +1389,9 @@ impl TileReference {
                 } else {
                     r
                 };
-                thr[ty * tw + tx] = (ratio * r).round().clamp(0.0, 255.0) as u8;
+                // Rounded to the nearest level (halves up, the cast saturating): `f64::round`
+                // is a library call on the baseline x86-64 target.
+                thr[ty * tw + tx] = (ratio * r + 0.5) as u8;
             }
         }
         TileReference {
