@@ -402,6 +402,23 @@ impl ShadowSplit {
     }
 }
 
+/// A blob traced and rejected: the region its first (widest) cut enclosed, as row spans from
+/// row `j0`, and the grey level of the core it was cut from.
+struct Traced {
+    j0: i32,
+    spans: Vec<(i32, i32)>,
+    core: u8,
+}
+
+impl Traced {
+    fn holds(&self, i: i32, j: i32) -> bool {
+        usize::try_from(j - self.j0)
+            .ok()
+            .and_then(|k| self.spans.get(k))
+            .is_some_and(|&(a, b)| a <= i && i <= b)
+    }
+}
+
 /// A blob that passed, with its ranking score.
 struct Candidate {
     cup: CupDetection,
@@ -500,6 +517,8 @@ impl CupFinder {
         let mut found: Vec<Candidate> = Vec::new();
         // Regions already looked at: rejected blobs and accepted ones.
         let mut seen: Vec<Rect> = Vec::new();
+        // Blobs traced and failed, with their cores.
+        let mut traced: Vec<Traced> = Vec::new();
         let mut examined = 0usize;
         let px = frame.pixels();
         // The candidate threshold of every pixel of the tile row being scanned.
@@ -554,7 +573,7 @@ impl CupFinder {
                 }
                 out.candidates += 1;
                 let bg = refs.green(ci, cj);
-                match self.examine(frame, &plan, (ci, cj), rb, bg) {
+                match self.examine(frame, &plan, (ci, cj), rb, bg, &mut traced) {
                     Ok(c) => {
                         let b = c.cup.bbox;
                         seen.push(grow(b, 1, w, h));
@@ -593,6 +612,7 @@ impl CupFinder {
         (ci, cj): (u32, u32),
         rb: RowBounds,
         bg: f64,
+        traced: &mut Vec<Traced>,
     ) -> Result<Candidate, Option<Rejected>> {
         let (w, h) = (frame.width(), frame.height());
         let cfg = &self.config;
@@ -629,6 +649,15 @@ impl CupFinder {
             }
             (mi, mj, m) = best;
         }
+        // A core inside a blob already traced and failed, no darker than that blob's core,
+        // gives the same cuts again (a leaf or a shadow's shade seen from many candidates). A
+        // cup merged with such a blob, or lying in the same shade, has a darker core.
+        if traced
+            .iter()
+            .any(|t| m >= t.core && t.holds(mi as i32, mj as i32))
+        {
+            return Err(None);
+        }
         // A lone dark pixel (sensor noise, a blade's shadow) is not a blob: the core and its
         // row neighbours together must be dark, against the green either side on the same
         // row (the brightest three-pixel mean out to the widest cup's half width, the dimmer
@@ -651,23 +680,25 @@ impl CupFinder {
             }
             f64::from(best) / 3.0
         };
-        // The side that starts dimmer first: a candidate in a shadow by its edge (the many
-        // rejected here) is rejected on that side alone, whatever the other holds.
-        let dim_dir = if sum3(line, mi as i64 - step) <= sum3(line, mi as i64 + step) {
-            -1
-        } else {
-            1
-        };
-        let dim = brightest(dim_dir);
-        if mean3 > cfg.candidate_ratio * dim.min(bg * 1.5) {
-            return Err(None);
+        // No pixel of a side brighter than the core allows: no three-pixel mean is, and the
+        // candidate fails on that side whatever the other holds (one wide max over the pixels
+        // the side's means read, which rejects the many candidates in a shadow by its edge).
+        if reach >= step {
+            let n = line.len() as i64;
+            let pixels = |dir: i64| {
+                let (a, b) = (mi as i64 + dir * step, mi as i64 + dir * reach);
+                let (lo, hi) = (a.min(b) - 1, a.max(b) + 1);
+                let (lo, hi) = (lo.clamp(0, n - 3), hi.clamp(2, n - 1));
+                f64::from(fold_bytes(&line[lo as usize..=hi as usize], 0, u8::max))
+            };
+            if [-1, 1]
+                .into_iter()
+                .any(|dir| mean3 > cfg.candidate_ratio * pixels(dir).min(bg * 1.5))
+            {
+                return Err(None);
+            }
         }
-        let other = brightest(-dim_dir);
-        let (left, right) = if dim_dir < 0 {
-            (dim, other)
-        } else {
-            (other, dim)
-        };
+        let (left, right) = (brightest(-1), brightest(1));
         let local = left.min(right).min(bg * 1.5);
         let level_green = left.min(right) >= LEVEL_GREEN * left.max(right);
         if mean3 > cfg.candidate_ratio * local {
@@ -707,62 +738,78 @@ impl CupFinder {
         let mut level = ((f64::from(m) + bg) / 2.0).clamp(0.0, 254.0) as u8;
         let mut last = Rejection::TooLarge;
         let mut last_region = near;
-        for _ in 0..4 {
-            match trace_blob(frame, window, Level::Flat(level), (mi, mj)) {
-                // Merged with a shadow darker than the green, or cut by the frame: try nearer
-                // the core.
-                Err(r @ (Rejection::TooLarge | Rejection::AtFrameEdge)) => {
-                    last = r;
-                    last_region = near;
-                }
-                Err(r) => return Err(reject(near, r)),
-                Ok((contour, bbox)) => {
-                    if !level_green && bbox.height() <= SHADOW_CUT_ROWS {
-                        if let Some(c) =
-                            self.across_shadow(frame, plan, window, bbox, (mi, mj, m, mean3))
-                        {
-                            return Ok(c);
+        // The region of the first cut traced (the widest), kept if the blob fails.
+        let mut first_cut = None;
+        let outcome = 'cuts: {
+            for _ in 0..4 {
+                match trace_blob(frame, window, Level::Flat(level), (mi, mj)) {
+                    // Merged with a shadow darker than the green, or cut by the frame: try nearer
+                    // the core.
+                    Err(r @ (Rejection::TooLarge | Rejection::AtFrameEdge)) => {
+                        last = r;
+                        last_region = near;
+                    }
+                    Err(r) => break 'cuts Err(reject(near, r)),
+                    Ok((contour, bbox)) => {
+                        // Not a thin blob by a shadow's edge: the column-by-column cut that
+                        // finds such a cup whole depends on where its core is.
+                        let thin_by_shadow = !level_green && bbox.height() <= SHADOW_CUT_ROWS;
+                        if first_cut.is_none() && !thin_by_shadow {
+                            first_cut = row_spans(&contour);
+                        }
+                        if thin_by_shadow {
+                            if let Some(c) =
+                                self.across_shadow(frame, plan, window, bbox, (mi, mj, m, mean3))
+                            {
+                                break 'cuts Ok(c);
+                            }
+                        }
+                        let (contour, bbox, lvl) = self.refine(frame, contour, bbox, level, m, bg);
+                        let lvl = Level::Flat(lvl);
+                        match self.measure(frame, plan, &contour, bbox, lvl, (mean3, level_green)) {
+                            Ok(c) => break 'cuts Ok(c),
+                            // Merged with something darker than the green around it (a shadow, a
+                            // leaf at its rim): try nearer the core.
+                            Err(Rejected {
+                                region,
+                                reason:
+                                    r @ (Rejection::Fill { .. }
+                                    | Rejection::Ragged { .. }
+                                    | Rejection::Boxy { .. }
+                                    | Rejection::Tilted { .. }),
+                            }) => {
+                                last = r;
+                                // A merged blob's box may hold the cup: skip only its core's row.
+                                last_region = if matches!(r, Rejection::Fill { .. }) {
+                                    near
+                                } else {
+                                    region
+                                };
+                            }
+                            // Too pale: only this candidate's neighbourhood is done with (shaded
+                            // green around a cup in the same shadow must not hide the cup).
+                            Err(Rejected {
+                                reason: r @ Rejection::Contrast { .. },
+                                ..
+                            }) => break 'cuts Err(reject(near, r)),
+                            Err(r) => break 'cuts Err(Some(r)),
                         }
                     }
-                    let (contour, bbox, lvl) = self.refine(frame, contour, bbox, level, m, bg);
-                    let lvl = Level::Flat(lvl);
-                    match self.measure(frame, plan, &contour, bbox, lvl, (mean3, level_green)) {
-                        Ok(c) => return Ok(c),
-                        // Merged with something darker than the green around it (a shadow, a
-                        // leaf at its rim): try nearer the core.
-                        Err(Rejected {
-                            region,
-                            reason:
-                                r @ (Rejection::Fill { .. }
-                                | Rejection::Ragged { .. }
-                                | Rejection::Boxy { .. }
-                                | Rejection::Tilted { .. }),
-                        }) => {
-                            last = r;
-                            // A merged blob's box may hold the cup: skip only its core's row.
-                            last_region = if matches!(r, Rejection::Fill { .. }) {
-                                near
-                            } else {
-                                region
-                            };
-                        }
-                        // Too pale: only this candidate's neighbourhood is done with (shaded
-                        // green around a cup in the same shadow must not hide the cup).
-                        Err(Rejected {
-                            reason: r @ Rejection::Contrast { .. },
-                            ..
-                        }) => return Err(reject(near, r)),
-                        Err(r) => return Err(Some(r)),
-                    }
                 }
+                let next = ((u16::from(m) + u16::from(level)) / 2) as u8;
+                if next <= m || next == level {
+                    break;
+                }
+                level = next;
             }
-            let next = ((u16::from(m) + u16::from(level)) / 2) as u8;
-            if next <= m || next == level {
-                break;
+            Err(reject(last_region, last))
+        };
+        if outcome.is_err() {
+            if let Some((j0, spans)) = first_cut {
+                traced.push(Traced { j0, spans, core: m });
             }
-            level = next;
         }
-        Err(reject(last_region, last))
+        outcome
     }
 
     /// A thin blob beside a shadow edge, cut again half-way between the core's darkness and the
@@ -1417,6 +1464,56 @@ impl TileReference {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A blob too pale for a hole but dark enough to be cut (a leaf, 60 on a noisy green of
+    /// 150) is cut and rejected from a few of its cores, not again from every candidate inside
+    /// it; the search still finds a cup beside it.
+    #[test]
+    fn a_blob_already_rejected_is_not_cut_again_from_its_own_candidates() {
+        let (w, h) = (320u32, 240u32);
+        let noise =
+            |i: u32, j: u32| ((i.wrapping_mul(2_654_435_761) ^ j.wrapping_mul(40_503)) >> 7) % 13;
+        let in_l = |i: u32, j: u32| {
+            let (x, y) = ((f64::from(i) - 130.0) / 30.0, (f64::from(j) - 150.0) / 9.0);
+            x * x + y * y <= 1.0
+        };
+        let cup = |i: u32, j: u32| {
+            let (x, y) = ((f64::from(i) - 230.0) / 14.0, (f64::from(j) - 150.0) / 5.0);
+            x * x + y * y <= 1.0
+        };
+        let px: Vec<u8> = (0..h)
+            .flat_map(|j| {
+                (0..w).map(move |i| {
+                    let base = if in_l(i, j) {
+                        60
+                    } else if cup(i, j) {
+                        15
+                    } else {
+                        150
+                    };
+                    (base + noise(i, j) - 6) as u8
+                })
+            })
+            .collect();
+        let frame = GreyFrame::from_pixels(w, h, px).unwrap();
+        let s = CupFinder::any_mount().search(&frame);
+        let c = s.cup.expect("the cup beside the blob");
+        assert!(
+            (c.centroid_i - 230.0).abs() < 1.0 && (c.centroid_j - 150.0).abs() < 1.0,
+            "{c:?}"
+        );
+        let on_l = s
+            .rejected
+            .iter()
+            .filter(|r| r.region.i0 < 165 && r.region.i1 > 95)
+            .count();
+        assert!(s.candidates > 40, "{} candidates", s.candidates);
+        assert!(
+            on_l <= 6,
+            "{on_l} rejections of the L from {} candidates",
+            s.candidates
+        );
+    }
 
     /// A hard edge falling one column per row (shade 60 to its left, sun 150 to its right):
     /// between the two rows the green is measured on, the edge is where a straight line puts
