@@ -548,13 +548,14 @@ impl CupFinder {
                 continue;
             }
             // Every pixel of the row, a tile at a time: the tile's minimum (which vectorises)
-            // says whether any pixel is a candidate.
+            // says whether any pixel is a candidate; within a tile that has one, the next.
             let mut i = 0usize;
             while i < w as usize {
                 let end = (((i >> TILE_SHIFT) + 1) << TILE_SHIFT).min(w as usize);
                 let thr = thr_row[i >> TILE_SHIFT];
                 let seg = &line[i..end];
-                if fold_bytes(seg, u8::MAX, u8::min) >= thr {
+                let tile_start = i & (TILE as usize - 1) == 0;
+                if tile_start && fold_bytes(seg, u8::MAX, u8::min) >= thr {
                     i = end;
                     continue;
                 }
@@ -1412,17 +1413,27 @@ impl TileReference {
             .collect();
         let mut thr = vec![0u8; tw * th];
         let mut green = vec![0f32; tw * th];
+        // The 3×3 sums of the sampled tiles' means, three across and then three down.
+        let mut across = vec![(0f64, 0f64); tw * th];
+        for ty in 0..th {
+            let row = &mean[ty * tw..(ty + 1) * tw];
+            for tx in 0..tw {
+                let mut sn = (0.0, 0.0);
+                for &m in &row[tx.saturating_sub(1)..=(tx + 1).min(tw - 1)] {
+                    if m >= 0.0 {
+                        sn = (sn.0 + m, sn.1 + 1.0);
+                    }
+                }
+                across[ty * tw + tx] = sn;
+            }
+        }
         for ty in 0..th {
             for tx in 0..tw {
                 let (mut s, mut n) = (0.0, 0.0);
                 for y in ty.saturating_sub(1)..=(ty + 1).min(th - 1) {
-                    for x in tx.saturating_sub(1)..=(tx + 1).min(tw - 1) {
-                        let m = mean[y * tw + x];
-                        if m >= 0.0 {
-                            s += m;
-                            n += 1.0;
-                        }
-                    }
+                    let (a, b) = across[y * tw + tx];
+                    s += a;
+                    n += b;
                 }
                 let r = if n > 0.0 { s / n } else { 0.0 };
                 green[ty * tw + tx] = r as f32;
