@@ -8,8 +8,8 @@ Run by hand:                      python3 benches/opencv_cup.py DIR [--passes N]
 DIR holds the frames (PGM grey, PNG colour) and truth.csv. Prints one JSON object: per frame
 size, the median time per frame of detection (the frame already loaded as grey; OpenCV's own
 grey conversion uses the same BT.601 weights), and the frames with the centroid found
-(error in px), missed and false cups, judged like the Rust side (a cup more than 3 px from the
-truth, or on a bare green, is false).
+(error in px, and per file in `per_file`), missed and false cups, judged like the Rust side (a
+cup more than 3 px from the truth, or on a bare green, is false).
 """
 
 import argparse
@@ -93,7 +93,15 @@ def main():
     for r, g in frames:
         key = "%sx%s" % (r["width"], r["height"])
         s = out["sizes"].setdefault(
-            key, {"frames": 0, "times": [], "errors": [], "missed": 0, "false": 0, "missed_to_6m": 0}
+            key, {
+                "frames": 0,
+                "times": [],
+                "errors": [],
+                "per_file": {},
+                "missed": 0,
+                "false": 0,
+                "missed_to_6m": 0,
+            },
         )
         s["frames"] += 1
         times = []
@@ -114,6 +122,7 @@ def main():
                     s["missed_to_6m"] += 1
             else:
                 s["errors"].append(e)
+                s["per_file"][r["file"]] = e
         elif has:
             s["missed"] += 1
             if float(r["distance_mm"]) <= 6000.0:

@@ -134,6 +134,8 @@ struct Tally {
     frames: usize,
     times: Vec<f64>,
     errors: Vec<f64>,
+    /// The centroid error of each frame whose cup was found, by file.
+    per_file: Vec<(String, f64)>,
     missed: usize,
     missed_to_6m: usize,
     false_cups: usize,
@@ -178,6 +180,7 @@ fn main() {
                     s.missed_to_6m += usize::from(t.d_mm <= 6000.0);
                 } else {
                     s.errors.push(e);
+                    s.per_file.push((t.file.clone(), e));
                 }
             }
             (Some(_), None) => {
@@ -263,5 +266,23 @@ fn main() {
             g("median_error_px")
         )
         .unwrap();
+        // Each finder's median over the same cups: those both found.
+        let theirs = c.and_then(|c| c["per_file"].as_object());
+        if let Some(theirs) = theirs {
+            let (mut a, mut b): (Vec<f64>, Vec<f64>) = t
+                .per_file
+                .iter()
+                .filter_map(|(f, e)| theirs.get(f).and_then(|v| v.as_f64()).map(|o| (*e, o)))
+                .unzip();
+            writeln!(
+                out,
+                "{:>9} on the {} cups both found: ours {:.3} px, OpenCV {:.3} px",
+                "",
+                a.len(),
+                median(&mut a).unwrap_or(f64::NAN),
+                median(&mut b).unwrap_or(f64::NAN)
+            )
+            .unwrap();
+        }
     }
 }
