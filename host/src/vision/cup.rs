@@ -854,9 +854,6 @@ impl CupFinder {
             ..window
         };
         let (contour, bbox) = trace_blob(frame, window, level, (mi, mj)).ok()?;
-        if touches_edge(bbox, window) || touches_edge(bbox, Rect::full(frame)) {
-            return None;
-        }
         if bbox.width() <= first.width() {
             return None;
         }
@@ -901,7 +898,7 @@ impl CupFinder {
                 if let Some(Ok((c2, b2))) = start.map(|s| trace_blob(frame, own, flat, s)) {
                     let a0 = bbox.area() as f64;
                     let a1 = b2.area() as f64;
-                    if !touches_edge(b2, own) && a1 >= 0.7 * a0 && a1 <= 1.4 * a0 {
+                    if a1 >= 0.7 * a0 && a1 <= 1.4 * a0 {
                         return (c2, b2, t.level);
                     }
                 }
@@ -1129,10 +1126,6 @@ fn sum3(line: &[u8], i: i64) -> u16 {
 /// `candidate_ratio` of the green either side), so no cup it would accept is passed over.
 const SIDE_RATIO: f64 = 0.9;
 
-fn touches_edge(b: Rect, r: Rect) -> bool {
-    b.i0 <= r.i0 || b.j0 <= r.j0 || b.i1 >= r.i1 || b.j1 >= r.j1
-}
-
 fn grow(b: Rect, by: i64, w: u32, h: u32) -> Rect {
     Rect::clamped(
         b.i0 as i64 - by,
@@ -1145,8 +1138,9 @@ fn grow(b: Rect, by: i64, w: u32, h: u32) -> Rect {
 }
 
 /// Follow the outer border of the blob of pixels at or below `level` inside `win` that holds
-/// `start`;
-/// its contour and bounding box.
+/// `start`: its contour and bounding box, which lies strictly inside `win`. A blob that reaches
+/// the edge of `win` is [`Rejection::TooLarge`] (or [`Rejection::AtFrameEdge`] where that edge
+/// is the frame's).
 fn trace_blob(
     frame: &GreyFrame,
     win: Rect,
