@@ -664,11 +664,10 @@ impl CupFinder {
         // row (the brightest three-pixel mean out to the widest cup's half width, the dimmer
         // side of the two): green in the same shadow as the candidate is not a cup.
         let line = frame.row(mj);
-        let mean3_at = |i: i64| mean3(line, i);
         if w < 3 {
             return Err(None);
         }
-        let mean3 = mean3_at(mi as i64);
+        let mean3 = mean3(line, mi as i64);
         let reach = (0.7 * rb.max_width_px).max(4.0) as i64;
         let step = ((0.25 * rb.min_width_px) as i64).max(2);
         // The brightest three-pixel mean going `dir` (−1 left, +1 right) out to the reach.
