@@ -572,8 +572,29 @@ impl CupFinder {
                     i = ci as usize + 2;
                     continue;
                 }
-                out.candidates += 1;
                 let bg = refs.green(ci, cj);
+                // The run of candidates this one starts, at most the widest cup long, shares
+                // its darkest three pixels on this row: where even they are too pale against
+                // the green beside them (the shade along a shadow's edge), the rest of the run
+                // is passed over. The rows through a cup's middle hold its darkest pixels, and
+                // the scan's rows are under half the least cup's height apart.
+                if line.len() >= 3 {
+                    let cap = (ci as usize + (rb.max_width_px as usize).max(4)).min(line.len());
+                    let run_end = ci as usize
+                        + line[ci as usize..cap]
+                            .iter()
+                            .zip(&thr_px[ci as usize..cap])
+                            .position(|(&p, &t)| p >= t)
+                            .unwrap_or(cap - ci as usize);
+                    let core = (ci as usize..run_end.max(ci as usize + 1))
+                        .min_by_key(|&k| sum3(line, k as i64))
+                        .unwrap_or(ci as usize);
+                    if sides_too_dim(line, core, rb, self.config.candidate_ratio, bg) {
+                        i = run_end.max(ci as usize + 1);
+                        continue;
+                    }
+                }
+                out.candidates += 1;
                 match self.examine(frame, &plan, (ci, cj), rb, bg, &mut traced) {
                     Ok(c) => {
                         let b = c.cup.bbox;
@@ -668,8 +689,10 @@ impl CupFinder {
             return Err(None);
         }
         let mean3 = mean3(line, mi as i64);
-        let reach = (0.7 * rb.max_width_px).max(4.0) as i64;
-        let step = ((0.25 * rb.min_width_px) as i64).max(2);
+        if sides_too_dim(line, mi as usize, rb, cfg.candidate_ratio, bg) {
+            return Err(None);
+        }
+        let (step, reach) = side_reach(rb);
         // The brightest three-pixel mean going `dir` (−1 left, +1 right) out to the reach.
         let brightest = |dir: i64| {
             let mut best = 0u16;
@@ -680,24 +703,6 @@ impl CupFinder {
             }
             f64::from(best) / 3.0
         };
-        // No pixel of a side brighter than the core allows: no three-pixel mean is, and the
-        // candidate fails on that side whatever the other holds (one wide max over the pixels
-        // the side's means read, which rejects the many candidates in a shadow by its edge).
-        if reach >= step {
-            let n = line.len() as i64;
-            let pixels = |dir: i64| {
-                let (a, b) = (mi as i64 + dir * step, mi as i64 + dir * reach);
-                let (lo, hi) = (a.min(b) - 1, a.max(b) + 1);
-                let (lo, hi) = (lo.clamp(0, n - 3), hi.clamp(2, n - 1));
-                f64::from(fold_bytes(&line[lo as usize..=hi as usize], 0, u8::max))
-            };
-            if [-1, 1]
-                .into_iter()
-                .any(|dir| mean3 > cfg.candidate_ratio * pixels(dir).min(bg * 1.5))
-            {
-                return Err(None);
-            }
-        }
         let (left, right) = (brightest(-1), brightest(1));
         let local = left.min(right).min(bg * 1.5);
         let level_green = left.min(right) >= LEVEL_GREEN * left.max(right);
@@ -1107,6 +1112,37 @@ fn darker_than_a_side(line: &[u8], ci: usize, min_width_px: f64) -> bool {
     m3(ci) <= SIDE_RATIO * side
 }
 
+/// How far either side of a core, on its row, its green is looked for: every `step` pixels out
+/// to `reach`, past the widest cup's half width.
+fn side_reach(rb: RowBounds) -> (i64, i64) {
+    let reach = (0.7 * rb.max_width_px).max(4.0) as i64;
+    let step = ((0.25 * rb.min_width_px) as i64).max(2);
+    (step, reach)
+}
+
+/// Whether no pixel on one side of the core at column `ci` of `line` (a line of at least 3
+/// pixels), out to the reach of [`side_reach`], is bright enough for the core's three-pixel mean
+/// to be under `ratio` of it (or of 1.5 × `bg`). Then no three-pixel mean of that side is either,
+/// and the core fails against that side whatever the other holds. One wide max over the pixels
+/// the side's means read: this rejects the many candidates in a shadow by its edge.
+fn sides_too_dim(line: &[u8], ci: usize, rb: RowBounds, ratio: f64, bg: f64) -> bool {
+    let (step, reach) = side_reach(rb);
+    if reach < step {
+        return false;
+    }
+    let core = mean3(line, ci as i64);
+    let n = line.len() as i64;
+    let pixels = |dir: i64| {
+        let (a, b) = (ci as i64 + dir * step, ci as i64 + dir * reach);
+        let (lo, hi) = (a.min(b) - 1, a.max(b) + 1);
+        let (lo, hi) = (lo.clamp(0, n - 3), hi.clamp(2, n - 1));
+        f64::from(fold_bytes(&line[lo as usize..=hi as usize], 0, u8::max))
+    };
+    [-1, 1]
+        .into_iter()
+        .any(|dir| core > ratio * pixels(dir).min(bg * 1.5))
+}
+
 /// The mean of the three pixels of `line` centred on column i, moved inward at the ends; a line
 /// of at least 3 pixels.
 #[inline]
@@ -1226,6 +1262,30 @@ const FRINGE_FRACTION: f64 = 0.75;
 /// Farthest (pixels) the fringe of a blob may run past its binarised span on a row.
 const MAX_FRINGE: i32 = 16;
 
+/// `sum / n` for a sum of n ≤ [`RING`] grey levels, as f64 division gives it, without
+/// dividing: a sum over three is looked up (the divisions were most of the time spent finding
+/// the green beside a blob).
+#[inline]
+fn mean_of(sum: u16, n: u32) -> f64 {
+    match n {
+        1 => f64::from(sum),
+        2 => 0.5 * f64::from(sum),
+        3 => THIRDS[usize::from(sum).min(THIRDS.len() - 1)],
+        _ => f64::from(sum) / f64::from(n),
+    }
+}
+
+/// `s / 3.0` for every sum s of three grey levels.
+static THIRDS: [f64; 766] = {
+    let mut t = [0.0; 766];
+    let mut s = 0;
+    while s < t.len() {
+        t[s] = s as f64 / 3.0;
+        s += 1;
+    }
+    t
+};
+
 /// A weighted centroid and the green around the blob.
 struct Centroid {
     i: f64,
@@ -1262,28 +1322,44 @@ fn weighted_centroid(
     let lo = spans.iter().map(|s| s.0).min()?;
     let hi = spans.iter().map(|s| s.1).max()?;
     let reach = (hi - lo + 1).clamp(RING, MAX_FRINGE);
-    // Mean of the pixels brighter than the level in the RING-pixel run starting at `start`
-    // going `dir`; None if none is or the run leaves the frame.
-    let run = |start: i32, dir: i32, j: i32| -> Option<f64> {
-        let (mut s, mut n) = (0f64, 0u32);
-        for t in 0..RING {
-            let i = start + dir * t;
+    // The green beyond `edge` going `dir`: the mean of the pixels brighter than the level in
+    // each RING-pixel run starting 0, 1, … pixels out, for the runs that hold one and stay in
+    // the frame; each pixel out to the reach read once (this runs twice a row).
+    let side = |edge: i32, dir: i32, j: i32| -> Option<(i32, f64)> {
+        // Each pixel's grey if brighter than the level, else 0, and whether it is.
+        let mut value = [0u16; MAX_FRINGE as usize];
+        let mut bright = [0u32; MAX_FRINGE as usize];
+        let mut inside = 0usize;
+        for (t, (v, b)) in value
+            .iter_mut()
+            .zip(&mut bright)
+            .take(reach as usize)
+            .enumerate()
+        {
+            let i = edge + dir * t as i32;
             if i < 0 || i >= w {
-                return None;
+                break;
             }
-            let p = at(i, j);
-            if p > f64::from(level.at(i, j)) {
-                s += p;
-                n += 1;
+            let p = px[(j * w + i) as usize];
+            let is = p > level.at(i, j);
+            *v = u16::from(p) * u16::from(is);
+            *b = u32::from(is);
+            inside = t + 1;
+        }
+        let mut held = [(0i32, 0f64); (MAX_FRINGE - RING + 1) as usize];
+        let mut count = 0;
+        for t in 0..=(reach - RING) as usize {
+            if t + RING as usize > inside {
+                break;
+            }
+            let s: u16 = value[t..t + RING as usize].iter().sum();
+            let n: u32 = bright[t..t + RING as usize].iter().sum();
+            if n > 0 {
+                held[count] = (t as i32, mean_of(s, n));
+                count += 1;
             }
         }
-        (n > 0).then(|| s / f64::from(n))
-    };
-    // The fringe's extent beyond `edge` (first pixel past the span) and the green there.
-    let side = |edge: i32, dir: i32, j: i32| -> Option<(i32, f64)> {
-        let runs: Vec<(i32, f64)> = (0..=reach - RING)
-            .filter_map(|t| run(edge + dir * t, dir, j).map(|m| (t, m)))
-            .collect();
+        let runs = &held[..count];
         let first = *runs.first()?;
         let brightest = runs.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max);
         if first.1 >= FRINGE_FRACTION * brightest {
@@ -1292,7 +1368,7 @@ fn weighted_centroid(
         // A fringe brightens steadily towards the green; a plateau first (a shadowed strip
         // beside the blob) is the green on this side.
         let mut previous = first;
-        for r in runs {
+        for &r in runs {
             if r.1 >= GREEN_FRACTION * brightest {
                 return Some(r);
             }
@@ -1304,6 +1380,7 @@ fn weighted_centroid(
         Some(first)
     };
     let n = spans.len() as i32;
+    let mut weights: Vec<f64> = Vec::new();
     let (mut sw, mut si, mut sj) = (0f64, 0f64, 0f64);
     let (mut gsum, mut gn) = (0f64, 0f64);
     for k in -RIM..n + RIM {
@@ -1340,7 +1417,28 @@ fn weighted_centroid(
         gsum += gl + gr;
         gn += 2.0;
         let span = f64::from((b - a).max(1));
-        for i in a.max(0)..=b.min(w - 1) {
+        let (i0, i1) = (a.max(0), b.min(w - 1));
+        if i0 > i1 {
+            continue;
+        }
+        // Under one level the green runs straight from the left side's to the right's, above
+        // 1 all the way when both ends are: the weights of the row are worked out first (which
+        // vectorises), then summed in order.
+        if matches!(level, Level::Flat(_)) && gl.min(gr) > 1.0 {
+            let line = &px[(j * w + i0) as usize..=(j * w + i1) as usize];
+            weights.clear();
+            weights.extend(line.iter().zip(i0..).map(|(&p, i)| {
+                let t = f64::from(i - a) / span;
+                1.0 - f64::from(p) / (gl + t * (gr - gl))
+            }));
+            for (&wgt, i) in weights.iter().zip(i0..) {
+                sw += wgt;
+                si += wgt * f64::from(i);
+                sj += wgt * f64::from(j);
+            }
+            continue;
+        }
+        for i in i0..=i1 {
             let t = f64::from(i - a) / span;
             let wgt = match level.green(i, j) {
                 // A column's green is the dimmer of two rows: a pixel brighter than it is
@@ -1517,6 +1615,57 @@ mod tests {
             "{on_l} rejections of the L from {} candidates",
             s.candidates
         );
+    }
+
+    /// The looked-up means are the divisions they stand for, bit for bit.
+    #[test]
+    fn mean_of_is_the_division() {
+        for n in 1..=3u32 {
+            for sum in 0..=255 * n as u16 {
+                let want = f64::from(sum) / f64::from(n);
+                assert_eq!(mean_of(sum, n).to_bits(), want.to_bits(), "{sum} / {n}");
+            }
+        }
+    }
+
+    /// A hard shadow edge down the whole frame (shade 60 left of it, sun 150 right): the
+    /// coarse tiles the edge crosses take every shaded pixel near it for a candidate, and each
+    /// row's run of them is passed over at once. A cup in the sun beside the edge, and one in
+    /// the shade, are still found.
+    #[test]
+    fn the_shade_along_a_shadow_edge_is_passed_over_run_by_run() {
+        let (w, h) = (320u32, 240u32);
+        let noise =
+            |i: u32, j: u32| ((i.wrapping_mul(2_654_435_761) ^ j.wrapping_mul(40_503)) >> 7) % 13;
+        let shaded = |i: u32, j: u32| f64::from(i) < 150.0 + 0.2 * f64::from(j);
+        let frame_with_cup = |ci: f64, cj: f64| {
+            let cup = move |i: u32, j: u32| {
+                let (x, y) = ((f64::from(i) - ci) / 10.0, (f64::from(j) - cj) / 4.0);
+                x * x + y * y <= 1.0
+            };
+            let px: Vec<u8> = (0..h)
+                .flat_map(|j| {
+                    (0..w).map(move |i| {
+                        let green = if shaded(i, j) { 60 } else { 150 };
+                        let base = if cup(i, j) { green / 8 + 4 } else { green };
+                        (base + noise(i, j) - 6) as u8
+                    })
+                })
+                .collect();
+            GreyFrame::from_pixels(w, h, px).unwrap()
+        };
+        // In the sun, its left end 6 px from the edge; in the shade, 8 px from it.
+        for (ci, cj) in [(190.0, 120.0), (162.0, 200.0)] {
+            let s = CupFinder::any_mount().search(&frame_with_cup(ci, cj));
+            let Some(c) = s.cup else {
+                panic!("no cup at ({ci}, {cj}): {:?}", s.rejected);
+            };
+            assert!(
+                (c.centroid_i - ci).abs() < 0.5 && (c.centroid_j - cj).abs() < 0.5,
+                "{c:?}"
+            );
+            assert!(s.candidates <= 40, "{} candidates", s.candidates);
+        }
     }
 
     /// A hard edge falling one column per row (shade 60 to its left, sun 150 to its right):
