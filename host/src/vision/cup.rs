@@ -692,6 +692,11 @@ impl CupFinder {
         if sides_too_dim(line, mi as usize, rb, cfg.candidate_ratio, bg) {
             return Err(None);
         }
+        // The same above and below the core, out to the tallest cup's height: a strip of shade
+        // with sun either side of it on the row is as dark above and below.
+        if column_too_dim(frame, (mi, mj), rb, cfg.candidate_ratio, mean3, bg) {
+            return Err(None);
+        }
         let (step, reach) = side_reach(rb);
         // The brightest three-pixel mean going `dir` (−1 left, +1 right) out to the reach.
         let brightest = |dir: i64| {
@@ -1143,6 +1148,37 @@ fn sides_too_dim(line: &[u8], ci: usize, rb: RowBounds, ratio: f64, bg: f64) -> 
         .any(|dir| core > ratio * pixels(dir).min(bg * 1.5))
 }
 
+/// Whether no pixel above the core at (i, j), or none below it, out to the tallest cup's height
+/// (from the row after the core's), is bright enough for the core's three-pixel mean `core` to
+/// be under `ratio` of it (or of 1.5 × `bg`). A cup has green within its own height above and
+/// below its core, in sun or shade. A side that runs off the frame first is not judged.
+fn column_too_dim(
+    frame: &GreyFrame,
+    (i, j): (u32, u32),
+    rb: RowBounds,
+    ratio: f64,
+    core: f64,
+    bg: f64,
+) -> bool {
+    let (w, h) = (frame.width() as usize, frame.height() as i64);
+    let reach = (rb.max_height_px.ceil() as i64).max(2);
+    let px = frame.pixels();
+    let brightest = |dir: i64| -> Option<u8> {
+        let last = i64::from(j) + dir * reach;
+        if !(0..h).contains(&last) {
+            return None;
+        }
+        Some(
+            (1..=reach)
+                .map(|d| px[(i64::from(j) + dir * d) as usize * w + i as usize])
+                .fold(0, u8::max),
+        )
+    };
+    [-1, 1]
+        .into_iter()
+        .any(|dir| brightest(dir).is_some_and(|b| core > ratio * f64::from(b).min(bg * 1.5)))
+}
+
 /// The mean of the three pixels of `line` centred on column i, moved inward at the ends; a line
 /// of at least 3 pixels.
 #[inline]
@@ -1182,6 +1218,20 @@ fn trace_blob(
     level: Level<'_>,
     start: (u32, u32),
 ) -> Result<(Contour, Rect), Rejection> {
+    // One level is a constant the trace's every look compiles down to.
+    match level {
+        Level::Flat(l) => trace_blob_at(frame, win, move |_, _| l, start),
+        Level::Split(_) => trace_blob_at(frame, win, |i, j| level.at(i, j), start),
+    }
+}
+
+/// [`trace_blob`] with the level of each pixel from `level_at`.
+fn trace_blob_at<L: Fn(i32, i32) -> u8>(
+    frame: &GreyFrame,
+    win: Rect,
+    level_at: L,
+    start: (u32, u32),
+) -> Result<(Contour, Rect), Rejection> {
     let w = frame.width() as usize;
     let px = frame.pixels();
     let dark = |i: i32, j: i32| {
@@ -1189,7 +1239,7 @@ fn trace_blob(
             && j >= win.j0 as i32
             && i < win.i1 as i32
             && j < win.j1 as i32
-            && px[j as usize * w + i as usize] <= level.at(i, j)
+            && px[j as usize * w + i as usize] <= level_at(i, j)
     };
     let (ci, cj) = (start.0 as i32, start.1 as i32);
     if !dark(ci, cj) {
@@ -1210,6 +1260,17 @@ fn trace_blob(
             Rejection::TooLarge
         }
     };
+    // A blob whose run from the start, left, right or up, reaches the window's edge reaches
+    // it: its border is not followed at all (a shade's ragged border is long).
+    for (di, dj) in [(-1, 0), (1, 0), (0, -1)] {
+        let mut p = (ci, cj);
+        while dark(p.0 + di, p.1 + dj) {
+            p = (p.0 + di, p.1 + dj);
+        }
+        if on_edge(p.0, p.1) {
+            return Err(ran_out(p.0, p.1));
+        }
+    }
     let mut s = (ci, cj);
     let contour = loop {
         while dark(s.0, s.1 + 1) {
@@ -1614,6 +1675,47 @@ mod tests {
             on_l <= 6,
             "{on_l} rejections of the L from {} candidates",
             s.candidates
+        );
+    }
+
+    /// A strip of shade down the frame, narrower than a near cup, with sun either side: on its
+    /// rows it is dark against green both sides, like a cup, but it is as dark above and below,
+    /// and it is passed over without tracing its ragged border. The cup beside it is found.
+    #[test]
+    fn a_strip_of_shade_is_passed_over_by_the_column_through_its_core() {
+        let (w, h) = (320u32, 240u32);
+        let noise =
+            |i: u32, j: u32| ((i.wrapping_mul(2_654_435_761) ^ j.wrapping_mul(40_503)) >> 7) % 13;
+        let cup = |i: u32, j: u32| {
+            let (x, y) = ((f64::from(i) - 240.0) / 12.0, (f64::from(j) - 200.0) / 5.0);
+            x * x + y * y <= 1.0
+        };
+        let px: Vec<u8> = (0..h)
+            .flat_map(|j| {
+                (0..w).map(move |i| {
+                    let base = if cup(i, j) {
+                        20
+                    } else if (120..150).contains(&i) {
+                        60
+                    } else {
+                        150
+                    };
+                    (base + noise(i, j) - 6) as u8
+                })
+            })
+            .collect();
+        let frame = GreyFrame::from_pixels(w, h, px).unwrap();
+        let s = CupFinder::any_mount().search(&frame);
+        let c = s.cup.expect("the cup beside the strip");
+        assert!(
+            (c.centroid_i - 240.0).abs() < 0.5 && (c.centroid_j - 200.0).abs() < 0.5,
+            "{c:?}"
+        );
+        let on_strip = s.rejected.iter().filter(|r| r.region.i0 < 150).count();
+        assert!(
+            on_strip <= 2,
+            "{on_strip} blobs of the strip cut: {:?}",
+            s.rejected
         );
     }
 
