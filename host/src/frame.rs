@@ -46,6 +46,56 @@ pub fn any_below(bytes: &[u8], thresholds: &[u8]) -> bool {
     rest || lanes.iter().fold(0, |a, &l| a | l) != 0
 }
 
+/// Bit k of `mask[k / 64]` set where `bytes[k] < thresholds[k]` (the shorter slice sets the
+/// length; `mask` is resized to hold it). Each 64-byte block is compared whole and its bits
+/// packed without a branch, which the compiler turns into wide compares and byte masks: a row
+/// with many candidates is then walked by its set bits instead of byte by byte.
+pub fn below_mask(bytes: &[u8], thresholds: &[u8], mask: &mut Vec<u64>) {
+    let n = bytes.len().min(thresholds.len());
+    let (bytes, thresholds) = (&bytes[..n], &thresholds[..n]);
+    mask.clear();
+    let mut b = bytes.chunks_exact(64);
+    let mut t = thresholds.chunks_exact(64);
+    for (cb, ct) in (&mut b).zip(&mut t) {
+        // 0 or 1 per byte, then eight such bytes at a time packed into the eight bits of the
+        // product's top byte: byte i lands on bit i, with no carries between them.
+        let mut lt = [0u8; 64];
+        for ((l, &p), &q) in lt.iter_mut().zip(cb).zip(ct) {
+            *l = u8::from(p < q);
+        }
+        let mut m = 0u64;
+        for (g, eight) in lt.chunks_exact(8).enumerate() {
+            let mut v = [0u8; 8];
+            v.copy_from_slice(eight);
+            let packed = u64::from_le_bytes(v).wrapping_mul(0x0102_0408_1020_4080) >> 56;
+            m |= packed << (8 * g);
+        }
+        mask.push(m);
+    }
+    let (rb, rt) = (b.remainder(), t.remainder());
+    if !rb.is_empty() {
+        let mut m = 0u64;
+        for (k, (&p, &q)) in rb.iter().zip(rt).enumerate() {
+            m |= u64::from(p < q) << k;
+        }
+        mask.push(m);
+    }
+}
+
+/// The first index at or after `from` whose bit is set in `mask` (see [`below_mask`]).
+#[inline]
+pub fn next_set(mask: &[u64], from: usize) -> Option<usize> {
+    let mut w = from / 64;
+    let mut bits = mask.get(w)? & (u64::MAX << (from % 64));
+    loop {
+        if bits != 0 {
+            return Some(w * 64 + bits.trailing_zeros() as usize);
+        }
+        w += 1;
+        bits = *mask.get(w)?;
+    }
+}
+
 /// What can go wrong making, loading or saving a frame.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -355,6 +405,34 @@ mod tests {
             }
         }
         assert!(!any_below(&[], &[]));
+    }
+
+    #[test]
+    fn below_mask_walked_by_next_set_is_the_plain_scan() {
+        let mut mask = Vec::new();
+        for n in [0usize, 1, 5, 63, 64, 65, 127, 128, 200, 640] {
+            let thr: Vec<u8> = (0..n).map(|k| 50 + (k * 13 % 40) as u8).collect();
+            let bytes: Vec<u8> = (0..n).map(|k| 30 + (k * 29 % 70) as u8).collect();
+            below_mask(&bytes, &thr, &mut mask);
+            let want: Vec<usize> = (0..n).filter(|&k| bytes[k] < thr[k]).collect();
+            let mut got = Vec::new();
+            let mut from = 0;
+            while let Some(k) = next_set(&mask, from) {
+                got.push(k);
+                from = k + 1;
+            }
+            assert_eq!(got, want, "{n}");
+            for from in 0..n + 2 {
+                assert_eq!(
+                    next_set(&mask, from),
+                    want.iter().copied().find(|&k| k >= from),
+                    "{n} {from}"
+                );
+            }
+            // The shorter slice sets the length.
+            below_mask(&bytes, &thr[..n / 2], &mut mask);
+            assert_eq!(next_set(&mask, n / 2), None, "{n}");
+        }
     }
 
     #[test]

@@ -38,7 +38,7 @@ use super::border::{row_spans, trace_until, Contour, Heading, TraceError};
 use super::geometry::{CameraGeometry, ExpectedCup, ExpectedSizes};
 use super::histogram::{Histogram, Rect, ThresholdMethod};
 use super::mount::{ImpliedMount, MountPrior, RowBounds};
-use crate::frame::{any_below, fold_bytes, GreyFrame};
+use crate::frame::{any_below, below_mask, fold_bytes, next_set, GreyFrame};
 
 /// Tuning of the cup finder. The defaults suit the hardware (`CameraGeometry::default`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -524,6 +524,7 @@ impl CupFinder {
         // The candidate threshold of every pixel of the tile row being scanned.
         let mut thr_px = vec![0u8; w as usize];
         let mut thr_px_tile_row = None;
+        let mut below = Vec::with_capacity((w as usize).div_ceil(64));
         let mut j = h as i64 - 1;
         'rows: while j >= 0 {
             let row = j as u32;
@@ -547,23 +548,11 @@ impl CupFinder {
                 j -= row_step;
                 continue;
             }
-            // Every pixel of the row, a tile at a time: the tile's minimum (which vectorises)
-            // says whether any pixel is a candidate; within a tile that has one, the next.
+            // The row's candidates as bits (which vectorises), walked from one to the next.
+            below_mask(line, &thr_px, &mut below);
             let mut i = 0usize;
-            while i < w as usize {
-                let end = (((i >> TILE_SHIFT) + 1) << TILE_SHIFT).min(w as usize);
-                let thr = thr_row[i >> TILE_SHIFT];
-                let seg = &line[i..end];
-                let tile_start = i & (TILE as usize - 1) == 0;
-                if tile_start && fold_bytes(seg, u8::MAX, u8::min) >= thr {
-                    i = end;
-                    continue;
-                }
-                let Some(pos) = seg.iter().position(|&p| p < thr) else {
-                    i = end;
-                    continue;
-                };
-                let (ci, cj) = ((i + pos) as u32, row);
+            while let Some(next) = next_set(&below, i) {
+                let (ci, cj) = (next as u32, row);
                 if let Some(r) = seen.iter().find(|r| r.contains(ci, cj)) {
                     i = (r.i1 as usize).max(ci as usize + 1);
                     continue;
