@@ -46,6 +46,31 @@ pub fn any_below(bytes: &[u8], thresholds: &[u8]) -> bool {
     rest || lanes.iter().fold(0, |a, &l| a | l) != 0
 }
 
+/// Whether any byte of `a` or of `b` is below the threshold at the same index of `thresholds`
+/// (the shortest slice sets the length): [`any_below`] of the two rows' byte-wise minimum, one
+/// pass for both.
+#[inline]
+pub fn any_below_either(a: &[u8], b: &[u8], thresholds: &[u8]) -> bool {
+    let n = a.len().min(b.len()).min(thresholds.len());
+    let (a, b, thresholds) = (&a[..n], &b[..n], &thresholds[..n]);
+    let mut lanes = [0u8; 32];
+    let mut ca = a.chunks_exact(32);
+    let mut cb = b.chunks_exact(32);
+    let mut t = thresholds.chunks_exact(32);
+    for ((xa, xb), ct) in (&mut ca).zip(&mut cb).zip(&mut t) {
+        for (((l, &p), &r), &q) in lanes.iter_mut().zip(xa).zip(xb).zip(ct) {
+            *l |= q.saturating_sub(p.min(r));
+        }
+    }
+    let rest = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .zip(t.remainder())
+        .any(|((&p, &r), &q)| p.min(r) < q);
+    rest || lanes.iter().fold(0, |x, &l| x | l) != 0
+}
+
 /// Bit k of `mask[k / 64]` set where `bytes[k] < thresholds[k]` (the shorter slice sets the
 /// length; `mask` is resized to hold it). Each 64-byte block is compared whole and its bits
 /// packed without a branch, which the compiler turns into wide compares and byte masks: a row
@@ -405,6 +430,22 @@ mod tests {
             }
         }
         assert!(!any_below(&[], &[]));
+    }
+
+    #[test]
+    fn any_below_either_is_either_row_below() {
+        for n in [0usize, 1, 31, 32, 33, 64, 100] {
+            let thr: Vec<u8> = (0..n).map(|k| 50 + (k * 13 % 40) as u8).collect();
+            let above: Vec<u8> = thr.iter().map(|&t| t + (t % 3)).collect();
+            assert!(!any_below_either(&above, &above, &thr), "{n}");
+            for at in 0..n {
+                let mut b = above.clone();
+                b[at] = thr[at] - 1;
+                assert!(any_below_either(&above, &b, &thr), "{n} {at}");
+                assert!(any_below_either(&b, &above, &thr), "{n} {at}");
+                assert!(!any_below_either(&b, &above, &thr[..at]), "{n} {at}");
+            }
+        }
     }
 
     #[test]

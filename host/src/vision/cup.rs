@@ -38,7 +38,7 @@ use super::border::{row_spans, trace_until, Contour, Heading, TraceError};
 use super::geometry::{CameraGeometry, ExpectedCup, ExpectedSizes};
 use super::histogram::{Histogram, Rect, ThresholdMethod};
 use super::mount::{ImpliedMount, MountPrior, RowBounds};
-use crate::frame::{any_below, below_mask, fold_bytes, next_set, GreyFrame};
+use crate::frame::{any_below, any_below_either, below_mask, fold_bytes, next_set, GreyFrame};
 
 /// Tuning of the cup finder. The defaults suit the hardware (`CameraGeometry::default`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -525,6 +525,7 @@ impl CupFinder {
         let mut thr_px = vec![0u8; w as usize];
         let mut thr_px_tile_row = None;
         let mut below = Vec::with_capacity((w as usize).div_ceil(64));
+        let mut pair_rows = true;
         let mut j = h as i64 - 1;
         'rows: while j >= 0 {
             let row = j as u32;
@@ -544,10 +545,23 @@ impl CupFinder {
                 }
                 thr_px_tile_row = Some(tile_row);
             }
+            // Where the next row is scanned too, under the same thresholds, the two are tested
+            // in one pass while rows come without candidates.
+            if row_step == 1 && pair_rows && j >= 1 && ((j - 1) as u32) >> TILE_SHIFT == tile_row {
+                let next = (j - 1) as usize;
+                let scanned = plan.rows[next].is_some_and(|b| (0.45 * b.min_height_px) < 2.0);
+                let next_line = &px[next * w as usize..(next + 1) * w as usize];
+                if scanned && !any_below_either(line, next_line, &thr_px) {
+                    j -= 2;
+                    continue;
+                }
+            }
             if !any_below(line, &thr_px) {
+                pair_rows = true;
                 j -= row_step;
                 continue;
             }
+            pair_rows = false;
             // The row's candidates as bits (which vectorises), walked from one to the next.
             below_mask(line, &thr_px, &mut below);
             let mut i = 0usize;
