@@ -1631,37 +1631,38 @@ impl TileReference {
 mod tests {
     use super::*;
 
+    /// A 320 × 240 frame of `base(i, j)` with ±6 grey levels of hashed noise.
+    fn noisy_frame(base: impl Fn(u32, u32) -> u32) -> GreyFrame {
+        let (w, h) = (320u32, 240u32);
+        let noise =
+            |i: u32, j: u32| ((i.wrapping_mul(2_654_435_761) ^ j.wrapping_mul(40_503)) >> 7) % 13;
+        let px: Vec<u8> = (0..h)
+            .flat_map(|j| (0..w).map(move |i| (j, i)))
+            .map(|(j, i)| (base(i, j) + noise(i, j) - 6) as u8)
+            .collect();
+        GreyFrame::from_pixels(w, h, px).unwrap()
+    }
+
+    /// Whether (i, j) lies in the axis-aligned ellipse centred on `c` with half-axes `r`.
+    fn in_ellipse((i, j): (u32, u32), c: (f64, f64), r: (f64, f64)) -> bool {
+        let (x, y) = ((f64::from(i) - c.0) / r.0, (f64::from(j) - c.1) / r.1);
+        x * x + y * y <= 1.0
+    }
+
     /// A blob too pale for a hole but dark enough to be cut (a leaf, 60 on a noisy green of
     /// 150) is cut and rejected from a few of its cores, not again from every candidate inside
     /// it; the search still finds a cup beside it.
     #[test]
     fn a_blob_already_rejected_is_not_cut_again_from_its_own_candidates() {
-        let (w, h) = (320u32, 240u32);
-        let noise =
-            |i: u32, j: u32| ((i.wrapping_mul(2_654_435_761) ^ j.wrapping_mul(40_503)) >> 7) % 13;
-        let in_l = |i: u32, j: u32| {
-            let (x, y) = ((f64::from(i) - 130.0) / 30.0, (f64::from(j) - 150.0) / 9.0);
-            x * x + y * y <= 1.0
-        };
-        let cup = |i: u32, j: u32| {
-            let (x, y) = ((f64::from(i) - 230.0) / 14.0, (f64::from(j) - 150.0) / 5.0);
-            x * x + y * y <= 1.0
-        };
-        let px: Vec<u8> = (0..h)
-            .flat_map(|j| {
-                (0..w).map(move |i| {
-                    let base = if in_l(i, j) {
-                        60
-                    } else if cup(i, j) {
-                        15
-                    } else {
-                        150
-                    };
-                    (base + noise(i, j) - 6) as u8
-                })
-            })
-            .collect();
-        let frame = GreyFrame::from_pixels(w, h, px).unwrap();
+        let frame = noisy_frame(|i, j| {
+            if in_ellipse((i, j), (130.0, 150.0), (30.0, 9.0)) {
+                60
+            } else if in_ellipse((i, j), (230.0, 150.0), (14.0, 5.0)) {
+                15
+            } else {
+                150
+            }
+        });
         let s = CupFinder::any_mount().search(&frame);
         let c = s.cup.expect("the cup beside the blob");
         assert!(
@@ -1686,28 +1687,15 @@ mod tests {
     /// and it is passed over without tracing its ragged border. The cup beside it is found.
     #[test]
     fn a_strip_of_shade_is_passed_over_by_the_column_through_its_core() {
-        let (w, h) = (320u32, 240u32);
-        let noise =
-            |i: u32, j: u32| ((i.wrapping_mul(2_654_435_761) ^ j.wrapping_mul(40_503)) >> 7) % 13;
-        let cup = |i: u32, j: u32| {
-            let (x, y) = ((f64::from(i) - 240.0) / 12.0, (f64::from(j) - 200.0) / 5.0);
-            x * x + y * y <= 1.0
-        };
-        let px: Vec<u8> = (0..h)
-            .flat_map(|j| {
-                (0..w).map(move |i| {
-                    let base = if cup(i, j) {
-                        20
-                    } else if (120..150).contains(&i) {
-                        60
-                    } else {
-                        150
-                    };
-                    (base + noise(i, j) - 6) as u8
-                })
-            })
-            .collect();
-        let frame = GreyFrame::from_pixels(w, h, px).unwrap();
+        let frame = noisy_frame(|i, j| {
+            if in_ellipse((i, j), (240.0, 200.0), (12.0, 5.0)) {
+                20
+            } else if (120..150).contains(&i) {
+                60
+            } else {
+                150
+            }
+        });
         let s = CupFinder::any_mount().search(&frame);
         let c = s.cup.expect("the cup beside the strip");
         assert!(
@@ -1739,25 +1727,19 @@ mod tests {
     /// the shade, are still found.
     #[test]
     fn the_shade_along_a_shadow_edge_is_passed_over_run_by_run() {
-        let (w, h) = (320u32, 240u32);
-        let noise =
-            |i: u32, j: u32| ((i.wrapping_mul(2_654_435_761) ^ j.wrapping_mul(40_503)) >> 7) % 13;
-        let shaded = |i: u32, j: u32| f64::from(i) < 150.0 + 0.2 * f64::from(j);
         let frame_with_cup = |ci: f64, cj: f64| {
-            let cup = move |i: u32, j: u32| {
-                let (x, y) = ((f64::from(i) - ci) / 10.0, (f64::from(j) - cj) / 4.0);
-                x * x + y * y <= 1.0
-            };
-            let px: Vec<u8> = (0..h)
-                .flat_map(|j| {
-                    (0..w).map(move |i| {
-                        let green = if shaded(i, j) { 60 } else { 150 };
-                        let base = if cup(i, j) { green / 8 + 4 } else { green };
-                        (base + noise(i, j) - 6) as u8
-                    })
-                })
-                .collect();
-            GreyFrame::from_pixels(w, h, px).unwrap()
+            noisy_frame(move |i, j| {
+                let green = if f64::from(i) < 150.0 + 0.2 * f64::from(j) {
+                    60
+                } else {
+                    150
+                };
+                if in_ellipse((i, j), (ci, cj), (10.0, 4.0)) {
+                    green / 8 + 4
+                } else {
+                    green
+                }
+            })
         };
         // In the sun, its left end 6 px from the edge; in the shade, 8 px from it.
         for (ci, cj) in [(190.0, 120.0), (162.0, 200.0)] {
