@@ -28,27 +28,12 @@ pub fn fold_bytes(bytes: &[u8], init: u8, op: impl Fn(u8, u8) -> u8) -> u8 {
 /// and no reduction until the end, so the compiler can use wide instructions.
 #[inline]
 pub fn any_below(bytes: &[u8], thresholds: &[u8]) -> bool {
-    let n = bytes.len().min(thresholds.len());
-    let (bytes, thresholds) = (&bytes[..n], &thresholds[..n]);
-    let mut lanes = [0u8; 32];
-    let mut b = bytes.chunks_exact(32);
-    let mut t = thresholds.chunks_exact(32);
-    for (cb, ct) in (&mut b).zip(&mut t) {
-        for ((l, &p), &q) in lanes.iter_mut().zip(cb).zip(ct) {
-            *l |= q.saturating_sub(p);
-        }
-    }
-    let rest = b
-        .remainder()
-        .iter()
-        .zip(t.remainder())
-        .any(|(&p, &q)| p < q);
-    rest || lanes.iter().fold(0, |a, &l| a | l) != 0
+    any_below_either(bytes, bytes, thresholds)
 }
 
 /// Whether any byte of `a` or of `b` is below the threshold at the same index of `thresholds`
-/// (the shortest slice sets the length): [`any_below`] of the two rows' byte-wise minimum, one
-/// pass for both.
+/// (the shortest slice sets the length): one pass over the two rows' byte-wise minimum, each
+/// lane ORing `threshold − byte` as [`any_below`] does.
 #[inline]
 pub fn any_below_either(a: &[u8], b: &[u8], thresholds: &[u8]) -> bool {
     let n = a.len().min(b.len()).min(thresholds.len());

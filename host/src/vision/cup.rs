@@ -533,7 +533,7 @@ impl CupFinder {
                 j -= 1;
                 continue;
             };
-            let row_step = ((0.45 * rb.min_height_px) as i64).max(1);
+            let step = row_step(rb);
             let thr_row = refs.row(row);
             let line = &px[row as usize * w as usize..(row as usize + 1) * w as usize];
             // Most rows hold no candidate at all: the whole row against its pixels' thresholds
@@ -547,9 +547,9 @@ impl CupFinder {
             }
             // Where the next row is scanned too, under the same thresholds, the two are tested
             // in one pass while rows come without candidates.
-            if row_step == 1 && pair_rows && j >= 1 && ((j - 1) as u32) >> TILE_SHIFT == tile_row {
+            if step == 1 && pair_rows && j >= 1 && ((j - 1) as u32) >> TILE_SHIFT == tile_row {
                 let next = (j - 1) as usize;
-                let scanned = plan.rows[next].is_some_and(|b| (0.45 * b.min_height_px) < 2.0);
+                let scanned = plan.rows[next].is_some_and(|b| row_step(b) == 1);
                 let next_line = &px[next * w as usize..(next + 1) * w as usize];
                 if scanned && !any_below_either(line, next_line, &thr_px) {
                     j -= 2;
@@ -558,7 +558,7 @@ impl CupFinder {
             }
             if !any_below(line, &thr_px) {
                 pair_rows = true;
-                j -= row_step;
+                j -= step;
                 continue;
             }
             pair_rows = false;
@@ -619,7 +619,7 @@ impl CupFinder {
                     break 'rows;
                 }
             }
-            j -= row_step;
+            j -= step;
         }
         out.accepted = found.len();
         out.cup = found
@@ -1118,6 +1118,11 @@ fn darker_than_a_side(line: &[u8], ci: usize, min_width_px: f64) -> bool {
         .map(|&d| m3(ci.saturating_sub(d)).max(m3(ci + d)))
         .fold(0.0, f64::max);
     m3(ci) <= SIDE_RATIO * side
+}
+
+/// Rows from one scanned row to the next: under half the least cup's height there.
+fn row_step(rb: RowBounds) -> i64 {
+    ((0.45 * rb.min_height_px) as i64).max(1)
 }
 
 /// How far either side of a core, on its row, its green is looked for: every `step` pixels out
