@@ -57,6 +57,23 @@ const MAX_SLOTS: usize = 1 << 21;
 /// drawn by the row-span method instead.
 const MAX_CELL: i64 = 1 << 22;
 
+/// 1.5 · 2²³: a single-precision value below 2²² in size plus this lies in [2²³, 2²⁴), where
+/// the spacing of representable values is 1, so the sum is the value rounded to an integer.
+const ROUNDER: f32 = 12_582_912.0;
+
+/// `v.floor()` and its integer, exact for |v| < 2²² (the grain cells' range, [`MAX_CELL`]),
+/// by adds, compares and bit moves only, so a loop of them vectorises (a float-to-int cast
+/// saturates, which keeps it scalar). Any other `v`, NaN too, gives an integer of at least
+/// 2²² in size, off the tiles.
+#[inline(always)]
+fn floor_small(v: f32) -> (f32, i32) {
+    let big = v + ROUNDER;
+    let near = big - ROUNDER;
+    let i = (big.to_bits() as i32).wrapping_sub(ROUNDER.to_bits() as i32);
+    let below = (near > v) as i32;
+    (near - below as f32, i - below)
+}
+
 /// One tile: the green's grey at its grain lattice's corners, the grain's hashed value
 /// there weighted and added to the base grey, both bilinear between the base nodes.
 #[derive(Clone)]
@@ -210,12 +227,6 @@ impl GreenTiles {
         let txs = &mut spots.tx[..n];
         let tys = &mut spots.ty[..n];
         let inv = (1.0 / GRAIN_MM) as f32;
-        let floor = |v: f32| -> (f32, i32) {
-            let t = v as i32;
-            let f = t as f32;
-            let below = (f > v) as i32;
-            (f - below as f32, t - below)
-        };
         let (a0, b0) = (self.a0 as i32, self.b0 as i32);
         let (na, nb) = (self.na as i32, self.nb as i32);
         let tp = self.tp as u32;
@@ -223,8 +234,8 @@ impl GreenTiles {
         let mask = TILE_CELLS as i32 - 1;
         for i in 0..n {
             let (fx, fy) = (xs[i] * inv, ys[i] * inv);
-            let (flx, ix) = floor(fx);
-            let (fly, iy) = floor(fy);
+            let (flx, ix) = floor_small(fx);
+            let (fly, iy) = floor_small(fy);
             let (a, b) = (ix - a0, iy - b0);
             let on = (a >= 0) & (b >= 0) & (a < na) & (b < nb);
             let (a, b) = (a.max(0), b.max(0));
@@ -234,7 +245,7 @@ impl GreenTiles {
             corners[i] = ((a & mask) + LAT as i32 * (b & mask)) as u16;
             txs[i] = fx - flx;
             tys[i] = fy - fly;
-            kinds[i] -= (kinds[i] == 2 && !on) as u8;
+            kinds[i] = kinds[i].min(1 + on as u8);
         }
     }
 
@@ -490,6 +501,64 @@ impl Renderer {
                 let (x, y) = (cx + t0s[i] * d[0], cy + t0s[i] * d[1]);
                 *px = grey(fringe_base + fringe_gain * tex.fringe.at(x as f64, y as f64));
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_small_is_floor_within_the_grain_range_and_off_the_tiles_beyond() {
+        let edge = MAX_CELL as f32;
+        let mut vs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.999_999_9,
+            -0.999_999_9,
+        ];
+        vs.extend([
+            1e-30,
+            -1e-30,
+            edge - 1.0,
+            1.0 - edge,
+            edge - 0.5,
+            0.5 - edge,
+        ]);
+        let mut x: u32 = 0x9e37_79b9;
+        for _ in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            // Spread over the binades below 2^22, either sign.
+            let mag = (x >> 8) as f32 / (1u32 << 24) as f32 * 2f32.powi((x % 23) as i32);
+            vs.push(if x & 1 == 0 { mag } else { -mag });
+        }
+        for v in vs {
+            assert!(v.abs() < edge);
+            let (f, i) = floor_small(v);
+            assert_eq!(f, v.floor(), "{v}");
+            assert_eq!(i, v.floor() as i32, "{v}");
+        }
+        let beyond = [
+            edge,
+            -edge,
+            3e7,
+            -3e7,
+            1e30,
+            -1e30,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        for v in beyond.into_iter().chain([f32::NAN]) {
+            let (_, i) = floor_small(v);
+            assert!(i.unsigned_abs() >= MAX_CELL as u32, "{v}: {i}");
         }
     }
 }
