@@ -141,16 +141,16 @@ const PRIOR_SPEED_SIGMA: f64 = 0.03;
 const PRIOR_PUTTS: f64 = 3.0;
 /// Putts of a loaded model's probation. Over them the windows' normalised squared residuals
 /// are summed; a loaded model is judged to be of another green when the sum passes the χ²
-/// quantile at p = 0.001 for as many residuals (at least six).
+/// quantile at p = 0.001 for as many residuals (at least six, or all its putts gave).
 pub const PROBATION_PUTTS: usize = 2;
 /// One-sided standard normal quantile of the probation's test: p = 0.001.
 const PROBATION_Z: f64 = 3.09;
-/// Fewest window residuals the probation decides on.
+/// Fewest window residuals the probation decides on before its last putt.
 const PROBATION_MIN_ROWS: usize = 6;
 
 /// The `z`-quantile of χ² with `n` degrees of freedom, by the Wilson–Hilferty cube-root
 /// normal approximation (Wilson & Hilferty 1931; within about 1 % of the exact quantile from
-/// n = 5 at p = 0.001).
+/// n = 5 at p = 0.001, 2 % above it at n = 2: 14.1 against 13.8).
 fn chi2_quantile(n: usize, z: f64) -> f64 {
     let n = n.max(1) as f64;
     let c = 2.0 / (9.0 * n);
@@ -882,7 +882,12 @@ impl GreenModel {
             self.factor = Some(f);
             let mean = self.probation_chi2 / self.probation_n.max(1) as f64;
             let beyond = self.probation_chi2 > chi2_quantile(self.probation_n, PROBATION_Z);
-            if self.probation_n >= PROBATION_MIN_ROWS && beyond {
+            // Judged on six rows at least, or on all the probation's putts gave: a putt over
+            // hills may give a single window, and two such putts disagreeing by far more than
+            // the quantile are as telling as six windows.
+            let enough = self.probation_n >= PROBATION_MIN_ROWS
+                || (self.probation == 0 && self.probation_n > 0);
+            if enough && beyond {
                 let message = format!(
                     "the green model disagrees with this green's first putts (their paths \
                      bend {:.1}× as far from its predictions as their uncertainty allows): it \
@@ -1958,8 +1963,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "not yet met: two putts' windows do not tell these hills from the same hills moved \
-                half a metre; cargo test --release -p host --lib another_hilly -- --ignored"]
     fn a_model_of_another_hilly_green_as_rough_is_reset() {
         let pose = AT_ORIGIN;
         let prior = HILLY;
