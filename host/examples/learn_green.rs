@@ -69,7 +69,11 @@ impl PuttPlanner for Measured<'_> {
             putt.outcome.rest_mm,
             putt.outcome.holed(),
         ) {
-            if let Some(predicted) = self.inner.model.predict_rest_of(roll, pose) {
+            if let Some(predicted) =
+                self.inner
+                    .model
+                    .predict_rest_of(roll, pose, Some([putt.cup_mm[0], putt.cup_mm[1]]))
+            {
                 let actual = pose.to_green([rest[0], rest[1]]);
                 self.rest_sq
                     .push((predicted[0] - actual[0]).powi(2) + (predicted[1] - actual[1]).powi(2));

@@ -224,15 +224,20 @@ impl PuttPlanner for LearnedPlanner<'_> {
         }
         if let (Some((pose, v, _)), Some(roll)) = (self.last.take(), &putt.roll) {
             let cup = [putt.cup_mm[0], putt.cup_mm[1]];
-            if let (false, Some(rest)) = (putt.outcome.holed(), putt.outcome.rest_mm) {
-                self.model.note_prediction(roll, pose, [rest[0], rest[1]]);
+            match (putt.outcome.holed(), putt.outcome.rest_mm) {
+                (false, Some(rest)) => {
+                    self.model
+                        .note_prediction(roll, pose, [rest[0], rest[1]], Some(cup));
+                }
+                (true, _) => self.model.note_holed(roll, pose, cup),
+                (false, None) => {}
             }
             if let Learned::Reset(message) = self.model.learn(roll, pose, Some(cup), v) {
                 self.resets.push(message);
             }
             self.correction = None;
             if let (false, Some(rest)) = (putt.outcome.holed(), putt.outcome.rest_mm) {
-                if let Some(predicted) = self.model.predict_rest_of(roll, pose) {
+                if let Some(predicted) = self.model.predict_rest_of(roll, pose, Some(cup)) {
                     let actual = pose.to_green([rest[0], rest[1]]);
                     let d = [actual[0] - predicted[0], actual[1] - predicted[1]];
                     if d[0].hypot(d[1]) < CORRECTION_MAX_MM {

@@ -7,10 +7,11 @@
 //! level); then it slows at the Stimp's rolling resistance v²/(2S) while the slope pulls it with
 //! 5/7·g·grade (a rolling sphere, I = 2/5·m·r²). Integrated with the midpoint rule at 5 ms
 //! steps. Given the same slope, it stops balls within a few millimetres of the simulator's
-//! integrator (`sim::oracle` tests). It drops when its centre passes within the cup's radius slowly enough to fall
-//! by its own radius before the far rim: v < chord / √(2r/g), 1.64 m/s over the centre of a
+//! integrator (`sim::oracle` tests). It drops when its centre enters the hole slowly enough to
+//! fall by its own radius before the far rim: v < chord / √(2r/g), 1.64 m/s over the centre of a
 //! 108 mm cup (the capture speed A. R. Penner and B. Holmes give for a centred putt is
-//! 1.6 m/s).
+//! 1.6 m/s). A faster ball rides over the far lip having lost the energy of the fall it could
+//! not complete, as the simulator's does.
 
 use super::planner::{Launch, PuttPhysics, Rolled, G_MM_S2};
 
@@ -172,6 +173,8 @@ impl ModelPhysics {
             ]
         };
         let mut t = 0.0;
+        // Whether the ball is over the hole (it lips out once per crossing).
+        let mut over = false;
         while t < MAX_S {
             let sp = v[0].hypot(v[1]);
             // Stops within this step: coast to rest along the current direction.
@@ -189,19 +192,33 @@ impl ModelPhysics {
             let nv = [v[0] + am[0] * dt, v[1] + am[1] * dt];
             let b = seg_dist(p, np, cup);
             closest = closest.min(b);
-            if b < r {
-                let chord = 2.0 * (r * r - b * b).sqrt();
-                if sp < chord / t_fall {
-                    // Dropped: how near the centre its line would have passed.
-                    let d = [cup[0] - p[0], cup[1] - p[1]];
-                    let line = (v[0] * d[1] - v[1] * d[0]).abs() / sp.max(1e-9);
+            let mut nv = nv;
+            if b < r && !over {
+                // Its centre is over the hole: the line's offset from the centre sets the chord
+                // and the capture speed, decided once, as the ball enters (as the simulator's
+                // cup decides it, firmware-sim `world::cup`, after Holmes 1991).
+                let d = [cup[0] - p[0], cup[1] - p[1]];
+                let offset = (v[0] * d[1] - v[1] * d[0]) / sp.max(1e-9);
+                let half = (r * r - offset * offset).max(0.0).sqrt();
+                let vc = 2.0 * half / t_fall;
+                if sp < vc {
                     return Rolled {
                         rest_mm: cup,
-                        closest_mm: closest.min(line),
+                        closest_mm: closest.min(offset.abs()),
                         holed: true,
                     };
                 }
+                // Too fast to drop: it rides over the far lip with the energy of the fall it
+                // could not complete taken off (v_out² = v² − v_c²), turned away from the
+                // centre by up to the lip normal's angle asin(b/R), the more the nearer it
+                // came to dropping.
+                let phi = (offset / r).clamp(-1.0, 1.0).asin();
+                let (sn, cs) = (-phi * (vc / sp)).sin_cos();
+                let nsp = nv[0].hypot(nv[1]).max(1e-9);
+                let k = (nsp * nsp - vc * vc).max(0.0).sqrt() / nsp;
+                nv = [k * (nv[0] * cs - nv[1] * sn), k * (nv[0] * sn + nv[1] * cs)];
             }
+            over = b < r;
             p = np;
             t += dt;
             if dt < DT_S || nv[0] * v[0] + nv[1] * v[1] <= 0.0 {
@@ -283,5 +300,41 @@ mod tests {
         };
         assert!(hole(flat_speed_for(2_300.0, a, SKID_MU * G_MM_S2)).holed);
         assert!(!hole(6_000.0).holed);
+    }
+
+    /// A ball straight over the centre too fast to drop loses the energy of the fall it could
+    /// not complete, v_out² = v² − v_c², and stops that much shorter than with no cup there; a
+    /// ball over the edge of the hole is turned away from the centre.
+    #[test]
+    fn a_ball_too_fast_over_the_hole_rides_the_lip_slower() {
+        let a = rolling_resistance_mm_s2(10.0);
+        let flat = ModelPhysics::plane([0.0, 0.0], a);
+        let r = flat.cup_radius_mm;
+        let cup = [0.0, 1_000.0];
+        let v0 = 2_800.0;
+        let rolled = flat.roll_rolling([0.0, 0.0], [0.0, v0], cup);
+        assert!(!rolled.holed, "{rolled:?}");
+        let entry = cup[1] - r;
+        let v_entry2 = v0 * v0 - 2.0 * a * entry;
+        let vc = 2.0 * r * (G_MM_S2 / (2.0 * BALL_RADIUS_MM)).sqrt();
+        assert!(
+            v_entry2 > vc * vc,
+            "the ball reaches the hole faster than it could drop"
+        );
+        let expect = entry + (v_entry2 - vc * vc) / (2.0 * a);
+        assert!(
+            (rolled.rest_mm[1] - expect).abs() < 15.0,
+            "{rolled:?} against {expect:.0}"
+        );
+        assert!(rolled.rest_mm[0].abs() < 1e-6);
+        let no_cup = flat.roll_rolling([0.0, 0.0], [0.0, v0], [f64::INFINITY; 2]);
+        assert!(
+            (no_cup.rest_mm[1] - v0 * v0 / (2.0 * a)).abs() < 15.0,
+            "{no_cup:?}"
+        );
+        assert!(no_cup.rest_mm[1] - rolled.rest_mm[1] > 400.0);
+        // Its line 30 mm left of the centre (the cup to its right): turned further left.
+        let edge = flat.roll_rolling([-30.0, 0.0], [0.0, v0], cup);
+        assert!(!edge.holed && edge.rest_mm[0] < -40.0, "{edge:?}");
     }
 }

@@ -27,12 +27,14 @@
 //! what the putter table predicted. Their means correct the putter's launch relation; their
 //! spreads (after a few putts' worth of prior) are the scatter the planner plans under.
 //!
-//! **The model's own scatter.** Before a missed putt is learned, the model rolls it on from
-//! its first rolling sample and notes how far from the real rest it stops, along the roll
-//! and across it, as the launch speed share and direction that error amounts to. The RMS of
-//! the last twenty is the model's own scatter, and the planner plans under it and the
-//! strike's together: where the model is unsure of the green, a line that holds only if the
-//! model is right is not chosen.
+//! **The model's own scatter.** Before a putt is learned, the model rolls it on from its first
+//! rolling sample, over the cup as the real ball went (a ball too fast over the hole rides the
+//! lip slower). For a miss it notes how far from the real rest that roll stops, along the roll
+//! and across it, as the launch speed share and direction that error amounts to; for a putt
+//! that dropped, how far its line passes from the cup's centre, as a direction (the speed is
+//! not seen). The RMS of the last twenty is the model's own scatter, and the planner plans
+//! under it and the strike's together: where the model is unsure of the green, a line that
+//! holds only if the model is right is not chosen.
 //!
 //! **Another green.** A model brought from a file is on probation for its first putts: their
 //! windows are compared with what it predicts, against the windows' variance and the model's
@@ -114,10 +116,10 @@ const WINDOW_MODEL_SIGMA_MM: f64 = 1.5;
 const UNDULATION_SHARE: f64 = 1.2;
 /// Half the span of samples a replayed roll's first velocity is read over, s.
 const REPLAY_HALF_SPAN_S: f64 = 0.2;
-/// The model's own scatter is taken over this many of its latest misses: enough for a spread
+/// The model's own scatter is taken over this many of its latest putts: enough for a spread
 /// to a sixth of itself (1/√(2n)), few enough to follow the model as it learns.
 const OWN_ERROR_PUTTS: usize = 20;
-/// And is not used until this many misses have shown it.
+/// And is not used until this many putts have shown it.
 const MIN_OWN_ERRORS: usize = 3;
 /// A rest this far from where the model rolls the putt is a tracking fault, not the model's
 /// error, mm: a 2 % side slope breaks a dying 4 m putt at Stimp 10 by about a metre
@@ -505,11 +507,11 @@ pub struct GreenModel {
     short_strokes: Vec<ShortStrokes>,
     /// Launches of short strokes, read from how far they rolled.
     stroke_launches: Vec<StrokeLaunches>,
-    /// The model's own errors on the session's latest `OWN_ERROR_PUTTS` missed putts, each
-    /// noted before the putt was learned ([`GreenModel::note_prediction`]): the launch speed's
-    /// share and the launch direction (radians) that would have moved the model's rest to the
-    /// real one.
-    own_errors: Vec<[f64; 2]>,
+    /// The model's own errors on the session's latest `OWN_ERROR_PUTTS` putts, each noted
+    /// before the putt was learned ([`GreenModel::note_prediction`],
+    /// [`GreenModel::note_holed`]): the launch speed's share (not known for a holed putt) and
+    /// the launch direction (radians) that would have moved the model's roll to the real one.
+    own_errors: Vec<(Option<f64>, f64)>,
 }
 
 /// The launches one stroke (swing speed and backswing) has given on short putts, each as its
@@ -1223,9 +1225,28 @@ impl GreenModel {
     }
 
     /// Where the model rolls a logged putt on from its first rolling sample (position and
-    /// velocity, base frame of `pose`), ignoring any cup: what the green model alone predicts
-    /// of the rest of the roll.
-    pub fn predict_rest_of(&self, roll: &Roll, pose: GreenPose) -> Option<[f64; 2]> {
+    /// velocity, base frame of `pose`): what the green model alone predicts of the rest of the
+    /// roll. Over `cup` (base frame), if given, the model's ball rides the lip as the real one
+    /// did, so a miss that rolled over the hole is compared with a model ball that did too;
+    /// `None` where the model's ball drops (its error on a putt that missed is then within the
+    /// cup, and its rest tells nothing).
+    pub fn predict_rest_of(
+        &self,
+        roll: &Roll,
+        pose: GreenPose,
+        cup: Option<[f64; 2]>,
+    ) -> Option<[f64; 2]> {
+        let (_, rolled) = self.roll_on_of(roll, pose, cup)?;
+        (!rolled.holed).then_some(rolled.rest_mm)
+    }
+
+    /// [`Self::predict_rest_of`]'s roll: where it starts (green frame) and how it ends.
+    fn roll_on_of(
+        &self,
+        roll: &Roll,
+        pose: GreenPose,
+        cup: Option<[f64; 2]>,
+    ) -> Option<([f64; 2], super::planner::Rolled)> {
         let launch = roll.launch.as_ref().map_or(0.0, |l| l.speed_mm_s);
         let k = early_rolling(&roll.path, launch)?;
         // The velocity from the samples [`REPLAY_HALF_SPAN_S`] either side (at least the
@@ -1251,11 +1272,15 @@ impl GreenModel {
         let v = [(d[0][0] - d[1][0]) / dt, (d[0][1] - d[1][1]) / dt];
         let reach = v[0].hypot(v[1]).powi(2) / (2.0 * self.rolling_mm_s2()) + 1_000.0;
         let area = [p[0] - reach, p[0] + reach, p[1] - reach, p[1] + reach];
-        Some(
-            self.physics(area, 0.0)
-                .roll_rolling(p, v, [f64::INFINITY; 2])
-                .rest_mm,
-        )
+        let rolled = match cup {
+            Some(c) => self
+                .physics(area, protocol::golf::CUP_RADIUS_MM)
+                .roll_rolling(p, v, pose.to_green(c)),
+            None => self
+                .physics(area, 0.0)
+                .roll_rolling(p, v, [f64::INFINITY; 2]),
+        };
+        Some((p, rolled))
     }
 
     /// Note the model's error on a missed putt before it is learned: where the model rolls it
@@ -1266,8 +1291,15 @@ impl GreenModel {
     /// [`SHORT_ROLL_MM`] are not noted (a millimetre of tracking is a large share of them),
     /// nor rests more than `MAX_OWN_ERROR_MM` from the model's (a tracking fault, not the
     /// model).
-    pub fn note_prediction(&mut self, roll: &Roll, pose: GreenPose, rest_mm: [f64; 2]) {
-        let (Some(first), Some(predicted)) = (roll.path.first(), self.predict_rest_of(roll, pose))
+    pub fn note_prediction(
+        &mut self,
+        roll: &Roll,
+        pose: GreenPose,
+        rest_mm: [f64; 2],
+        cup: Option<[f64; 2]>,
+    ) {
+        let (Some(first), Some(predicted)) =
+            (roll.path.first(), self.predict_rest_of(roll, pose, cup))
         else {
             return;
         };
@@ -1284,11 +1316,38 @@ impl GreenModel {
         let direction = (u[0] * e[1] - u[1] * e[0]) / d;
         if speed.is_finite() && direction.is_finite() && e[0].hypot(e[1]) < MAX_OWN_ERROR_MM {
             // Only the latest are read: the session's misses need not all be kept.
-            if self.own_errors.len() == OWN_ERROR_PUTTS {
-                self.own_errors.remove(0);
-            }
-            self.own_errors.push([speed, direction]);
+            self.note_own_error(Some(speed), direction);
         }
+    }
+
+    /// Note the model's error on a putt that dropped, before it is learned: the model rolls it
+    /// on from its first rolling sample over the cup (`cup`, base frame of `pose`, as the
+    /// roll). The real ball's line went through the hole, about its centre; the model's passes
+    /// its closest approach from the centre, so the model's line is off by about that: a
+    /// launch direction off by it over the distance to the cup. How far the real ball would
+    /// have rolled on is unknown: no speed error is noted. Without this the model's scatter
+    /// would be taken from its misses alone, and a miss is likelier where the model is wrong.
+    pub fn note_holed(&mut self, roll: &Roll, pose: GreenPose, cup: [f64; 2]) {
+        let Some((start, rolled)) = self.roll_on_of(roll, pose, Some(cup)) else {
+            return;
+        };
+        let c = pose.to_green(cup);
+        let d = (c[0] - start[0]).hypot(c[1] - start[1]);
+        if d.is_nan() || d < SHORT_ROLL_MM || rolled.closest_mm > MAX_OWN_ERROR_MM {
+            return;
+        }
+        let direction = rolled.closest_mm / d;
+        if direction.is_finite() {
+            self.note_own_error(None, direction);
+        }
+    }
+
+    fn note_own_error(&mut self, speed: Option<f64>, direction: f64) {
+        // Only the latest are read: the session's putts need not all be kept.
+        if self.own_errors.len() == OWN_ERROR_PUTTS {
+            self.own_errors.remove(0);
+        }
+        self.own_errors.push((speed, direction));
     }
 
     /// The model's own scatter: the RMS of its errors on the last `OWN_ERROR_PUTTS` misses
@@ -1303,11 +1362,12 @@ impl GreenModel {
                 speed_sigma: 0.0,
             };
         }
-        let n = recent.len() as f64;
-        let rms = |k: usize| (recent.iter().map(|e| e[k] * e[k]).sum::<f64>() / n).sqrt();
+        let rms = |v: &[f64]| (v.iter().map(|e| e * e).sum::<f64>() / v.len().max(1) as f64).sqrt();
+        let speeds: Vec<f64> = recent.iter().filter_map(|e| e.0).collect();
+        let directions: Vec<f64> = recent.iter().map(|e| e.1).collect();
         Scatter {
-            direction_sigma_rad: rms(1),
-            speed_sigma: rms(0),
+            direction_sigma_rad: rms(&directions),
+            speed_sigma: rms(&speeds),
         }
     }
 
@@ -1804,6 +1864,80 @@ mod tests {
         }
     }
 
+    /// A miss that rolled over the hole too fast lost speed at the lip: rolled on by the model
+    /// with the cup there, it stops where the real ball did, not where it would have with no
+    /// cup; a putt the model's ball would have holed gives no rest to compare.
+    #[test]
+    fn a_miss_over_the_hole_is_rolled_on_over_the_hole() {
+        let a = rolling_resistance_mm_s2(10.0);
+        let m = GreenModel::new(10.0);
+        let v0 = 2_400.0;
+        let roll = rolled_on_plane([0.0, 0.0], a, v0, FRAC_PI_2);
+        let no_cup = m.predict_rest_of(&roll, AT_ORIGIN, None).unwrap();
+        assert!((no_cup[1] - v0 * v0 / (2.0 * a)).abs() < 30.0, "{no_cup:?}");
+        // Over the centre of a cup 1.5 m out: v_out² = v² − v_c² at the rim.
+        let r = protocol::golf::CUP_RADIUS_MM;
+        let entry = 1_500.0 - r;
+        let v2 = v0 * v0 - 2.0 * a * entry;
+        let vc = 2.0 * r * (G_MM_S2 / (2.0 * crate::strategy::green_model::BALL_RADIUS_MM)).sqrt();
+        let lipped = entry + (v2 - vc * vc) / (2.0 * a);
+        let over = m
+            .predict_rest_of(&roll, AT_ORIGIN, Some([0.0, 1_500.0]))
+            .unwrap();
+        assert!(
+            (over[1] - lipped).abs() < 30.0,
+            "{over:?} against {lipped:.0}"
+        );
+        assert!(no_cup[1] - over[1] > 1_000.0);
+        // A cup where the ball arrives slowly: the model's ball drops.
+        assert_eq!(
+            m.predict_rest_of(&roll, AT_ORIGIN, Some([0.0, 4_800.0])),
+            None
+        );
+    }
+
+    /// A putt that dropped on a green tilted 1 % across it: a flat model's line, rolled on
+    /// from the first rolling sample, passes the cup by the break it does not know, which it
+    /// notes as a launch direction off by that over the distance; no speed error is noted (how
+    /// far the ball would have run on is not seen). A model that knows the tilt notes next to
+    /// nothing.
+    #[test]
+    fn a_holed_putt_notes_the_models_line_at_the_cup_and_no_speed() {
+        let a = rolling_resistance_mm_s2(10.0);
+        let (mut flat, mut knows) = (GreenModel::new(10.0), GreenModel::new(10.0));
+        learn_plane(&mut knows, [-0.01, 0.0], 20);
+        let roll = rolled_on_plane([-0.01, 0.0], a, 2_000.0, FRAC_PI_2);
+        // The cup where the ball passed 2.5 m out.
+        let at = roll.path.iter().find(|s| s.y_mm >= 2_500.0).unwrap();
+        let cup = [at.x_mm, at.y_mm];
+        let k = early_rolling(&roll.path, 0.0).unwrap();
+        let first = roll.path[k];
+        let d = (cup[0] - first.x_mm).hypot(cup[1] - first.y_mm);
+        for _ in 0..3 {
+            flat.note_holed(&roll, AT_ORIGIN, cup);
+            knows.note_holed(&roll, AT_ORIGIN, cup);
+        }
+        let own = flat.own_scatter();
+        // The straight line misses the cup by the break since the first rolling sample.
+        let rolled = flat.roll_on_of(&roll, AT_ORIGIN, Some(cup)).unwrap().1;
+        assert!(rolled.closest_mm > 30.0, "{rolled:?}");
+        assert!(
+            (own.direction_sigma_rad - rolled.closest_mm / d).abs() < 1e-12,
+            "{own:?}"
+        );
+        assert_eq!(own.speed_sigma, 0.0);
+        let own = knows.own_scatter();
+        assert!(own.direction_sigma_rad < 0.2f64.to_radians(), "{own:?}");
+        // A miss then shows a speed error as well.
+        let last = *roll.path.last().unwrap();
+        flat.note_prediction(&roll, AT_ORIGIN, [last.x_mm, last.y_mm + 300.0], None);
+        assert!(
+            flat.own_scatter().speed_sigma > 0.01,
+            "{:?}",
+            flat.own_scatter()
+        );
+    }
+
     /// A flat model of a green tilted 1 % across the putts: every miss it is shown, rolled on
     /// from its first rolling sample, stops short of the break the green gave. The model
     /// notes that as its own scatter, across the line far more than along it, and the
@@ -1819,7 +1953,7 @@ mod tests {
             let dir = FRAC_PI_2 + (i as f64 - 1.0) * 0.05;
             let roll = rolled_on_plane([-0.01, 0.0], a, 2_000.0, dir);
             let last = roll.path.last().unwrap();
-            m.note_prediction(&roll, AT_ORIGIN, [last.x_mm, last.y_mm]);
+            m.note_prediction(&roll, AT_ORIGIN, [last.x_mm, last.y_mm], None);
             if i < 2 {
                 assert_eq!(m.own_scatter().direction_sigma_rad, 0.0);
             }
@@ -1839,7 +1973,7 @@ mod tests {
             let dir = FRAC_PI_2 + (i as f64 - 1.0) * 0.05;
             let roll = rolled_on_plane([-0.01, 0.0], a, 2_000.0, dir);
             let last = roll.path.last().unwrap();
-            knows.note_prediction(&roll, AT_ORIGIN, [last.x_mm, last.y_mm]);
+            knows.note_prediction(&roll, AT_ORIGIN, [last.x_mm, last.y_mm], None);
         }
         let own = knows.own_scatter();
         assert!(own.direction_sigma_rad < 0.2f64.to_radians(), "{own:?}");
