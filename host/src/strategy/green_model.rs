@@ -162,7 +162,6 @@ impl ModelPhysics {
     }
 
     fn roll_on(&self, mut p: [f64; 2], mut v: [f64; 2], cup: [f64; 2], mut closest: f64) -> Rolled {
-        let t_fall = (2.0 * BALL_RADIUS_MM / G_MM_S2).sqrt();
         let r = self.cup_radius_mm;
         let accel = |p: [f64; 2], v: [f64; 2]| {
             let g = self.slope.at(p);
@@ -199,8 +198,7 @@ impl ModelPhysics {
                 // cup decides it, firmware-sim `world::cup`, after Holmes 1991).
                 let d = [cup[0] - p[0], cup[1] - p[1]];
                 let offset = (v[0] * d[1] - v[1] * d[0]) / sp.max(1e-9);
-                let half = (r * r - offset * offset).max(0.0).sqrt();
-                let vc = 2.0 * half / t_fall;
+                let vc = crate::tracking::filter::capture_speed_mm_s(offset, r);
                 if sp < vc {
                     return Rolled {
                         rest_mm: cup,
