@@ -65,12 +65,14 @@ pub const BUMP_PER_LENGTH: f64 = 0.8;
 pub const AREA_MM: [f64; 4] = [-5_000.0, 5_000.0, -2_500.0, 11_000.0];
 /// Smallest lattice spacing, mm (bounds the model's size on a green of very short undulations).
 const MIN_SPACING_MM: f64 = 250.0;
-/// Half-width Δ of a path window, s: about 0.3 m of roll at a metre a second, short enough to
-/// see hills of half a metre.
-pub const WINDOW_HALF_S: f64 = 0.6;
+/// Half-width Δ of a path window, s: 0.4 m of roll either side at a metre a second, short
+/// enough to see hills of half a metre (windows advance by Δ: half as many again as at 0.6 s).
+/// Measured on the rough green's one-green sessions (`--sessions 4 --seed 11`, 80 holes each,
+/// first try over holes 21+): 78.3 / 82.1 / 75.0 / 74.6 % at Δ = 0.3 / 0.4 / 0.5 / 0.6 s.
+pub const WINDOW_HALF_S: f64 = 0.4;
 /// Half-width of the stretch of triangulated points that tells where the ball was at one node
-/// of a window, s: a fifth of a second each side (two dozen points at 60 pairs a second),
-/// within the window's 0.6 s; the acceleration over it is carried in the window's rows, and
+/// of a window, s: a fifth of a second each side (two dozen points at 60 pairs a second), half
+/// the window's Δ, so that neighbouring nodes share no points; the acceleration over it is carried in the window's rows, and
 /// what is left (its change across the stretch) is a fraction of a millimetre.
 const NODE_HALF_S: f64 = 0.2;
 /// Fewest triangulated points a node is read from.
@@ -285,6 +287,60 @@ fn raw_node(raw: &[[f64; 6]], t: f64) -> Option<Node> {
     }
     c[1][0] = c[0][1];
     Some((p, c, q))
+}
+
+/// Fewest triangulated points a rolling state is read from, and the least share of the span
+/// they must cover either side of its time.
+const STATE_MIN_POINTS: usize = 8;
+const STATE_MIN_REACH: f64 = 0.5;
+
+/// Where the ball was at `t` and how fast it went, from the triangulated points within
+/// `half_s` of it: `P + V·u + ½·A·u²` in `u = tᵢ − t` fitted to the points by generalised least
+/// squares, each point weighted by the inverse of its own covariance (a point's depth is far
+/// less sure than its bearing, and the fit leans on what each point is sure of). Green frame,
+/// mm and mm/s. The smoothed path is no substitute: over undulations its filter can follow
+/// only with lag, and in the first half second of the roll it reads the speed a few percent
+/// high (the simulator's rough green); the points alone are unbiased. `None` with fewer than
+/// [`STATE_MIN_POINTS`], with points not reaching [`STATE_MIN_REACH`] of the span either side,
+/// or a degenerate fit.
+fn raw_state(raw: &[[f64; 6]], t: f64, half_s: f64) -> Option<([f64; 2], [f64; 2])> {
+    let lo = raw.partition_point(|r| r[0] < t - half_s);
+    let hi = raw.partition_point(|r| r[0] <= t + half_s);
+    let pts = raw.get(lo..hi)?;
+    let reach = STATE_MIN_REACH * half_s;
+    if pts.len() < STATE_MIN_POINTS
+        || pts.first().is_none_or(|r| r[0] > t - reach)
+        || pts.last().is_none_or(|r| r[0] < t + reach)
+    {
+        return None;
+    }
+    // Unknowns [Px, Py, Vx, Vy, Ax, Ay]; point i reads H·x with H = [I, u·I, ½u²·I].
+    let mut a = [0.0; 36];
+    let mut b = [0.0; 6];
+    for r in pts {
+        let u = r[0] - t;
+        let det = r[3] * r[5] - r[4] * r[4];
+        if det.is_nan() || det <= 0.0 {
+            continue;
+        }
+        let w = [[r[5] / det, -r[4] / det], [-r[4] / det, r[3] / det]];
+        let basis = [1.0, u, 0.5 * u * u];
+        for (bi, fi) in basis.iter().enumerate() {
+            for ci in 0..2 {
+                let row = 2 * bi + ci;
+                b[row] += fi * (w[ci][0] * r[1] + w[ci][1] * r[2]);
+                for (bj, fj) in basis.iter().enumerate() {
+                    for cj in 0..2 {
+                        a[row * 6 + 2 * bj + cj] += fi * fj * w[ci][cj];
+                    }
+                }
+            }
+        }
+    }
+    let x = cholesky_solve(&a, &b, 6)?;
+    x.iter()
+        .all(|v| v.is_finite())
+        .then(|| ([x[0], x[1]], [x[2], x[3]]))
 }
 
 /// The end of the skid by 2·v₀ / (7·μ·g) at a low sliding friction, s after the launch.
@@ -722,7 +778,8 @@ impl GreenModel {
         let ry = acc.iter().map(|(i, v)| (*i, v[1])).collect();
         // What the smoothed path cannot follow of the undulations: on the simulator's hilly
         // green the windows stray from the true field's by about the undulations' whole pull
-        // over a window (25–35 mm at Δ = 0.6 s on the rough green, 5 mm on a plane).
+        // over a window (25–35 mm at Δ = 0.6 s on the rough green, 5 mm on a plane; it scales as
+        // Δ²).
         let floor = UNDULATION_SHARE * self.prior.undulation * WINDOW_HALF_S * WINDOW_HALF_S;
         ([rx, ry], z, w.var / (k * k) + floor * floor)
     }
@@ -759,6 +816,7 @@ impl GreenModel {
             .collect();
         let launch = roll.launch.as_ref();
         let launch_mm_s = launch.map_or(0.0, |l| l.speed_mm_s);
+        let raw = raw_in_green(&roll.raw, pose);
         // The launch speed the roll shows: the first rolling sample's speed taken back through
         // the rolling resistance to the end of the skid, and through the skid (a rolling ball
         // keeps 5/7 of its launch speed). The rolling speed is measured over many frames, far
@@ -772,7 +830,11 @@ impl GreenModel {
         let shown = early_rolling(&roll.path, launch_mm_s)
             .filter(|&k| watched(k))
             .map(|k| {
-                let (t, v) = (roll.path[k].t_s, roll.path[k].speed_mm_s);
+                let t = roll.path[k].t_s;
+                // Read from the triangulated points where there are enough (see
+                // [`raw_state`]), else from the smoothed path.
+                let v = raw_state(&raw, t, REPLAY_HALF_SPAN_S)
+                    .map_or(roll.path[k].speed_mm_s, |(_, v)| v[0].hypot(v[1]));
                 let a = self.rolling_mm_s2();
                 let mut v0 = 1.4 * v;
                 for _ in 0..4 {
@@ -793,7 +855,7 @@ impl GreenModel {
                 .map(|v| v / predicted_launch_mm_s)
                 .filter(|&r| plausible_speed_ratio(r)),
             rejected: Vec::new(),
-            raw: raw_in_green(&roll.raw, pose),
+            raw,
         };
         self.learn_seen(seen)
     }
@@ -1264,12 +1326,23 @@ impl GreenModel {
         if dt <= 0.0 {
             return None;
         }
-        let p = pose.to_green([roll.path[k].x_mm, roll.path[k].y_mm]);
-        let d = [
-            pose.to_green([b.x_mm, b.y_mm]),
-            pose.to_green([a.x_mm, a.y_mm]),
-        ];
-        let v = [(d[0][0] - d[1][0]) / dt, (d[0][1] - d[1][1]) / dt];
+        let chord = || {
+            let d = [
+                pose.to_green([b.x_mm, b.y_mm]),
+                pose.to_green([a.x_mm, a.y_mm]),
+            ];
+            (
+                pose.to_green([roll.path[k].x_mm, roll.path[k].y_mm]),
+                [(d[0][0] - d[1][0]) / dt, (d[0][1] - d[1][1]) / dt],
+            )
+        };
+        // The triangulated points where there are enough, else the smoothed path's chord.
+        let (p, v) = raw_state(
+            &raw_in_green(&roll.raw, pose),
+            roll.path[k].t_s,
+            REPLAY_HALF_SPAN_S,
+        )
+        .unwrap_or_else(chord);
         let reach = v[0].hypot(v[1]).powi(2) / (2.0 * self.rolling_mm_s2()) + 1_000.0;
         let area = [p[0] - reach, p[0] + reach, p[1] - reach, p[1] + reach];
         let rolled = match cup {
@@ -1619,7 +1692,6 @@ fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
     Some(l)
 }
 
-#[cfg(test)]
 fn cholesky_solve(a: &[f64], b: &[f64], n: usize) -> Option<Vec<f64>> {
     let l = cholesky(a, n)?;
     let f = Factor {
@@ -1804,6 +1876,65 @@ mod tests {
         undulation: 0.01,
         length_mm: 600.0,
     };
+
+    /// Points of a ball decelerating along a diagonal, 60 a second, each with a covariance 25×
+    /// longer along the line of sight (the y axis) than across it, and noise drawn to match.
+    fn seen_points(rng: &mut rand_chacha::ChaCha8Rng) -> Vec<[f64; 6]> {
+        let (v, a) = ([1_200.0, 1_500.0], [-280.0, -350.0]);
+        (0..120)
+            .map(|i| {
+                let t = i as f64 / 60.0;
+                let (sx, sy) = (1.0, 5.0);
+                let n = |rng: &mut rand_chacha::ChaCha8Rng, s: f64| {
+                    let u: f64 = rng.gen_range(f64::EPSILON..1.0);
+                    s * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * rng.gen::<f64>()).cos()
+                };
+                [
+                    t,
+                    100.0 + v[0] * t + 0.5 * a[0] * t * t + n(rng, sx),
+                    200.0 + v[1] * t + 0.5 * a[1] * t * t + n(rng, sy),
+                    sx * sx,
+                    0.0,
+                    sy * sy,
+                ]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_rolling_state_is_read_from_the_points_by_their_own_weights() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut ex, mut ey) = (Vec::new(), Vec::new());
+        for _ in 0..200 {
+            let raw = seen_points(&mut rng);
+            let t = 1.0;
+            let (p, v) = raw_state(&raw, t, 0.2).unwrap();
+            let truth_v = [1_200.0 - 280.0 * t, 1_500.0 - 350.0 * t];
+            let truth_p = [100.0 + 1_200.0 - 140.0, 200.0 + 1_500.0 - 175.0];
+            assert!(
+                (p[0] - truth_p[0]).abs() < 3.0 && (p[1] - truth_p[1]).abs() < 6.0,
+                "{p:?}"
+            );
+            ex.push(v[0] - truth_v[0]);
+            ey.push(v[1] - truth_v[1]);
+        }
+        let rms = |e: &[f64]| (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+        let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
+        // Unbiased, and the sure axis read five times as closely as the unsure one.
+        assert!(
+            mean(&ex).abs() < 1.0 && mean(&ey).abs() < 5.0,
+            "{} {}",
+            mean(&ex),
+            mean(&ey)
+        );
+        assert!(rms(&ey) > 3.0 * rms(&ex), "{} {}", rms(&ex), rms(&ey));
+        assert!(rms(&ex) < 10.0, "{}", rms(&ex));
+        // Points on one side of the time only, or too few, read nothing.
+        let raw = seen_points(&mut rng);
+        assert!(raw_state(&raw, 1.95, 0.2).is_none());
+        assert!(raw_state(&raw[..5], 0.04, 0.2).is_none());
+        assert!(raw_state(&[], 1.0, 0.2).is_none());
+    }
 
     #[test]
     fn cholesky_solves_a_small_system() {
@@ -2217,9 +2348,10 @@ mod tests {
         let (e_raw, e_smoothed) = (rms_error(&raw), rms_error(&smoothed));
         // The triangulated points pin the field to a fifth of its own slope; the smoothed
         // path, which shows the bending of the hills at a wider scale than the windows take it,
-        // leaves more than twice that error.
+        // leaves half as much error again (0.34 % against 0.53 % at Δ = 0.4 s; 0.31 % against
+        // 0.65 % at 0.6 s).
         assert!(
-            e_raw < 0.2 * true_rms && e_smoothed > 2.0 * e_raw,
+            e_raw < 0.2 * true_rms && e_smoothed > 1.4 * e_raw,
             "RMS slope error {:.3} % from the points, {:.3} % from the smoothed path, \
              true RMS slope {:.3} %",
             100.0 * e_raw,
