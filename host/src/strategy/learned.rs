@@ -326,12 +326,12 @@ fn raw_state(raw: &[[f64; 6]], t: f64, half_s: f64) -> Option<([f64; 2], [f64; 2
         let w = [[r[5] / det, -r[4] / det], [-r[4] / det, r[3] / det]];
         let basis = [1.0, u, 0.5 * u * u];
         for (bi, fi) in basis.iter().enumerate() {
-            for ci in 0..2 {
+            for (ci, wc) in w.iter().enumerate() {
                 let row = 2 * bi + ci;
-                b[row] += fi * (w[ci][0] * r[1] + w[ci][1] * r[2]);
+                b[row] += fi * (wc[0] * r[1] + wc[1] * r[2]);
                 for (bj, fj) in basis.iter().enumerate() {
-                    for cj in 0..2 {
-                        a[row * 6 + 2 * bj + cj] += fi * fj * w[ci][cj];
+                    for (cj, wcc) in wc.iter().enumerate() {
+                        a[row * 6 + 2 * bj + cj] += fi * fj * wcc;
                     }
                 }
             }
