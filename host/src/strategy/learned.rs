@@ -72,8 +72,9 @@ const MIN_SPACING_MM: f64 = 250.0;
 pub const WINDOW_HALF_S: f64 = 0.4;
 /// Half-width of the stretch of triangulated points that tells where the ball was at one node
 /// of a window, s: a fifth of a second each side (two dozen points at 60 pairs a second), half
-/// the window's Δ, so that neighbouring nodes share no points; the acceleration over it is carried in the window's rows, and
-/// what is left (its change across the stretch) is a fraction of a millimetre.
+/// the window's Δ, so that neighbouring nodes share no points; the acceleration over it is
+/// carried in the window's rows, and what is left (its change across the stretch) is a
+/// fraction of a millimetre.
 const NODE_HALF_S: f64 = 0.2;
 /// Fewest triangulated points a node is read from.
 const NODE_MIN_POINTS: usize = 4;
@@ -1920,7 +1921,8 @@ mod tests {
         }
         let rms = |e: &[f64]| (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
         let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
-        // Unbiased, and the sure axis read five times as closely as the unsure one.
+        // Unbiased, and the axis with a fifth of the noise read more than three times as
+        // closely as the other.
         assert!(
             mean(&ex).abs() < 1.0 && mean(&ey).abs() < 5.0,
             "{} {}",
