@@ -371,3 +371,41 @@ fn a_thin_cup_cut_by_a_shadow_edge_is_found_whole() {
     let e = (cup.centroid_i - ti).hypot(cup.centroid_j - tj);
     assert!(e < 2.0, "error {e:.2} px: {cup:?}");
 }
+
+/// A cup partly in a shadow shows only its sunlit part, narrower than the calibration's
+/// expected size at its row: the calibrated finder takes it by its own evidence, as the finder
+/// without a calibration does, and a calibration never finds fewer cups than none.
+#[test]
+fn a_cup_half_in_shadow_is_found_with_the_calibration_too() {
+    let cam = PinholeCamera::new(640, 480, MOUNTS[1]);
+    let extras = Extras {
+        shadow: true,
+        distractors: 6,
+        glare: 2,
+        noise_sigma: 6.0,
+    };
+    let r = scene(cam, Light::OVERCAST, 485, Some(6000.0), extras)
+        .unwrap()
+        .render(true);
+    let (ti, tj, _) = r.truth.unwrap();
+    let search = calibrated(&cam).search(&r.grey);
+    // The expected sizes alone refuse it as too narrow.
+    assert!(
+        search.rejected.iter().any(|rej| matches!(
+            rej.reason,
+            host::vision::Rejection::Width { width_px, expected_px }
+                if (width_px as f64) < 0.8 * expected_px
+                    && (rej.region.i0 as f64) < ti
+                    && (rej.region.i1 as f64) > ti
+        )),
+        "{:?}",
+        search.rejected
+    );
+    let cup = search.cup.expect("the cup, found from any mount");
+    // The centroid is the sunlit part's, about a pixel from the whole cup's (the frame set
+    // judges a cup found within 3 px).
+    let e = (cup.centroid_i - ti).hypot(cup.centroid_j - tj);
+    assert!(e < 1.5, "{e:.3} px from the truth: {cup:?}");
+    let without = CupFinder::any_mount().find(&r.grey).unwrap();
+    assert_eq!(without.centroid_i, cup.centroid_i);
+}

@@ -263,6 +263,9 @@ pub struct CupFinder {
     sizes: Sizes,
     /// The last frame size's plan.
     plan: Mutex<Option<Arc<RowPlan>>>,
+    /// With expected sizes: the mount-agnostic finder, asked when no blob fits them (see
+    /// [`CupFinder::search`]).
+    any_mount: Option<Box<CupFinder>>,
 }
 
 impl Clone for CupFinder {
@@ -271,6 +274,7 @@ impl Clone for CupFinder {
             config: self.config.clone(),
             sizes: self.sizes.clone(),
             plan: Mutex::new(None),
+            any_mount: self.any_mount.clone(),
         }
     }
 }
@@ -438,6 +442,10 @@ impl CupFinder {
     /// rig); frames of another size are matched against the config's geometry instead.
     pub fn with_sizes(config: CupFinderConfig, sizes: ExpectedSizes) -> Self {
         CupFinder {
+            any_mount: Some(Box::new(Self::any_mount_with(
+                config.clone(),
+                MountPrior::default(),
+            ))),
             config,
             sizes: Sizes::Expected(sizes),
             plan: Mutex::new(None),
@@ -450,6 +458,7 @@ impl CupFinder {
             config,
             sizes: Sizes::AnyMount(prior),
             plan: Mutex::new(None),
+            any_mount: None,
         }
     }
 
@@ -509,7 +518,42 @@ impl CupFinder {
     }
 
     /// The best cup, with the rejected blobs and candidates on the way.
+    ///
+    /// With expected sizes, a frame where no blob fits them is searched again as from any
+    /// mount. A cup found so is taken if the expected sizes refused that blob only as too
+    /// narrow: a cup partly in a shadow shows only its sunlit part, narrower than the whole
+    /// cup the sizes expect, but by its own evidence still a cup. A blob they refused for
+    /// anything else (too wide, too tall, too pale for its size) stays refused.
     pub fn search(&self, frame: &GreyFrame) -> CupSearch {
+        let mut out = self.search_sized(frame);
+        let Some(any) = self.any_mount.as_deref().filter(|_| out.cup.is_none()) else {
+            return out;
+        };
+        let alt = any.search_sized(frame);
+        out.candidates += alt.candidates;
+        if let Some(cup) = alt.cup {
+            let b = cup.bbox;
+            let overlaps = |r: &Rect| r.i0 < b.i1 && b.i0 < r.i1 && r.j0 < b.j1 && b.j0 < r.j1;
+            let refused: Vec<&Rejected> = out
+                .rejected
+                .iter()
+                .filter(|r| overlaps(&r.region))
+                .collect();
+            let only_narrow = !refused.is_empty()
+                && refused.iter().all(|r| {
+                    matches!(r.reason, Rejection::Width { width_px, expected_px }
+                        if f64::from(width_px) < expected_px)
+                });
+            if only_narrow {
+                out.accepted += 1;
+                out.cup = Some(cup);
+            }
+        }
+        out.rejected.extend(alt.rejected);
+        out
+    }
+
+    fn search_sized(&self, frame: &GreyFrame) -> CupSearch {
         let (w, h) = (frame.width(), frame.height());
         let plan = self.plan(w, h);
         let refs = TileReference::new(frame, self.config.candidate_ratio);
