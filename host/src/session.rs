@@ -144,6 +144,10 @@ pub struct SessionConfig {
     /// Play every hole out from where the ball lies (`play_out`) instead of returning the
     /// ball to address after a miss (`None`, the seed's way and the default).
     pub play_out: Option<PlayOutConfig>,
+    /// Stereo pairs of the still cup averaged at the aimed pose (the seed takes one). Each
+    /// pair's centroids carry their own sensor noise, so the cup's range, the least sure of its
+    /// coordinates, is known √n times better from n of them.
+    pub cup_sightings: u32,
 }
 
 impl Default for SessionConfig {
@@ -166,6 +170,7 @@ impl Default for SessionConfig {
             cup_radius_mm: protocol::golf::CUP_RADIUS_MM,
             min_turn_rad: 1e-5,
             play_out: None,
+            cup_sightings: 1,
         }
     }
 }
@@ -304,6 +309,29 @@ impl HoleRun<'_, '_> {
         let s = self.rig.eyes.find_cup()?;
         let p = self.rig.stereo.triangulate(s.left, s.right)?;
         Ok((p, s))
+    }
+
+    /// The still cup seen `n` times (at least once) and triangulated from the mean of the
+    /// sightings that agree with the median of all of them: a frame in which the cup was not
+    /// found, or something else was taken for it, adds nothing. Returns the cup, the mean
+    /// sighting and how many sightings it is the mean of.
+    fn measure_cup_still(&mut self, n: u32) -> Result<([f64; 3], CupSighting, u32), HardwareError> {
+        let (p, first) = self.measure_cup()?;
+        if n <= 1 {
+            return Ok((p, first, 1));
+        }
+        let mut seen = vec![first];
+        for _ in 1..n {
+            self.check_stop()?;
+            match self.rig.eyes.find_cup() {
+                Ok(s) => seen.push(s),
+                Err(HardwareError::CupNotFound(_)) => {}
+                Err(e) => return Err(e),
+            }
+        }
+        let (mean, n) = mean_sighting(&seen).unwrap_or((first, 1));
+        let p = self.rig.stereo.triangulate(mean.left, mean.right)?;
+        Ok((p, mean, n))
     }
 
     fn aim_at(&self, cup: [f64; 3]) -> Result<crate::strategy::Aim, HardwareError> {
@@ -484,16 +512,16 @@ fn play_tries(
 
     // On a green without the last hole's ball in view.
     run.rig.feeder.clear_green()?;
-    let (mut cup, sighting, theta3) = aim_at_cup(run, state, observer)?;
+    let (mut cup, sighting, sightings, theta3) = aim_at_cup(run, state, observer)?;
     // How well the cup is known, for the roll's holed chance: the sighting's centroid noise
-    // through the triangulation, turned with the frame below.
+    // (of a mean of `sightings`) through the triangulation, turned with the frame below.
     let mut cup_cov = {
         let stereo = run.rig.stereo;
         crate::tracking::filter::Measurement::from_stereo(
             0.0,
             [sighting.left.i_px, sighting.left.j_px],
             [sighting.right.i_px, sighting.right.j_px],
-            cfg.roll.sigma_px,
+            cfg.roll.sigma_px / f64::from(sightings.max(1)).sqrt(),
             |l, r| {
                 let px = |p: [f64; 2]| crate::tracking::Pixel {
                     i_px: p[0],
@@ -650,13 +678,67 @@ fn play_tries(
     Ok(())
 }
 
+/// A sighting within this of the median of a still cup's sightings, in every coordinate, is
+/// the cup (the centroid's noise is a few tenths of a pixel; another blob is pixels away).
+const SIGHTINGS_AGREE_PX: f64 = 1.0;
+
+/// The mean of the sightings that agree with their median (the first sighting alone if none
+/// do), and how many that is; `None` without any.
+fn mean_sighting(seen: &[CupSighting]) -> Option<(CupSighting, u32)> {
+    let first = *seen.first()?;
+    let coords = |s: &CupSighting| [s.left.i_px, s.left.j_px, s.right.i_px, s.right.j_px];
+    let median: Vec<f64> = (0..4)
+        .map(|k| {
+            let mut v: Vec<f64> = seen.iter().map(|s| coords(s)[k]).collect();
+            v.sort_by(f64::total_cmp);
+            let m = v.len() / 2;
+            if v.len() % 2 == 1 {
+                v[m]
+            } else {
+                0.5 * (v[m - 1] + v[m])
+            }
+        })
+        .collect();
+    let agree: Vec<[f64; 4]> = seen
+        .iter()
+        .map(coords)
+        .filter(|c| (0..4).all(|k| (c[k] - median[k]).abs() <= SIGHTINGS_AGREE_PX))
+        .collect();
+    if agree.is_empty() {
+        return Some((first, 1));
+    }
+    let n = agree.len() as f64;
+    let sum = agree.iter().fold([0.0; 4], |mut a, c| {
+        for k in 0..4 {
+            a[k] += c[k];
+        }
+        a
+    });
+    let px = |k: usize| sum[k] / n;
+    Some((
+        CupSighting {
+            left: crate::tracking::Pixel {
+                i_px: px(0),
+                j_px: px(1),
+            },
+            right: crate::tracking::Pixel {
+                i_px: px(2),
+                j_px: px(3),
+            },
+            ..first
+        },
+        u32::try_from(agree.len()).unwrap_or(u32::MAX),
+    ))
+}
+
 /// Seed §7: find the cup, turn by θ3, re-measure, fine-tune. Returns the cup as seen after
-/// the fine-tuning turn, that sighting, and the whole turn made (θ3, radians).
+/// the fine-tuning turn (the mean of [`SessionConfig::cup_sightings`] sightings), that
+/// sighting, how many sightings it is the mean of, and the whole turn made (θ3, radians).
 fn aim_at_cup(
     run: &mut HoleRun<'_, '_>,
     state: &mut AbortState,
     observer: &mut dyn SessionObserver,
-) -> Result<([f64; 3], CupSighting, f64), HoleEnd> {
+) -> Result<([f64; 3], CupSighting, u32, f64), HoleEnd> {
     let (cup0, s0) = run.measure_cup()?;
     observer.cup_seen(run.hole, &s0, cup0);
     state.cup_mm = Some(cup0);
@@ -667,10 +749,10 @@ fn aim_at_cup(
     state.cup_mm = Some(cup1);
     let aim1 = run.aim_at(cup1)?;
     run.turn(aim1.theta3_rad)?;
-    let (cup, sighting) = run.measure_cup()?;
+    let (cup, sighting, n) = run.measure_cup_still(run.cfg.cup_sightings)?;
     observer.cup_seen(run.hole, &sighting, cup);
     state.cup_mm = Some(cup);
-    Ok((cup, sighting, aim0.theta3_rad + aim1.theta3_rad))
+    Ok((cup, sighting, n, aim0.theta3_rad + aim1.theta3_rad))
 }
 
 /// The seed's eight snaps after the trigger, splined and triangulated (seed §8).

@@ -34,6 +34,9 @@ pub struct Args {
     /// Tries per hole.
     #[arg(long, default_value_t = 3)]
     pub tries: u32,
+    /// Stereo pairs of the still cup averaged at the aimed pose, 1–64 (the seed takes one).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub cup_sightings: u32,
     /// Putting policy: the seed's heuristics, or no feedback between tries.
     #[arg(long, value_enum, default_value_t = Strategy::Arnie)]
     pub strategy: Strategy,
@@ -307,6 +310,7 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
         tries: a.tries,
         table,
         capture: a.capture,
+        cup_sightings: a.cup_sightings,
         ..SessionConfig::default()
     };
     cfg.play_out = play_out_flags(a.play_out, a.max_strokes)?;

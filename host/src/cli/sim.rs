@@ -42,6 +42,9 @@ pub struct Args {
     /// Tries per hole.
     #[arg(long, default_value_t = 3)]
     pub tries: u32,
+    /// Stereo pairs of the still cup averaged at the aimed pose, 1–64 (the seed takes one).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub cup_sightings: u32,
     /// Simulated rig: `fast` projects the true cup and ball with pixel noise; `rendered` runs
     /// the firmware, wire protocol, rendered frames and vision (about 8× slower).
     #[arg(long, value_enum, default_value_t = SimRig::Fast)]
@@ -382,6 +385,7 @@ fn run_config(a: &Args) -> (SimConfig, SessionConfig) {
         policy: Policy::from(a.strategy),
         tries: a.tries,
         capture: a.capture,
+        cup_sightings: a.cup_sightings,
         ..SessionConfig::default()
     };
     crate::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);

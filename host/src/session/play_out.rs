@@ -498,7 +498,7 @@ fn address_ball(
     } else {
         approach(run, po, pose, stroke, lie, extra_rad, observer)?
     };
-    let (cup, sighting, theta3) = match aim_at_cup(run, state, observer) {
+    let (cup, sighting, _, theta3) = match aim_at_cup(run, state, observer) {
         Ok(aimed) => aimed,
         // From address a cup closer than the cameras' bottom row is out of their view: aim at
         // it as seen from the sighting pose.
@@ -507,7 +507,7 @@ fn address_ball(
             run.turn(turn)?;
             let cup = rotate_frame(a.cup_at_address, turn);
             state.cup_mm = Some(cup);
-            (cup, a.cup_sighting, turn)
+            (cup, a.cup_sighting, 1, turn)
         }
         Err(e) => return Err(e),
     };
@@ -782,7 +782,7 @@ pub(super) fn play_strokes(
         // turn), as the seed does.
         let (mut cup, mut sighting, mut ball_frame, mut theta3) = match lie {
             None => {
-                let (cup, sighting, theta3) = aim_at_cup(run, state, observer)?;
+                let (cup, sighting, _, theta3) = aim_at_cup(run, state, observer)?;
                 pose = pose.turned(theta3);
                 (cup, sighting, pose.to_frame(address), theta3)
             }

@@ -142,3 +142,74 @@ fn putter_set_comes_from_the_arms_inverse_kinematics() {
     let ps = PutterSet::from_kinematics(&arm, 96).unwrap();
     assert_eq!((ps.shoulder_steps, ps.elbow_steps), (-200, 200));
 }
+
+/// The still cup's sightings are averaged, less any that another blob gave (pixels away from
+/// the median of them all); a lone sighting, or one no other agrees with, is kept as it is.
+#[test]
+fn still_cup_sightings_are_averaged_without_the_stray_one() {
+    let at = |li: f64, lj: f64, ri: f64, rj: f64| CupSighting {
+        left: crate::tracking::Pixel { i_px: li, j_px: lj },
+        right: crate::tracking::Pixel { i_px: ri, j_px: rj },
+        threshold_left: 40,
+        threshold_right: 41,
+    };
+    let seen = [
+        at(320.2, 100.1, 300.0, 100.3),
+        at(320.4, 99.9, 300.2, 100.1),
+        // Another blob in the left eye.
+        at(352.0, 101.0, 300.1, 100.2),
+        at(320.0, 100.0, 299.8, 100.0),
+        at(320.2, 100.2, 300.1, 100.2),
+    ];
+    let (mean, n) = mean_sighting(&seen).unwrap();
+    assert_eq!(n, 4);
+    assert!((mean.left.i_px - 320.2).abs() < 1e-9, "{mean:?}");
+    assert!((mean.left.j_px - 100.05).abs() < 1e-9, "{mean:?}");
+    assert!((mean.right.i_px - 300.025).abs() < 1e-9, "{mean:?}");
+    assert!((mean.right.j_px - 100.15).abs() < 1e-9, "{mean:?}");
+    assert_eq!((mean.threshold_left, mean.threshold_right), (40, 41));
+    let (one, n) = mean_sighting(&seen[2..3]).unwrap();
+    assert_eq!((one.left.i_px, n), (352.0, 1));
+    assert!(mean_sighting(&[]).is_none());
+}
+
+/// Averaging sightings of the still cup measures its range, the least sure of its coordinates,
+/// closer: eight sightings a hole against one, the same holes and cameras, judged against the
+/// simulator's true cup after the putt (one try, so the base has not turned since).
+#[test]
+fn eight_cup_sightings_measure_the_range_closer_than_one() {
+    let sim = SimConfig::new(GreenPreset::Default);
+    let stop = AtomicBool::new(false);
+    let rms_range_error = |sightings: u32| {
+        let cfg = SessionConfig {
+            tries: 1,
+            capture: crate::capture::CaptureMode::Snaps8,
+            cup_sightings: sightings,
+            ..SessionConfig::default()
+        };
+        let mut sq = Vec::new();
+        for seed in 0..24u64 {
+            let mut hole = SimHole::new(&sim, crate::sim::hole_seed(7, seed as usize)).unwrap();
+            let mut log: Vec<crate::putt_log::PuttRecord> = Vec::new();
+            let r = hole
+                .play(&cfg, seed as u32 + 1, &mut log, &mut Quiet, &stop)
+                .unwrap();
+            let Some(putt) = r.putts.first() else {
+                continue;
+            };
+            let truth = hole.world.lock().cup_robot_mm().unwrap();
+            let m = putt.cup_mm;
+            sq.push((m[0].hypot(m[1]) - truth[0].hypot(truth[1])).powi(2));
+        }
+        assert!(sq.len() >= 20, "{} holes putted", sq.len());
+        (sq.iter().sum::<f64>() / sq.len() as f64).sqrt()
+    };
+    let (one, eight) = (rms_range_error(1), rms_range_error(8));
+    eprintln!("RMS range error over the holes: one sighting {one:.1} mm, eight {eight:.1} mm");
+    // √8 ≈ 2.8 from the noise alone; the calibration's own error is the same in both.
+    assert!(
+        eight < 0.6 * one,
+        "RMS range error: one {one:.1} mm, eight {eight:.1} mm"
+    );
+    assert!(one > 10.0, "one sighting: {one:.1} mm");
+}
