@@ -25,6 +25,9 @@
 //!    across two rows); without ([`CupFinder::any_mount`]), the size and
 //!    aspect of a 108 mm circle seen from *some* mount of the [`MountPrior`].
 //! 5. Every blob that passes is a candidate cup; the most cup-like (darkest, most solid) wins.
+//!    With expected sizes and none passing, the frame is searched again as from any mount, and
+//!    the cup found so is taken where the expected sizes refused that blob only as too narrow
+//!    (a cup partly in a shadow shows only its sunlit part).
 //! 6. The centroid is grey-weighted over the region and a 1-pixel rim, against the green on the
 //!    same row either side of it (which follows a shadow edge across the cup): anti-aliased rim
 //!    pixels count by how dark they are, which makes it sub-pixel even for a cup a pixel tall.
