@@ -5,9 +5,11 @@
 //! putts; `decided`: how often the caddie's call is made then, the chance within 5 % of 0 or
 //! 1, and `dec. ok` how often that call is right; `sure-wr`: sure and wrong, of all putts).
 //! The 95 % region includes the measured cup's uncertainty (`CUP_COV=0`: the cup taken as
-//! exact; `D2=1` prints the misses' Mahalanobis quantiles). Runs on the fast rig (the true ball projected into the
-//! cameras with centroid noise), so hundreds of putts take seconds; the frames of each putt
-//! are tracked again off line, so variants of the prediction are compared on the same putts.
+//! exact; `CUP_SIGHTINGS=8`: the cup measured as the mean of eight sightings, which draws the
+//! simulator's noise in another order and so plays other putts; `D2=1` prints the misses'
+//! Mahalanobis quantiles). Runs on the fast rig (the true ball projected into the cameras with
+//! centroid noise), so hundreds of putts take seconds; the frames of each putt are tracked
+//! again off line, so variants of the prediction are compared on the same putts.
 //!
 //! ```sh
 //! cargo run --release -p host --example roll_prediction              # 300 putts on each green
@@ -35,6 +37,11 @@ fn env(k: &str, d: f64) -> f64 {
 }
 
 const AFTER_S: [f64; 4] = [0.25, 0.5, 1.0, 2.0];
+
+/// Sightings of the still cup averaged before the putt (`CUP_SIGHTINGS`, default 1).
+fn cup_sightings() -> u32 {
+    env("CUP_SIGHTINGS", 1.0).clamp(1.0, 64.0) as u32
+}
 
 /// One prediction against the truth.
 #[derive(Debug, Clone, Copy)]
@@ -79,6 +86,7 @@ fn play(sim: &SimConfig, seed: u64) -> anyhow::Result<Option<Hole>> {
     let mut cfg = SessionConfig {
         tries: 1,
         capture: CaptureMode::Continuous,
+        cup_sightings: cup_sightings(),
         ..SessionConfig::default()
     };
     host::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);
@@ -318,13 +326,13 @@ fn hole(sim: &SimConfig, seed: u64, roll: &RollConfig, trace: bool) -> anyhow::R
         return Ok(Row::default());
     };
     let t0 = first.launch().t_s;
-    // The measured cup's covariance, from one sighting's centroid noise through the
-    // triangulation (CUP_COV=0: the cup taken as exact).
+    // The measured cup's covariance, from the centroid noise of a mean of the sightings
+    // through the triangulation (CUP_COV=0: the cup taken as exact).
     let cup_cov = if env("CUP_COV", 1.0) > 0.0 {
         host::tracking::uncertainty::point_covariance(
             &h.stereo,
             h.cup,
-            host::tracking::uncertainty::CENTROID_SIGMA_PX,
+            host::tracking::uncertainty::CENTROID_SIGMA_PX / f64::from(cup_sightings()).sqrt(),
         )
         .map_or([[0.0; 2]; 2], |c| [[c[0][0], c[0][1]], [c[1][0], c[1][1]]])
     } else {
