@@ -535,15 +535,13 @@ impl CupFinder {
         let alt = any.search_sized(frame);
         out.candidates += alt.candidates;
         if let Some(cup) = alt.cup {
-            let b = cup.bbox;
-            let overlaps = |r: &Rect| r.i0 < b.i1 && b.i0 < r.i1 && r.j0 < b.j1 && b.j0 < r.j1;
-            let refused: Vec<&Rejected> = out
+            let mut refused = out
                 .rejected
                 .iter()
-                .filter(|r| overlaps(&r.region))
-                .collect();
-            let only_narrow = !refused.is_empty()
-                && refused.iter().all(|r| {
+                .filter(|r| r.region.overlaps(&cup.bbox))
+                .peekable();
+            let only_narrow = refused.peek().is_some()
+                && refused.all(|r| {
                     matches!(r.reason, Rejection::Width { width_px, expected_px }
                         if f64::from(width_px) < expected_px)
                 });

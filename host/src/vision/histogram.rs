@@ -53,6 +53,11 @@ impl Rect {
     pub fn contains(&self, i: u32, j: u32) -> bool {
         i >= self.i0 && i < self.i1 && j >= self.j0 && j < self.j1
     }
+
+    /// The two share at least one pixel.
+    pub fn overlaps(&self, other: &Rect) -> bool {
+        self.i0 < other.i1 && other.i0 < self.i1 && self.j0 < other.j1 && other.j0 < self.j1
+    }
 }
 
 /// Counts of each grey level.
@@ -287,6 +292,17 @@ mod tests {
             h.counts[(bright - d) as usize] += n_bright;
         }
         h
+    }
+
+    #[test]
+    fn rects_overlap_only_where_they_share_a_pixel() {
+        let r = |i0, j0, i1, j1| Rect { i0, j0, i1, j1 };
+        let a = r(10, 10, 20, 14);
+        assert!(a.overlaps(&r(19, 13, 30, 30)) && r(19, 13, 30, 30).overlaps(&a));
+        assert!(a.overlaps(&r(12, 11, 13, 12)) && a.overlaps(&a));
+        // Edge to edge (the ends are exclusive) shares none.
+        assert!(!a.overlaps(&r(20, 10, 25, 14)) && !a.overlaps(&r(10, 14, 20, 18)));
+        assert!(!a.overlaps(&r(0, 0, 5, 5)));
     }
 
     #[test]
