@@ -92,15 +92,21 @@ struct Case {
     seed: u64,
 }
 
-/// Render one case and run the finder without and with the true camera on the same frame.
-fn run(case: &Case) -> Option<[Outcome; 2]> {
-    let cam = PinholeCamera::new(case.size.0, case.size.1, MOUNTS[case.mount]);
-    let extras = Extras {
-        shadow: case.shadow,
+/// What every frame of the set holds besides the cup: six leaves and ball marks, two glare
+/// patches, σ = 6 sensor noise, and a hard shadow edge or not.
+fn set_extras(shadow: bool) -> Extras {
+    Extras {
+        shadow,
         distractors: 6,
         glare: 2,
         noise_sigma: 6.0,
-    };
+    }
+}
+
+/// Render one case and run the finder without and with the true camera on the same frame.
+fn run(case: &Case) -> Option<[Outcome; 2]> {
+    let cam = PinholeCamera::new(case.size.0, case.size.1, MOUNTS[case.mount]);
+    let extras = set_extras(case.shadow);
     let s = scene(cam, case.light, case.seed, case.d_mm, extras)?;
     let r = s.render(case.colour);
     if case.d_mm.is_some() && r.truth.is_none() {
@@ -355,12 +361,7 @@ fn any_mount_full_set_with_table() {
 #[test]
 fn a_thin_cup_cut_by_a_shadow_edge_is_found_whole() {
     let cam = PinholeCamera::new(1280, 720, MOUNTS[1]);
-    let extras = Extras {
-        shadow: true,
-        distractors: 6,
-        glare: 2,
-        noise_sigma: 6.0,
-    };
+    let extras = set_extras(true);
     let s = scene(cam, Light::MORNING, 350, Some(6000.0), extras).unwrap();
     let r = s.render(false);
     let (ti, tj, _) = r.truth.unwrap();
@@ -378,12 +379,7 @@ fn a_thin_cup_cut_by_a_shadow_edge_is_found_whole() {
 #[test]
 fn a_cup_half_in_shadow_is_found_with_the_calibration_too() {
     let cam = PinholeCamera::new(640, 480, MOUNTS[1]);
-    let extras = Extras {
-        shadow: true,
-        distractors: 6,
-        glare: 2,
-        noise_sigma: 6.0,
-    };
+    let extras = set_extras(true);
     let r = scene(cam, Light::OVERCAST, 485, Some(6000.0), extras)
         .unwrap()
         .render(true);
