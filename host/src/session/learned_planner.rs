@@ -2,17 +2,22 @@
 //! base's surveyed pose on the green, and teaches the model every putt it sees.
 //!
 //! After a miss the model has learned the missed putt's path, and the next try is planned on
-//! it; what the model still gets wrong about that line is then measured directly: the model
-//! rolls the missed putt on from its first rolling sample (the launch that really happened,
-//! so no strike scatter is in it), and where the ball really stopped less where the model
-//! stops it is the model's own error on that line. A try from the same spot aims at the cup
-//! less that error, so a model that is wrong where this hole is putted still closes on the
-//! cup from try to try, as feedback does; where the model is right the error is small and
-//! the aim barely moves.
+//! it; what the model still gets wrong about that spot is then measured directly. The model
+//! rolls each of the hole's misses again, twice: on from its first rolling sample (the launch
+//! that really happened), and from the address at the launch the stroke was planned to give,
+//! through the skid. Where the ball would have stopped with no hole there, less where each
+//! roll stops, is the model's error on the rest of the roll, and on the whole stroke. A try
+//! from the same spot aims at the cup less the mean of the first over the misses from that
+//! spot, and less a share of what the second adds to it: that part is the model's error on the
+//! stroke's first metre (the launch relation, the skid on the slope) and the strike's scatter
+//! together, and the share is the model's, learned from the session's misses
+//! ([`GreenModel::line_gain`]). So a model that is wrong where this hole is putted still
+//! closes on the cup from try to try, as feedback does, without chasing the strike's scatter
+//! where the model is right.
 
 use crate::putt_log::{GreenPoseLog, PlannedBreak};
 use crate::session::{PlannedTry, PuttPlanner, PuttReport, PuttSituation, SessionConfig};
-use crate::strategy::learned::{plan_learned, GreenModel, Learned};
+use crate::strategy::learned::{plan_learned, GreenModel, Learned, SHORT_ROLL_MM};
 use crate::strategy::planner::{GreenPose, Launch, PlannerConfig};
 
 /// The Stimp of the flat green the putter table was calibrated on (`arnie calibrate putter`
@@ -31,12 +36,40 @@ pub struct LearnedPlanner<'m> {
     last: Option<(GreenPose, f64, f64)>,
     /// Why the model was reset during this hole (it was of another green), for the operator.
     pub resets: Vec<String>,
-    /// After a miss: where its ball was struck from and the model's error at its rest
-    /// (actual less predicted), green frame, mm.
-    correction: Option<([f64; 2], [f64; 2])>,
+    /// The hole's misses so far, as planned and as they ended.
+    misses: Vec<Miss>,
 }
 
-/// A try whose ball lies within this of the missed putt's start takes the miss's correction
+/// A missed try as it was planned and where its ball stopped, green frame.
+#[derive(Debug, Clone, PartialEq)]
+struct Miss {
+    /// The ball at address, mm.
+    ball_mm: [f64; 2],
+    /// The launch the stroke was planned to give.
+    launch: Launch,
+    /// Where the ball stopped, mm.
+    rest_mm: [f64; 2],
+    /// The cup, mm.
+    cup_mm: [f64; 2],
+    /// Its roll as tracked, and the base's pose on the green as it was struck.
+    roll: crate::putt_log::Roll,
+    pose: GreenPose,
+}
+
+impl Miss {
+    /// The area its rolls are modelled over, green frame, mm.
+    fn area(&self) -> [f64; 4] {
+        let margin = 3_000.0;
+        [
+            self.ball_mm[0].min(self.rest_mm[0]) - margin,
+            self.ball_mm[0].max(self.rest_mm[0]) + margin,
+            self.ball_mm[1].min(self.rest_mm[1]) - margin,
+            self.ball_mm[1].max(self.rest_mm[1]) + margin,
+        ]
+    }
+}
+
+/// A try whose ball lies within this of a missed putt's address takes that miss's correction
 /// (the ball returned to address lies within a few millimetres; one played where it lies is
 /// elsewhere, on another line), mm.
 const CORRECTION_REACH_MM: f64 = 300.0;
@@ -51,7 +84,7 @@ impl<'m> LearnedPlanner<'m> {
             planner,
             last: None,
             resets: Vec::new(),
-            correction: None,
+            misses: Vec::new(),
         }
     }
 }
@@ -63,10 +96,125 @@ impl LearnedPlanner<'_> {
         self.last.map(|(pose, v, _)| (pose, v))
     }
 
-    /// The model's error at the last miss's rest (actual less predicted, green frame, mm),
-    /// which a try from the same spot aims off by.
-    pub fn correction_mm(&self) -> Option<[f64; 2]> {
-        self.correction.map(|c| c.1)
+    /// The model's errors on a miss (green frame, mm): where the ball would have stopped with
+    /// no hole there ([`Self::rest_without_cup`]) less where the model, as it now stands,
+    /// rolls it on from its first rolling sample (the launch that really happened), and less
+    /// where the model rolls the planned launch from the address. The first is the model's
+    /// error on the rest of the roll; the second holds as well its error on the stroke's
+    /// first metre (the launch relation, the skid on the slope) and the strike's scatter.
+    /// Neither has the hole in it: a lip-out is compared as the roll it would have been, and
+    /// a line the model drops is compared as well as one it misses. An error is `None` where
+    /// it is further off than [`CORRECTION_MAX_MM`] (a tracking fault, not the model).
+    fn miss_errors(&self, m: &Miss) -> [Option<[f64; 2]>; 2] {
+        let rest = self.rest_without_cup(m);
+        let off = |r: [f64; 2]| {
+            let d = [rest[0] - r[0], rest[1] - r[1]];
+            (d[0].hypot(d[1]) < CORRECTION_MAX_MM).then_some(d)
+        };
+        let rolled_on = self
+            .model
+            .predict_rest_of(&m.roll, m.pose, None)
+            .and_then(off);
+        let planned = off(self
+            .model
+            .physics(m.area(), 0.0)
+            .roll(m.ball_mm, [f64::INFINITY; 2], m.launch)
+            .rest_mm);
+        [rolled_on, planned]
+    }
+
+    /// Where a miss's ball would have stopped with no hole there (green frame, mm): where it
+    /// stopped, unless its tracked path passed over the hole; then the model rolls it on from
+    /// the last sample before the hole (its position and speed, along the chord to it),
+    /// since a ball too fast to drop rides the lip slower and turned, and how much says
+    /// nothing of the green.
+    fn rest_without_cup(&self, m: &Miss) -> [f64; 2] {
+        let path: Vec<([f64; 2], f64)> = m
+            .roll
+            .path
+            .iter()
+            .map(|p| (m.pose.to_green([p.x_mm, p.y_mm]), p.speed_mm_s))
+            .collect();
+        // The first stretch between samples whose line comes within the cup's radius: the
+        // ball's centre was over the hole.
+        let over = |a: [f64; 2], b: [f64; 2]| {
+            let c = m.cup_mm;
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let l2 = ab[0] * ab[0] + ab[1] * ab[1];
+            let t = if l2 > 0.0 {
+                (((c[0] - a[0]) * ab[0] + (c[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (c[0] - a[0] - ab[0] * t).hypot(c[1] - a[1] - ab[1] * t) < protocol::golf::CUP_RADIUS_MM
+        };
+        let Some(k) = path.windows(2).position(|w| over(w[0].0, w[1].0)) else {
+            return m.rest_mm;
+        };
+        // The last sample before it, and the chord to it from the one before.
+        let (Some(&(a, _)), Some(&(b, speed))) =
+            (k.checked_sub(1).and_then(|i| path.get(i)), path.get(k))
+        else {
+            return m.rest_mm;
+        };
+        let chord = (b[0] - a[0]).hypot(b[1] - a[1]);
+        if !(chord > 0.0 && speed.is_finite()) {
+            return m.rest_mm;
+        }
+        let v = [speed * (b[0] - a[0]) / chord, speed * (b[1] - a[1]) / chord];
+        let margin = 3_000.0;
+        let area = [b[0] - margin, b[0] + margin, b[1] - margin, b[1] + margin];
+        self.model
+            .physics(area, 0.0)
+            .roll_rolling(b, v, [f64::INFINITY; 2])
+            .rest_mm
+    }
+
+    /// What a try from `ball_mm` (green frame) aims off by, from the hole's misses addressed
+    /// within [`CORRECTION_REACH_MM`] of it ([`Self::miss_errors`]): the mean of the model's
+    /// errors on the rest of their rolls, all of it (no strike scatter is in them), and the
+    /// mean of what their errors as planned add to that (the first metre, and the strike),
+    /// along the roll and across it each weighed by the share of it that is the model's and
+    /// not the strike's ([`GreenModel::line_gain`]). Green frame, mm; `None` without such a
+    /// miss.
+    pub fn correction_mm(&self, ball_mm: [f64; 2]) -> Option<[f64; 2]> {
+        let (mut rest, mut first) = ([0.0; 2], [0.0; 2]);
+        let (mut n_rest, mut n_first) = (0usize, 0usize);
+        let mut direction = None;
+        for m in self.misses.iter().filter(|m| {
+            (m.ball_mm[0] - ball_mm[0]).hypot(m.ball_mm[1] - ball_mm[1]) < CORRECTION_REACH_MM
+        }) {
+            let [rolled_on, planned] = self.miss_errors(m);
+            let r = rolled_on.unwrap_or([0.0; 2]);
+            if rolled_on.is_some() {
+                rest = [rest[0] + r[0], rest[1] + r[1]];
+                n_rest += 1;
+            }
+            if let Some(p) = planned {
+                first = [first[0] + p[0] - r[0], first[1] + p[1] - r[1]];
+                n_first += 1;
+            }
+            if rolled_on.is_some() || planned.is_some() {
+                direction = Some(m.launch.direction_rad);
+            }
+        }
+        let direction = direction?;
+        let mean = |v: [f64; 2], n: usize| {
+            if n == 0 {
+                [0.0; 2]
+            } else {
+                [v[0] / n as f64, v[1] / n as f64]
+            }
+        };
+        let (rest, first) = (mean(rest, n_rest), mean(first, n_first));
+        let (s, c) = direction.sin_cos();
+        let (along, across) = (first[0] * c + first[1] * s, -first[0] * s + first[1] * c);
+        let [ka, kc] = self.model.line_gain(n_first);
+        let (along, across) = (ka * along, kc * across);
+        Some([
+            rest[0] + along * c - across * s,
+            rest[1] + along * s + across * c,
+        ])
     }
 }
 
@@ -131,10 +279,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
         };
         let cup = now.to_green([s.cup_mm[0], s.cup_mm[1]]);
         let ball = now.to_green(s.ball_address_mm);
-        let shift = self
-            .correction
-            .filter(|(from, _)| (ball[0] - from[0]).hypot(ball[1] - from[1]) < CORRECTION_REACH_MM)
-            .map_or([0.0; 2], |c| c.1);
+        let shift = self.correction_mm(ball).unwrap_or([0.0; 2]);
         let target = [cup[0] - shift[0], cup[1] - shift[1]];
         let p = plan_learned(
             self.model,
@@ -157,7 +302,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
             String::new()
         } else {
             format!(
-                ", aimed off {:.1} in for the last miss",
+                ", aimed off {:.1} in for the misses from here",
                 shift[0].hypot(shift[1]) / crate::strategy::MM_PER_IN
             )
         };
@@ -235,15 +380,39 @@ impl PuttPlanner for LearnedPlanner<'_> {
             if let Learned::Reset(message) = self.model.learn(roll, pose, Some(cup), v) {
                 self.resets.push(message);
             }
-            self.correction = None;
             if let (false, Some(rest)) = (putt.outcome.holed(), putt.outcome.rest_mm) {
-                if let Some(predicted) = self.model.predict_rest_of(roll, pose, Some(cup)) {
-                    let actual = pose.to_green([rest[0], rest[1]]);
-                    let d = [actual[0] - predicted[0], actual[1] - predicted[1]];
-                    if d[0].hypot(d[1]) < CORRECTION_MAX_MM {
-                        self.correction = Some((pose.to_green(s.ball_address_mm), d));
-                    }
+                let miss = Miss {
+                    ball_mm: pose.to_green(s.ball_address_mm),
+                    // A launch straight ahead of the base leaves along its heading + 90°.
+                    launch: Launch {
+                        speed_mm_s: v,
+                        direction_rad: pose.heading_rad + std::f64::consts::FRAC_PI_2,
+                    },
+                    rest_mm: pose.to_green([rest[0], rest[1]]),
+                    cup_mm: pose.to_green(cup),
+                    roll: roll.clone(),
+                    pose,
+                };
+                // What the error as planned adds to the error on the rest of the roll, as
+                // launch speed share and direction, as the model's own errors are read
+                // (`GreenModel::note_prediction`).
+                let run = [
+                    miss.rest_mm[0] - miss.ball_mm[0],
+                    miss.rest_mm[1] - miss.ball_mm[1],
+                ];
+                let len = run[0].hypot(run[1]);
+                if let ([rolled_on, Some(p)], true) =
+                    (self.miss_errors(&miss), len >= SHORT_ROLL_MM)
+                {
+                    let r = rolled_on.unwrap_or([0.0; 2]);
+                    let d = [p[0] - r[0], p[1] - r[1]];
+                    let (s, c) = miss.launch.direction_rad.sin_cos();
+                    self.model.note_line_error(
+                        (d[0] * c + d[1] * s) / (2.0 * len),
+                        (-d[0] * s + d[1] * c) / len,
+                    );
                 }
+                self.misses.push(miss);
             }
         }
     }
@@ -253,6 +422,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use std::f64::consts::FRAC_PI_2;
 
     #[test]
     fn the_planned_break_is_the_aim_off_the_line_and_where_the_ball_would_die() {
@@ -310,6 +480,154 @@ mod tests {
             ..b
         };
         assert_eq!(right.words(), "aim 2.0 in right, dies 3 in short");
+    }
+
+    /// A miss on a green that falls 1 % to the right of the line (+x), seen by a model that
+    /// knows nothing of it: the next try from the spot aims off by where the ball stopped less
+    /// where the model rolls the planned stroke, the whole break. Once the session's misses
+    /// have erred no more than the strike scatters, only the model's error on the rest of the
+    /// roll is taken, the break after the first rolling sample. With the cup on the model's
+    /// straight line, where the model's ball drops, the try aims off by how far right of the
+    /// cup the ball passed, and not along (it reached the hole).
+    #[test]
+    fn a_retry_aims_off_by_the_models_error_on_the_missed_stroke() {
+        use crate::strategy::learned::tests::rolled_on_plane;
+        let a = crate::strategy::planner::rolling_resistance_mm_s2(10.0);
+        let mut model = GreenModel::new(10.0);
+        let at = GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        };
+        // Rolling at 1.8 m/s from the address along +y: a stroke launching 7/5 of it (the
+        // skid takes 2/7 of a launch).
+        let roll = rolled_on_plane([-0.01, 0.0], a, 1_800.0, FRAC_PI_2);
+        let rest = roll.path.last().map(|p| [p.x_mm, p.y_mm]).unwrap();
+        assert!(rest[0] > 100.0 && rest[1] > 2_500.0, "{rest:?}");
+        let miss = |cup: [f64; 2]| Miss {
+            ball_mm: [0.0; 2],
+            launch: Launch {
+                speed_mm_s: 1_800.0 * 7.0 / 5.0,
+                direction_rad: FRAC_PI_2,
+            },
+            rest_mm: rest,
+            cup_mm: cup,
+            roll: roll.clone(),
+            pose: at,
+        };
+        let mut p = LearnedPlanner::new(&mut model, at, PlannerConfig::default());
+        assert_eq!(p.correction_mm([0.0; 2]), None);
+        // The cup well off the line: no ball drops.
+        p.misses.push(miss([3_000.0, 1_000.0]));
+        let whole = p.correction_mm([0.0; 2]).unwrap();
+        assert!((whole[0] - rest[0]).abs() < 2.0, "{whole:?} {rest:?}");
+        // A ball addressed elsewhere is on another line.
+        assert_eq!(p.correction_mm([0.0, 400.0]), None);
+        let (strike, _, _) = p.model.strike();
+        for i in 0..6 {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            p.model
+                .note_line_error(sign * strike.speed_sigma, sign * strike.direction_sigma_rad);
+        }
+        let rolled_on = p.correction_mm([0.0; 2]).unwrap();
+        assert!(
+            rolled_on[0] > 0.2 * whole[0] && rolled_on[0] < 0.9 * whole[0],
+            "{rolled_on:?} {whole:?}"
+        );
+        // On a flat green, a ball that rode over the hole and was slowed and turned by it is
+        // compared as the roll it would have been: the flat model's error is then the same as
+        // on the roll that missed the hole.
+        let flat = rolled_on_plane([0.0, 0.0], a, 1_800.0, FRAC_PI_2);
+        let free = flat.path.last().map(|p| [p.x_mm, p.y_mm]).unwrap();
+        let mut model = GreenModel::new(10.0);
+        let mut p = LearnedPlanner::new(&mut model, at, PlannerConfig::default());
+        p.misses.push(Miss {
+            rest_mm: free,
+            roll: flat.clone(),
+            ..miss([3_000.0, 1_000.0])
+        });
+        let missed = p.correction_mm([0.0; 2]).unwrap();
+        p.misses[0].cup_mm = [0.0, 1_500.0];
+        p.misses[0].rest_mm = [40.0, 2_500.0];
+        let lipped = p.correction_mm([0.0; 2]).unwrap();
+        assert!(
+            (lipped[0] - missed[0]).hypot(lipped[1] - missed[1]) < 10.0,
+            "{lipped:?} {missed:?}"
+        );
+        // Without the roll on, the lip's turn and the lost half metre would be taken for the
+        // model's.
+        p.misses[0].roll.path.clear();
+        let unseen = p.correction_mm([0.0; 2]).unwrap();
+        assert!(unseen[1] < missed[1] - 300.0, "{unseen:?} {missed:?}");
+    }
+
+    /// Across the line, where a putt passed the cup: its tracked path's nearest point to the
+    /// cup, signed left of the line from where the path starts to the cup (mm).
+    fn across_at_cup(r: &crate::putt_log::PuttRecord) -> Option<f64> {
+        let crate::putt_log::PuttEvent::Putt(r) = &r.event else {
+            return None;
+        };
+        let b = r.path.first()?;
+        let (c, n) = (r.cup_mm, r.closest_mm);
+        let d = [c.x_mm - b.x_mm, c.y_mm - b.y_mm];
+        let len = d[0].hypot(d[1]);
+        (len > 0.0).then(|| (-(n.x_mm - c.x_mm) * d[1] + (n.y_mm - c.y_mm) * d[0]) / len)
+    }
+
+    /// Retries on the rough green, each hole's green new to the model (per-hole greens): a try
+    /// after a miss passes the cup nearer across the line than the miss did, and the misses
+    /// do not keep falling on one side, as they do when a retry takes too little of what the
+    /// model got wrong (a model learned from one putt is far from the green, and its error on
+    /// the stroke's first metre is much of the miss).
+    #[test]
+    fn retries_on_a_green_new_to_the_model_close_on_the_cup() {
+        use crate::sim::{hole_seed, rig_seed, GreenPreset, SimCameras, SimConfig, SimHole};
+        let sim = SimConfig::new(GreenPreset::Rough);
+        let mut cfg = SessionConfig {
+            policy: crate::session::Policy::Learned,
+            ..SessionConfig::default()
+        };
+        crate::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);
+        let prior = crate::strategy::learned::GreenPrior::from_filter(&cfg.roll.filter);
+        let cameras = SimCameras::new(&sim, rig_seed(5)).unwrap();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let planner = PlannerConfig {
+            speeds: 4,
+            samples: 8,
+            neighbours: 1,
+            ..PlannerConfig::default()
+        };
+        let (mut before, mut after, mut same, mut pairs) = (0.0, 0.0, 0, 0);
+        for i in 0..24 {
+            let seed = hole_seed(5, i);
+            let mut h = SimHole::on_rig(&sim, &cameras, seed).unwrap();
+            let mut model = GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior);
+            let mut p = LearnedPlanner::new(&mut model, h.surveyed_pose(&sim, seed), planner);
+            let mut log = Vec::new();
+            h.play_planned(
+                &cfg,
+                1,
+                &mut log,
+                &mut crate::session::Quiet,
+                &stop,
+                Some(&mut p),
+            )
+            .unwrap();
+            for w in log.windows(2) {
+                let (Some(a), Some(b)) = (across_at_cup(&w[0]), across_at_cup(&w[1])) else {
+                    continue;
+                };
+                before += a.abs();
+                after += b.abs();
+                if matches!(&w[1].event, crate::putt_log::PuttEvent::Putt(p) if !p.holed) {
+                    pairs += 1;
+                    same += usize::from(a * b > 0.0);
+                }
+            }
+        }
+        eprintln!("retries: |across| {before:.0} -> {after:.0} mm; {same} of {pairs} missed on the same side");
+        assert!(after < 0.35 * before, "{after} {before}");
+        assert!(pairs >= 5 && same * 3 <= pairs * 2, "{same} of {pairs}");
     }
 
     /// Records the notes of the tries a learned planner plans.

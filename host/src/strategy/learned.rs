@@ -569,6 +569,10 @@ pub struct GreenModel {
     /// [`GreenModel::note_holed`]): the launch speed's share (not known for a holed putt) and
     /// the launch direction (radians) that would have moved the model's roll to the real one.
     own_errors: Vec<(Option<f64>, f64)>,
+    /// What the model's errors on the session's latest `OWN_ERROR_PUTTS` missed strokes as
+    /// planned add to its errors on the rest of their rolls, each taken after the miss was
+    /// learned ([`GreenModel::note_line_error`]): launch speed share and direction (radians).
+    line_errors: Vec<[f64; 2]>,
 }
 
 /// The launches one stroke (swing speed and backswing) has given on short putts, each as its
@@ -659,6 +663,7 @@ impl GreenModel {
             short_strokes: Vec::new(),
             stroke_launches: Vec::new(),
             own_errors: Vec::new(),
+            line_errors: Vec::new(),
         }
     }
 
@@ -1445,6 +1450,53 @@ impl GreenModel {
         }
     }
 
+    /// Note what the model's error on a missed stroke as it was planned adds to its error on
+    /// the rest of the roll, after the miss was learned: where the model rolls the planned
+    /// launch from the address against where it rolls the real one on from the first rolling
+    /// sample, as the launch speed share (along the roll) and direction (across it) that
+    /// would move the one to the other, as [`Self::note_prediction`] reads them. It is the
+    /// model's error on the stroke's first metre (the launch relation, the skid on the slope)
+    /// and the strike's scatter together, and [`Self::line_gain`] weighs the two.
+    pub fn note_line_error(&mut self, speed_share: f64, direction_rad: f64) {
+        if !(speed_share.is_finite() && direction_rad.is_finite()) {
+            return;
+        }
+        if self.line_errors.len() == OWN_ERROR_PUTTS {
+            self.line_errors.remove(0);
+        }
+        self.line_errors.push([speed_share, direction_rad]);
+    }
+
+    /// How much of the mean of `n` misses' errors on their first metre
+    /// ([`Self::note_line_error`]) a try from their spot should aim off by, along the roll and
+    /// across it: the share of it that is the model's, not the strike's. Each is the model's
+    /// error there (the same for every try from the spot) plus the strike's scatter (new
+    /// every try), so the mean square of the session's, less the strike's variance, is the
+    /// model's variance; of the mean of `n`, the gain is the model's variance over it and the
+    /// strike's over `n` (a Kalman update of a constant). Of a single error noted that is the
+    /// share its square exceeds the strike's variance by (positive-part shrinkage): a miss
+    /// far beyond the strike's scatter is mostly the model's, one within it mostly the
+    /// strike's. With none noted the whole error is taken, as feedback would.
+    pub fn line_gain(&self, n: usize) -> [f64; 2] {
+        if self.line_errors.is_empty() || n == 0 {
+            return [1.0; 2];
+        }
+        let (strike, _, _) = self.strike();
+        let m = self.line_errors.len() as f64;
+        let strike_var = [
+            strike.speed_sigma.powi(2),
+            strike.direction_sigma_rad.powi(2),
+        ];
+        let mut gain = [1.0; 2];
+        for (k, g) in gain.iter_mut().enumerate() {
+            let ms = self.line_errors.iter().map(|e| e[k] * e[k]).sum::<f64>() / m;
+            let model_var = (ms - strike_var[k]).max(0.0);
+            let total = model_var + strike_var[k] / n as f64;
+            *g = if total > 0.0 { model_var / total } else { 1.0 };
+        }
+        gain
+    }
+
     /// Where the model rolls a launch from `from` (green frame), ignoring any cup.
     pub fn predict_rest(&self, from: [f64; 2], launch: Launch) -> [f64; 2] {
         let reach = 2.0 * launch.speed_mm_s.powi(2) / (2.0 * self.rolling_mm_s2()) + 1_000.0;
@@ -1861,7 +1913,7 @@ pub fn plan_learned(
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
@@ -1949,7 +2001,7 @@ mod tests {
     /// A ball rolled on a plane of gradient `g` at rolling resistance `a`, from the origin
     /// along `dir` at `v0` (already rolling), sampled every 0.05 s as the putt log keeps it,
     /// with a deterministic millimetre of position noise.
-    fn rolled_on_plane(g: [f64; 2], a: f64, v0: f64, dir: f64) -> Roll {
+    pub(crate) fn rolled_on_plane(g: [f64; 2], a: f64, v0: f64, dir: f64) -> Roll {
         use crate::putt_log::FilteredSample;
         let k = ROLL_SHARE * G_MM_S2;
         let (mut p, mut v) = ([0.0f64; 2], [v0 * dir.cos(), v0 * dir.sin()]);
@@ -2027,6 +2079,44 @@ mod tests {
             m.predict_rest_of(&roll, AT_ORIGIN, Some([0.0, 4_800.0])),
             None
         );
+    }
+
+    /// The share of a miss's error on its first metre that a try from the same spot aims off
+    /// by: all of it before any error is noted; none where the misses' errors were no larger
+    /// than the strike scatters; most of it where they were three times that, from the first
+    /// such miss on; and more of the mean of three misses than of one.
+    #[test]
+    fn a_retry_takes_the_share_of_a_miss_that_is_the_models() {
+        let mut m = GreenModel::new(10.0);
+        assert_eq!(m.line_gain(1), [1.0; 2]);
+        // No putt learned: the strike scatter is the prior's.
+        let (strike, _, _) = m.strike();
+        let sd = [strike.speed_sigma, strike.direction_sigma_rad];
+        assert!(sd[0] > 0.0 && sd[1] > 0.0, "{strike:?}");
+        let mut three = m.clone();
+        for i in 0..6 {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            m.note_line_error(sign * sd[0], sign * sd[1]);
+            three.note_line_error(3.0 * sign * sd[0], 3.0 * sign * sd[1]);
+            if i == 0 {
+                // A single miss: as much of it as its square exceeds the strike's variance.
+                for g in three.line_gain(1) {
+                    assert!((g - 8.0 / 9.0).abs() < 1e-9, "{g}");
+                }
+            }
+        }
+        // Not a number is not noted.
+        m.note_line_error(f64::NAN, 0.0);
+        assert_eq!(m.line_errors.len(), 6);
+        for g in m.line_gain(1) {
+            assert!(g.abs() < 1e-9, "{g}");
+        }
+        // The model's variance is 9 − 1 strike variances: of one miss 8/9 is the model's, of
+        // the mean of three 8/(8 + 1/3).
+        for (g, three) in three.line_gain(1).into_iter().zip(three.line_gain(3)) {
+            assert!((g - 8.0 / 9.0).abs() < 1e-9, "{g}");
+            assert!((three - 24.0 / 25.0).abs() < 1e-9, "{three}");
+        }
     }
 
     /// A putt that dropped on a green tilted 1 % across it: a flat model's line, rolled on
