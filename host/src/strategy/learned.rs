@@ -1473,12 +1473,11 @@ impl GreenModel {
     /// error there (the same for every try from the spot) plus the strike's scatter (new
     /// every try), so the mean square of the session's, less the strike's variance, is the
     /// model's variance; of the mean of `n`, the gain is the model's variance over it and the
-    /// strike's over `n` (a Kalman update of a constant). Of a single error noted that is the
-    /// share its square exceeds the strike's variance by (positive-part shrinkage): a miss
-    /// far beyond the strike's scatter is mostly the model's, one within it mostly the
-    /// strike's. With none noted the whole error is taken, as feedback would.
+    /// strike's over `n` (a Kalman update of a constant). With fewer than `MIN_OWN_ERRORS`
+    /// noted the model's accuracy is unknown (one or two errors say little of its variance)
+    /// and the whole error is taken, as feedback would.
     pub fn line_gain(&self, n: usize) -> [f64; 2] {
-        if self.line_errors.is_empty() || n == 0 {
+        if self.line_errors.len() < MIN_OWN_ERRORS || n == 0 {
             return [1.0; 2];
         }
         let (strike, _, _) = self.strike();
@@ -2082,9 +2081,9 @@ pub(crate) mod tests {
     }
 
     /// The share of a miss's error on its first metre that a try from the same spot aims off
-    /// by: all of it before any error is noted; none where the misses' errors were no larger
-    /// than the strike scatters; most of it where they were three times that, from the first
-    /// such miss on; and more of the mean of three misses than of one.
+    /// by: all of it before the session has shown how right the model is; none where the
+    /// misses' errors were no larger than the strike scatters; most of it where they were
+    /// three times that; and more of the mean of three misses than of one.
     #[test]
     fn a_retry_takes_the_share_of_a_miss_that_is_the_models() {
         let mut m = GreenModel::new(10.0);
@@ -2098,11 +2097,8 @@ pub(crate) mod tests {
             let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
             m.note_line_error(sign * sd[0], sign * sd[1]);
             three.note_line_error(3.0 * sign * sd[0], 3.0 * sign * sd[1]);
-            if i == 0 {
-                // A single miss: as much of it as its square exceeds the strike's variance.
-                for g in three.line_gain(1) {
-                    assert!((g - 8.0 / 9.0).abs() < 1e-9, "{g}");
-                }
+            if i < 2 {
+                assert_eq!(m.line_gain(1), [1.0; 2]);
             }
         }
         // Not a number is not noted.
