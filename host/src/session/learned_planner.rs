@@ -17,6 +17,7 @@
 
 use crate::putt_log::{GreenPoseLog, PlannedBreak};
 use crate::session::{PlannedTry, PuttPlanner, PuttReport, PuttSituation, SessionConfig};
+use crate::strategy::green_model::seg_dist;
 use crate::strategy::learned::{plan_learned, GreenModel, Learned, SHORT_ROLL_MM};
 use crate::strategy::planner::{GreenPose, Launch, PlannerConfig};
 
@@ -137,18 +138,10 @@ impl LearnedPlanner<'_> {
             .collect();
         // The first stretch between samples whose line comes within the cup's radius: the
         // ball's centre was over the hole.
-        let over = |a: [f64; 2], b: [f64; 2]| {
-            let c = m.cup_mm;
-            let ab = [b[0] - a[0], b[1] - a[1]];
-            let l2 = ab[0] * ab[0] + ab[1] * ab[1];
-            let t = if l2 > 0.0 {
-                (((c[0] - a[0]) * ab[0] + (c[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            (c[0] - a[0] - ab[0] * t).hypot(c[1] - a[1] - ab[1] * t) < protocol::golf::CUP_RADIUS_MM
-        };
-        let Some(k) = path.windows(2).position(|w| over(w[0].0, w[1].0)) else {
+        let Some(k) = path
+            .windows(2)
+            .position(|w| seg_dist(w[0].0, w[1].0, m.cup_mm) < protocol::golf::CUP_RADIUS_MM)
+        else {
             return m.rest_mm;
         };
         // The last sample before it, and the chord to it from the one before.
@@ -561,6 +554,54 @@ mod tests {
         assert!(unseen[1] < missed[1] - 300.0, "{unseen:?} {missed:?}");
     }
 
+    /// The rough green's simulator and robot, a session of the learned strategy on it, its
+    /// green prior, and a small planner's search (these tests check what retries aim at, not
+    /// how good a plan is).
+    fn rough_learned() -> (
+        crate::sim::SimConfig,
+        SessionConfig,
+        crate::strategy::learned::GreenPrior,
+        crate::sim::SimCameras,
+        PlannerConfig,
+    ) {
+        use crate::sim::{rig_seed, GreenPreset, SimCameras, SimConfig};
+        let sim = SimConfig::new(GreenPreset::Rough);
+        let mut cfg = SessionConfig {
+            policy: crate::session::Policy::Learned,
+            ..SessionConfig::default()
+        };
+        crate::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);
+        let prior = crate::strategy::learned::GreenPrior::from_filter(&cfg.roll.filter);
+        let cameras = SimCameras::new(&sim, rig_seed(5)).unwrap();
+        let planner = PlannerConfig {
+            speeds: 4,
+            samples: 8,
+            neighbours: 1,
+            ..PlannerConfig::default()
+        };
+        (sim, cfg, prior, cameras, planner)
+    }
+
+    /// Play one hole's tries as `planner` plans them; the hole's putt records.
+    fn play_hole(
+        h: &mut crate::sim::SimHole,
+        cfg: &SessionConfig,
+        planner: &mut dyn PuttPlanner,
+    ) -> Vec<crate::putt_log::PuttRecord> {
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let mut log = Vec::new();
+        h.play_planned(
+            cfg,
+            1,
+            &mut log,
+            &mut crate::session::Quiet,
+            &stop,
+            Some(planner),
+        )
+        .unwrap();
+        log
+    }
+
     /// Across the line, where a putt passed the cup: its tracked path's nearest point to the
     /// cup, signed left of the line from where the path starts to the cup (mm).
     fn across_at_cup(r: &crate::putt_log::PuttRecord) -> Option<f64> {
@@ -581,38 +622,15 @@ mod tests {
     /// the stroke's first metre is much of the miss).
     #[test]
     fn retries_on_a_green_new_to_the_model_close_on_the_cup() {
-        use crate::sim::{hole_seed, rig_seed, GreenPreset, SimCameras, SimConfig, SimHole};
-        let sim = SimConfig::new(GreenPreset::Rough);
-        let mut cfg = SessionConfig {
-            policy: crate::session::Policy::Learned,
-            ..SessionConfig::default()
-        };
-        crate::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);
-        let prior = crate::strategy::learned::GreenPrior::from_filter(&cfg.roll.filter);
-        let cameras = SimCameras::new(&sim, rig_seed(5)).unwrap();
-        let stop = std::sync::atomic::AtomicBool::new(false);
-        let planner = PlannerConfig {
-            speeds: 4,
-            samples: 8,
-            neighbours: 1,
-            ..PlannerConfig::default()
-        };
+        use crate::sim::{hole_seed, SimHole};
+        let (sim, cfg, prior, cameras, planner) = rough_learned();
         let (mut before, mut after, mut same, mut pairs) = (0.0, 0.0, 0, 0);
         for i in 0..24 {
             let seed = hole_seed(5, i);
             let mut h = SimHole::on_rig(&sim, &cameras, seed).unwrap();
             let mut model = GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior);
             let mut p = LearnedPlanner::new(&mut model, h.surveyed_pose(&sim, seed), planner);
-            let mut log = Vec::new();
-            h.play_planned(
-                &cfg,
-                1,
-                &mut log,
-                &mut crate::session::Quiet,
-                &stop,
-                Some(&mut p),
-            )
-            .unwrap();
+            let log = play_hole(&mut h, &cfg, &mut p);
             for w in log.windows(2) {
                 let (Some(a), Some(b)) = (across_at_cup(&w[0]), across_at_cup(&w[1])) else {
                     continue;
@@ -653,23 +671,8 @@ mod tests {
     /// try aims off by the model's error on the missed line.
     #[test]
     fn a_try_from_where_a_miss_was_struck_aims_off_for_it() {
-        use crate::sim::{hole_seed, rig_seed, GreenPreset, SimCameras, SimConfig, SimHole};
-        let sim = SimConfig::new(GreenPreset::Rough);
-        let mut cfg = SessionConfig {
-            policy: crate::session::Policy::Learned,
-            ..SessionConfig::default()
-        };
-        crate::sim::roll_priors(&sim.world.green, &mut cfg.roll.filter);
-        let prior = crate::strategy::learned::GreenPrior::from_filter(&cfg.roll.filter);
-        let cameras = SimCameras::new(&sim, rig_seed(5)).unwrap();
-        let stop = std::sync::atomic::AtomicBool::new(false);
-        // A small search: this test checks what a retry aims at, not how good the plan is.
-        let planner = PlannerConfig {
-            speeds: 4,
-            samples: 8,
-            neighbours: 1,
-            ..PlannerConfig::default()
-        };
+        use crate::sim::{hole_seed, SimHole};
+        let (sim, cfg, prior, cameras, planner) = rough_learned();
         for i in 0..8 {
             let seed = hole_seed(5, i);
             let mut h = SimHole::on_rig(&sim, &cameras, seed).unwrap();
@@ -678,16 +681,7 @@ mod tests {
                 inner: LearnedPlanner::new(&mut model, h.surveyed_pose(&sim, seed), planner),
                 notes: Vec::new(),
             };
-            let mut log = Vec::new();
-            h.play_planned(
-                &cfg,
-                1,
-                &mut log,
-                &mut crate::session::Quiet,
-                &stop,
-                Some(&mut rec),
-            )
-            .unwrap();
+            play_hole(&mut h, &cfg, &mut rec);
             if rec.notes.len() >= 2 {
                 assert!(!rec.notes[0].contains("aimed off"), "{:?}", rec.notes);
                 assert!(rec.notes[1].contains("aimed off"), "{:?}", rec.notes);

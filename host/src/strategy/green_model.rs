@@ -241,7 +241,7 @@ impl PuttPhysics for ModelPhysics {
 }
 
 /// Distance from `c` to the segment `a`–`b`.
-fn seg_dist(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+pub(crate) fn seg_dist(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     let ab = [b[0] - a[0], b[1] - a[1]];
     let ac = [c[0] - a[0], c[1] - a[1]];
     let l2 = ab[0] * ab[0] + ab[1] * ab[1];
