@@ -57,15 +57,18 @@ struct Miss {
     pose: GreenPose,
 }
 
+/// How far beyond a miss's ball and rest its rolls are modelled, mm (a miss's model roll
+/// ends within [`CORRECTION_MAX_MM`] of where the ball stopped).
+const MISS_MARGIN_MM: f64 = 3_000.0;
+
 impl Miss {
     /// The area its rolls are modelled over, green frame, mm.
     fn area(&self) -> [f64; 4] {
-        let margin = 3_000.0;
         [
-            self.ball_mm[0].min(self.rest_mm[0]) - margin,
-            self.ball_mm[0].max(self.rest_mm[0]) + margin,
-            self.ball_mm[1].min(self.rest_mm[1]) - margin,
-            self.ball_mm[1].max(self.rest_mm[1]) + margin,
+            self.ball_mm[0].min(self.rest_mm[0]) - MISS_MARGIN_MM,
+            self.ball_mm[0].max(self.rest_mm[0]) + MISS_MARGIN_MM,
+            self.ball_mm[1].min(self.rest_mm[1]) - MISS_MARGIN_MM,
+            self.ball_mm[1].max(self.rest_mm[1]) + MISS_MARGIN_MM,
         ]
     }
 }
@@ -106,7 +109,10 @@ impl LearnedPlanner<'_> {
     /// Neither has the hole in it: a lip-out is compared as the roll it would have been, and
     /// a line the model drops is compared as well as one it misses. An error is `None` where
     /// it is further off than [`CORRECTION_MAX_MM`] (a tracking fault, not the model).
-    fn miss_errors(&self, m: &Miss) -> [Option<[f64; 2]>; 2] {
+    ///
+    /// Returned as the first, and what the second adds to it (the second less the first, or
+    /// the whole second where the first is `None`).
+    fn miss_errors(&self, m: &Miss) -> (Option<[f64; 2]>, Option<[f64; 2]>) {
         let rest = self.rest_without_cup(m);
         let off = |r: [f64; 2]| {
             let d = [rest[0] - r[0], rest[1] - r[1]];
@@ -121,7 +127,8 @@ impl LearnedPlanner<'_> {
             .physics(m.area(), 0.0)
             .roll(m.ball_mm, [f64::INFINITY; 2], m.launch)
             .rest_mm);
-        [rolled_on, planned]
+        let r = rolled_on.unwrap_or([0.0; 2]);
+        (rolled_on, planned.map(|p| [p[0] - r[0], p[1] - r[1]]))
     }
 
     /// Where a miss's ball would have stopped with no hole there (green frame, mm): where it
@@ -155,8 +162,12 @@ impl LearnedPlanner<'_> {
             return m.rest_mm;
         }
         let v = [speed * (b[0] - a[0]) / chord, speed * (b[1] - a[1]) / chord];
-        let margin = 3_000.0;
-        let area = [b[0] - margin, b[0] + margin, b[1] - margin, b[1] + margin];
+        let area = [
+            b[0] - MISS_MARGIN_MM,
+            b[0] + MISS_MARGIN_MM,
+            b[1] - MISS_MARGIN_MM,
+            b[1] + MISS_MARGIN_MM,
+        ];
         self.model
             .physics(area, 0.0)
             .roll_rolling(b, v, [f64::INFINITY; 2])
@@ -164,7 +175,7 @@ impl LearnedPlanner<'_> {
     }
 
     /// What a try from `ball_mm` (green frame) aims off by, from the hole's misses addressed
-    /// within [`CORRECTION_REACH_MM`] of it ([`Self::miss_errors`]): the mean of the model's
+    /// within `CORRECTION_REACH_MM` of it (`miss_errors`): the mean of the model's
     /// errors on the rest of their rolls, all of it (no strike scatter is in them), and the
     /// mean of what their errors as planned add to that (the first metre, and the strike),
     /// along the roll and across it each weighed by the share of it that is the model's and
@@ -177,17 +188,16 @@ impl LearnedPlanner<'_> {
         for m in self.misses.iter().filter(|m| {
             (m.ball_mm[0] - ball_mm[0]).hypot(m.ball_mm[1] - ball_mm[1]) < CORRECTION_REACH_MM
         }) {
-            let [rolled_on, planned] = self.miss_errors(m);
-            let r = rolled_on.unwrap_or([0.0; 2]);
-            if rolled_on.is_some() {
+            let (rolled_on, adds) = self.miss_errors(m);
+            if let Some(r) = rolled_on {
                 rest = [rest[0] + r[0], rest[1] + r[1]];
                 n_rest += 1;
             }
-            if let Some(p) = planned {
-                first = [first[0] + p[0] - r[0], first[1] + p[1] - r[1]];
+            if let Some(d) = adds {
+                first = [first[0] + d[0], first[1] + d[1]];
                 n_first += 1;
             }
-            if rolled_on.is_some() || planned.is_some() {
+            if rolled_on.is_some() || adds.is_some() {
                 direction = Some(m.launch.direction_rad);
             }
         }
@@ -394,11 +404,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
                     miss.rest_mm[1] - miss.ball_mm[1],
                 ];
                 let len = run[0].hypot(run[1]);
-                if let ([rolled_on, Some(p)], true) =
-                    (self.miss_errors(&miss), len >= SHORT_ROLL_MM)
-                {
-                    let r = rolled_on.unwrap_or([0.0; 2]);
-                    let d = [p[0] - r[0], p[1] - r[1]];
+                if let ((_, Some(d)), true) = (self.miss_errors(&miss), len >= SHORT_ROLL_MM) {
                     let (s, c) = miss.launch.direction_rad.sin_cos();
                     self.model.note_line_error(
                         (d[0] * c + d[1] * s) / (2.0 * len),
