@@ -742,20 +742,32 @@ impl Renderer {
     /// parameter of the hit and the surface gradient there.
     #[inline(always)]
     fn newton(green: &Green, c: [f64; 3], d: [f64; 3], t0: f64, slope: f64) -> (f64, [f64; 2]) {
-        let tg = green.tilt_gradient();
         let mut t = t0;
-        let mut grad = tg;
+        let mut grad = green.tilt_gradient();
         for _ in 0..2 {
-            let (x, y) = (c[0] + t * d[0], c[1] + t * d[1]);
-            let [h, hx, hy] = green.hills_fast(x, y);
-            let f = (t - t0) * slope - h as f64;
-            let df = slope - hx as f64 * d[0] - hy as f64 * d[1];
-            grad = [tg[0] + hx as f64, tg[1] + hy as f64];
-            if df < -1e-9 {
-                t -= f / df;
-            }
+            (t, grad) = Self::newton_step(green, c, d, t0, slope, t);
         }
         (t, grad)
+    }
+
+    /// One of [`Renderer::newton`]'s steps from ray parameter `t`: the next `t`, and the
+    /// surface gradient at `t`.
+    #[inline(always)]
+    fn newton_step(
+        green: &Green,
+        c: [f64; 3],
+        d: [f64; 3],
+        t0: f64,
+        slope: f64,
+        t: f64,
+    ) -> (f64, [f64; 2]) {
+        let tg = green.tilt_gradient();
+        let (x, y) = (c[0] + t * d[0], c[1] + t * d[1]);
+        let [h, hx, hy] = green.hills_fast(x, y);
+        let f = (t - t0) * slope - h as f64;
+        let df = slope - hx as f64 * d[0] - hy as f64 * d[1];
+        let grad = [tg[0] + hx as f64, tg[1] + hy as f64];
+        (if df < -1e-9 { t - f / df } else { t }, grad)
     }
 
     /// Where a world ray from `c` along `d` meets the green, and the surface gradient there.

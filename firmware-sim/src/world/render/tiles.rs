@@ -74,6 +74,18 @@ fn floor_small(v: f32) -> (f32, i32) {
     (near - below as f32, i - below)
 }
 
+/// `v` as a grey level: clamped to 0–255 and truncated, as `v.clamp(0.0, 255.0) as u8` does
+/// for any `v` not NaN (NaN gives 0), but by compares and adds only ([`floor_small`]), so a
+/// loop of them vectorises.
+#[inline(always)]
+#[allow(
+    clippy::manual_clamp,
+    reason = "`max` first takes NaN to 0, which `clamp` keeps"
+)]
+fn grey_level(v: f32) -> u8 {
+    floor_small(v.max(0.0).min(255.0)).1 as u8
+}
+
 /// One tile: the green's grey at its grain lattice's corners, the grain's hashed value
 /// there weighted and added to the base grey, both bilinear between the base nodes.
 #[derive(Clone)]
@@ -103,6 +115,16 @@ impl std::fmt::Debug for GreenTiles {
             .field("filled", &self.filled())
             .finish()
     }
+}
+
+/// One sample ray of a lift row ([`Renderer::lift_row`]): its world direction, its tilt-plane
+/// hit parameter and slope (`t0` NaN where it meets no ground), and its Newton iterate.
+#[derive(Debug, Clone, Copy)]
+struct LiftRay {
+    d: [f64; 3],
+    t0: f64,
+    slope: f64,
+    t: f64,
 }
 
 /// A row's points on the green located in the tiles ([`GreenTiles::locate_row`]), one
@@ -266,13 +288,19 @@ impl GreenTiles {
 }
 
 impl Tile {
-    /// Grey at place (`tx`, `ty`) in the grain cell whose low corner is `corner`: the
-    /// corners' greys smoothed between as [`super::Octave::at`] smooths the grain.
+    /// The greys at the corners of the grain cell whose low corner is `corner`.
     #[inline(always)]
-    fn grey(&self, corner: u16, tx: f32, ty: f32) -> f32 {
+    fn corners(&self, corner: u16) -> [f32; 4] {
         let n = (corner as usize).min(LAT * (LAT - 1) - 2);
         let g = &self.grey[n..n + LAT + 2];
-        let (ca, cb, cc, cd) = (g[0], g[1], g[LAT], g[LAT + 1]);
+        [g[0], g[1], g[LAT], g[LAT + 1]]
+    }
+
+    /// Grey at place (`tx`, `ty`) in a grain cell of corner greys `q` ([`Tile::corners`]):
+    /// the corners smoothed between as [`super::Octave::at`] smooths the grain.
+    #[inline(always)]
+    fn smooth(q: [f32; 4], tx: f32, ty: f32) -> f32 {
+        let [ca, cb, cc, cd] = q;
         let sx = tx * tx * (3.0 - 2.0 * tx);
         let sy = ty * ty * (3.0 - 2.0 * ty);
         let top = ca + (cb - ca) * sx;
@@ -330,8 +358,17 @@ impl Renderer {
 
     /// The green's hills' lift (hit ray parameter over that of the tilt plane) along one
     /// sample row `j` of the lift grid, at columns 0, [`LIFT_GRID`], … and the last; 1 where
-    /// the ray meets no ground (the pixels there find that out themselves).
-    fn lift_row(&self, world: &Scene, side: Side, j: usize, out: &mut Vec<f64>) {
+    /// the ray meets no ground (the pixels there find that out themselves). [`Renderer::newton`]
+    /// for each sample, a step at a time over the whole row, so that the samples' reads of
+    /// the hills overlap instead of each waiting on the one before.
+    fn lift_row(
+        &self,
+        world: &Scene,
+        side: Side,
+        j: usize,
+        out: &mut Vec<f64>,
+        rays: &mut Vec<LiftRay>,
+    ) {
         let k = side.index();
         let cam = &self.cams[k];
         let w = cam.intrinsics.width as usize;
@@ -339,7 +376,7 @@ impl Renderer {
         let (sh, ch) = world.heading_rad().sin_cos();
         let green = world.green();
         let tg = green.tilt_gradient();
-        out.clear();
+        rays.clear();
         let mut i = 0;
         loop {
             let r = self.rays[k][j * w + i];
@@ -348,15 +385,35 @@ impl Renderer {
                 sh * r[0] as f64 + ch * r[1] as f64,
                 r[2] as f64,
             ];
-            out.push(match Self::tilt_hit(tg, c, d) {
-                Some((t0, slope)) => Self::newton(green, c, d, t0, slope).0 / t0,
-                None => 1.0,
+            rays.push(match Self::tilt_hit(tg, c, d) {
+                Some((t0, slope)) => LiftRay {
+                    d,
+                    t0,
+                    slope,
+                    t: t0,
+                },
+                None => LiftRay {
+                    d,
+                    t0: f64::NAN,
+                    slope: 0.0,
+                    t: f64::NAN,
+                },
             });
             if i + 1 >= w {
                 break;
             }
             i = (i + LIFT_GRID).min(w - 1);
         }
+        for _ in 0..2 {
+            for r in rays.iter_mut().filter(|r| !r.t0.is_nan()) {
+                r.t = Self::newton_step(green, c, r.d, r.t0, r.slope, r.t).0;
+            }
+        }
+        out.clear();
+        out.extend(
+            rays.iter()
+                .map(|r| if r.t0.is_nan() { 1.0 } else { r.t / r.t0 }),
+        );
     }
 
     /// The green (without the cup) on whole rows from the green's tiles: `rays` and `out`
@@ -383,6 +440,7 @@ impl Renderer {
         let mut tex = Texture::new(self.seed);
         let grey = |v: f32| v.clamp(0.0, 255.0) as u8;
         let (mut top, mut bot) = (Vec::new(), Vec::new());
+        let mut lift_rays = Vec::new();
         let mut sample_rows = (usize::MAX, usize::MAX);
         let lift_rows = self.lift_rows(world, side);
         if lift_rows.is_empty() {
@@ -394,6 +452,9 @@ impl Renderer {
         let (mut xs, mut ys, mut t0s) = (vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]);
         let mut kinds = vec![0u8; w];
         let mut spots = Spots::new(w);
+        let (mut ca, mut cb) = (vec![0.0f32; w], vec![0.0f32; w]);
+        let (mut cc, mut cd) = (vec![0.0f32; w], vec![0.0f32; w]);
+        let mut floor: Vec<usize> = Vec::with_capacity(w);
         // Single precision from here: the frame's constants, the camera centre and the tilt.
         let (chf, shf) = (ch as f32, sh as f32);
         let [cx, cy] = [c[0] as f32, c[1] as f32];
@@ -416,9 +477,9 @@ impl Renderer {
                 if sample_rows.1 == js0 {
                     std::mem::swap(&mut top, &mut bot);
                 } else {
-                    self.lift_row(world, side, js0, &mut top);
+                    self.lift_row(world, side, js0, &mut top, &mut lift_rays);
                 }
-                self.lift_row(world, side, js1, &mut bot);
+                self.lift_row(world, side, js1, &mut bot, &mut lift_rays);
                 sample_rows = (js0, js1);
             }
             let fj = if js1 > js0 {
@@ -475,31 +536,51 @@ impl Renderer {
             // Pass 2: where each pixel lies in the tiles (arithmetic only, so that the tile
             // reads of the next pass are independent of each other and overlap).
             tiles.locate_row(&xs, &ys, &mut kinds, &mut spots);
-            // Pass 3: the green from its tiles, the floor from its grain. Neighbouring pixels
-            // mostly fall in the same tile: the last one found is kept.
+            // Pass 3: each green pixel's four cell corners from its tile (neighbouring pixels
+            // mostly fall in the same tile: the last one found is kept), one array per corner;
+            // a pixel off the tiles becomes floor, and the floor's pixels are listed. Only the
+            // reads here, so they overlap one another.
             let mut last: Option<(u32, &Tile)> = None;
-            for (i, px) in row.iter_mut().enumerate() {
+            floor.clear();
+            for i in 0..w {
                 match kinds[i] {
-                    2 => {
-                        let slot = spots.slot[i];
-                        let tile = match last {
-                            Some((s, t)) if s == slot => Some(t),
-                            _ => tiles.tile(self, slot),
-                        };
-                        if let Some(t) = tile {
-                            last = Some((slot, t));
-                            *px = grey(t.grey(spots.corner[i], spots.tx[i], spots.ty[i]));
-                            continue;
-                        }
+                    2 => {}
+                    1 => {
+                        floor.push(i);
+                        continue;
                     }
-                    1 => {}
                     _ => continue,
                 }
-                // The lab floor has no hills: the ray meets the bare tilt.
+                let slot = spots.slot[i];
+                let tile = match last {
+                    Some((s, t)) if s == slot => Some(t),
+                    _ => tiles.tile(self, slot),
+                };
+                match tile {
+                    Some(t) => {
+                        last = Some((slot, t));
+                        let q = t.corners(spots.corner[i]);
+                        (ca[i], cb[i], cc[i], cd[i]) = (q[0], q[1], q[2], q[3]);
+                    }
+                    None => {
+                        kinds[i] = 1;
+                        floor.push(i);
+                    }
+                }
+            }
+            // Pass 4, branch-free so it vectorises: the green pixels' greys from their
+            // corners.
+            for (i, px) in row.iter_mut().enumerate() {
+                let q = [ca[i], cb[i], cc[i], cd[i]];
+                let v = grey_level(Tile::smooth(q, spots.tx[i], spots.ty[i]));
+                *px = if kinds[i] == 2 { v } else { *px };
+            }
+            // The lab floor has no hills: the ray meets the bare tilt.
+            for &i in &floor {
                 let d = rays[i];
                 let d = [chf * d[0] - shf * d[1], shf * d[0] + chf * d[1]];
                 let (x, y) = (cx + t0s[i] * d[0], cy + t0s[i] * d[1]);
-                *px = grey(fringe_base + fringe_gain * tex.fringe.at(x as f64, y as f64));
+                row[i] = grey(fringe_base + fringe_gain * tex.fringe.at(x as f64, y as f64));
             }
         }
     }
@@ -508,6 +589,36 @@ impl Renderer {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn grey_level_is_the_clamped_cast() {
+        let mut vs = vec![
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            0.0,
+            255.0,
+            254.999_98,
+            255.000_02,
+            1e30,
+            -1e30,
+        ];
+        // Every step of 1/256 over −8 to 264, and each integer's neighbours.
+        vs.extend((-2048..67_584).map(|n| n as f32 / 256.0));
+        for n in -4..260 {
+            let v = n as f32;
+            vs.extend([v.next_down(), v, v.next_up()]);
+        }
+        for v in vs {
+            let want = if v.is_nan() {
+                0
+            } else {
+                v.clamp(0.0, 255.0) as u8
+            };
+            assert_eq!(grey_level(v), want, "{v}");
+        }
+    }
 
     #[test]
     fn floor_small_is_floor_within_the_grain_range_and_off_the_tiles_beyond() {
