@@ -184,13 +184,13 @@ fn play_row(row: Row, holes: usize, seed: u64) -> anyhow::Result<Vec<HoleTally>>
         )),
         _ => None,
     };
-    let new_planning = || Planning {
+    let mut planning = Planning {
         policy: row.policy,
         launches: launches.clone(),
         model: GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior),
         planner: PlannerConfig::default(),
     };
-    let mut planning = new_planning();
+
     let stop = AtomicBool::new(false);
     let green_seed = hole_seed(seed, 0);
     // One robot, calibrated once, as `arnie sim` plays: per run for per-hole greens, per
@@ -206,8 +206,9 @@ fn play_row(row: Row, holes: usize, seed: u64) -> anyhow::Result<Vec<HoleTally>>
             let hs = hole_seed(green_seed, i);
             (SimHole::on_green_of(&sim, &cameras, green_seed, hs)?, hs)
         } else {
-            // Per-hole greens: what is learned lasts one hole.
-            planning = new_planning();
+            // Per-hole greens: what is learned of the green lasts one hole; what the learned
+            // strategy learned of the robot goes on, as in `arnie sim`.
+            planning.model = planning.model.for_new_green();
             let hs = hole_seed(seed, i);
             (SimHole::on_rig(&sim, &cameras, hs)?, hs)
         };

@@ -383,8 +383,6 @@ struct Learning {
     model: GreenModel,
     file: Option<PathBuf>,
     planner: PlannerConfig,
-    stimp_ft: f64,
-    prior: GreenPrior,
 }
 
 #[cfg_attr(not(feature = "sim"), allow(dead_code))]
@@ -419,14 +417,14 @@ impl Learning {
                 jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
                 ..PlannerConfig::default()
             },
-            stimp_ft,
-            prior,
         }))
     }
 
-    /// Nothing learned: a new green (each hole of a per-hole simulated session).
-    fn forget(&mut self) {
-        self.model = GreenModel::with_prior(self.stimp_ft, self.prior);
+    /// A new green for the same robot (each hole of a per-hole simulated session): nothing
+    /// of the green learned, what the robot's putts showed of the robot kept
+    /// ([`GreenModel::for_new_green`]).
+    fn new_green(&mut self) {
+        self.model = self.model.for_new_green();
     }
 
     /// The planner of one hole, from the base's pose on the green as the hole begins.
@@ -730,9 +728,9 @@ fn play_simulated(
                 let mut h =
                     crate::sim::SimHole::new(&sim, seed).with_context(|| format!("hole {hole}"))?;
                 let pose = h.surveyed_pose(&sim, seed);
-                // A new green every hole: what is learned lasts the hole.
+                // A new green every hole: what is learned of it lasts the hole.
                 let mut planner = learning.as_deref_mut().map(|l| {
-                    l.forget();
+                    l.new_green();
                     l.planner(pose)
                 });
                 h.play_planned(cfg, hole, log, observer, stop, as_planner(&mut planner))
@@ -742,7 +740,7 @@ fn play_simulated(
             (None, SimRigKind::Rendered, Some(rec)) => {
                 let seed = hole_seed(a.seed, index);
                 let mut planner = learning.as_deref_mut().map(|l| {
-                    l.forget();
+                    l.new_green();
                     l.planner(HOLE_FRAME)
                 });
                 super::record::play_recorded_sim_hole(
@@ -782,7 +780,7 @@ fn play_simulated(
                 )
                 .with_context(|| format!("hole {hole}"))?;
                 let mut planner = learning.as_deref_mut().map(|l| {
-                    l.forget();
+                    l.new_green();
                     l.planner(HOLE_FRAME)
                 });
                 crate::session::play_hole_planned(

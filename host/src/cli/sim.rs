@@ -189,6 +189,12 @@ pub fn run(a: Args) -> JobResult {
             a.sessions,
             session_player(&a, planner_jobs, play_out).map_err(Failure::Config)?,
         )
+    } else if Policy::from(a.strategy) == Policy::Learned {
+        // One robot learning as it goes: its holes one after another, planning on the threads.
+        (
+            a.holes,
+            robot_player(&a, jobs, play_out).map_err(Failure::Config)?,
+        )
     } else {
         (a.holes, hole_player(&a, play_out).map_err(Failure::Config)?)
     };
@@ -225,9 +231,16 @@ pub fn run(a: Args) -> JobResult {
     // not after every record (a rerun of the seed rebuilds it): a thousand holes a second
     // would otherwise wait on the disk.
     let mut last_sync = Instant::now();
+    // The learned strategy's per-hole holes carry what it learned of the robot from each to
+    // the next: they are played in order on one thread (its planning has the others).
+    let unit_jobs = if !a.one_green && Policy::from(a.strategy) == Policy::Learned {
+        1
+    } else {
+        jobs
+    };
     let played = run_ordered(
         units,
-        jobs,
+        unit_jobs,
         a.seed,
         &stop,
         &player,
@@ -418,8 +431,8 @@ fn hole_player(
         let mut records: Vec<PuttRecord> = Vec::new();
         let hole = u32::try_from(i + 1).context("hole number")?;
         match rig {
-            SimRigKind::Fast if matches!(policy, Policy::Oracle | Policy::Learned) => {
-                // Per-hole greens: a new green each hole, so what is learned lasts one hole.
+            SimRigKind::Fast if policy == Policy::Oracle => {
+                // Per-hole greens: a new green each hole, known to the oracle.
                 let mut h = crate::sim::SimHole::on_rig(&sim, &cameras, seed)?;
                 planners
                     .session()
@@ -450,6 +463,50 @@ fn hole_player(
                 )?;
             }
         }
+        Ok(records)
+    }))
+}
+
+#[cfg(feature = "sim")]
+/// Build the player of a per-hole run of the learned strategy: hole `i` on the green of its
+/// own world seed (the holes of every other strategy's per-hole run), played by one robot.
+/// Each new green's model starts from nothing of the green but from what the putts on the
+/// greens before showed of the robot
+/// ([`crate::strategy::learned::GreenModel::for_new_green`]), so the holes must be played in
+/// order, one at a time ([`run_ordered`] on one thread does); planning uses `planner_jobs`
+/// threads.
+fn robot_player(
+    a: &Args,
+    planner_jobs: usize,
+    play_out: Option<crate::session::PlayOutConfig>,
+) -> anyhow::Result<HolePlayer> {
+    let policy = Policy::from(a.strategy);
+    let (sim, mut cfg) = run_config(a);
+    cfg.play_out = play_out.map(|po| crate::session::PlayOutConfig {
+        green_mm: Some(sim.green_mm()),
+        ..po
+    });
+    let planners = Planners::new(policy, &sim, &cfg, planner_jobs)?;
+    let cameras = crate::sim::SimCameras::new(&sim, crate::sim::rig_seed(a.seed))
+        .context("calibrating the simulated robot's cameras")?;
+    // What the robot has learned so far, and the hole it is for: a hole played out of turn
+    // would be planned from the wrong holes, so it is refused.
+    let robot = std::sync::Mutex::new((0usize, planners.session().model));
+    let stop = AtomicBool::new(false);
+    Ok(Box::new(move |i, seed| {
+        let mut records: Vec<PuttRecord> = Vec::new();
+        let hole = u32::try_from(i + 1).context("hole number")?;
+        let mut robot = robot.lock().unwrap_or_else(|p| p.into_inner());
+        anyhow::ensure!(
+            robot.0 == i,
+            "hole {hole} of the learned strategy played before hole {}",
+            robot.0 + 1
+        );
+        let mut h = crate::sim::SimHole::on_rig(&sim, &cameras, seed)?;
+        let mut session = planners.session();
+        session.model = robot.1.for_new_green();
+        session.play(&mut h, &sim, seed, &cfg, hole, &mut records, &stop)?;
+        *robot = (i + 1, session.model);
         Ok(records)
     }))
 }

@@ -667,6 +667,23 @@ impl GreenModel {
         }
     }
 
+    /// The same robot on a new green: nothing of the green is kept, but what the robot's own
+    /// putts showed of the robot is. That is its strokes (which backswings launch the ball,
+    /// and what the short ones give), and what its missed strokes as planned added to the
+    /// model's error on the rest of their rolls ([`GreenModel::note_line_error`]), the
+    /// errors [`GreenModel::line_gain`] weighs between the strike and a model that has seen
+    /// the line once or twice. The strike's scatter is not carried: its launch direction, as
+    /// the ball filter reads it from the first metre of the roll, holds that metre's break,
+    /// which on another green was that green's. Nor are the model's own errors
+    /// ([`GreenModel::own_scatter`]): they were of a model of another green.
+    pub fn for_new_green(&self) -> GreenModel {
+        let mut m = Self::with_prior(self.stimp_ft, self.prior);
+        m.short_strokes = self.short_strokes.clone();
+        m.stroke_launches = self.stroke_launches.clone();
+        m.line_errors = self.line_errors.clone();
+        m
+    }
+
     /// Putts learned.
     pub fn putts(&self) -> usize {
         self.seen.len()
@@ -966,13 +983,9 @@ impl GreenModel {
                 );
                 let session: Vec<PuttSeen> = self.seen[self.session_from..].to_vec();
                 let notices = std::mem::take(&mut self.notices);
-                // The strokes are the robot's, not the green's: they survive the reset.
-                let strokes = std::mem::take(&mut self.short_strokes);
-                let launches = std::mem::take(&mut self.stroke_launches);
-                *self = Self::with_prior(self.stimp_ft, self.prior);
+                // What the putts showed of the robot, not of the green, survives the reset.
+                *self = self.for_new_green();
                 self.notices = notices;
-                self.short_strokes = strokes;
-                self.stroke_launches = launches;
                 // The session's putts again, each gated against the fit of those before it
                 // (the verdicts they had were against the model of the other green).
                 for mut s in session {
@@ -2113,6 +2126,46 @@ pub(crate) mod tests {
             assert!((g - 8.0 / 9.0).abs() < 1e-9, "{g}");
             assert!((three - 24.0 / 25.0).abs() < 1e-9, "{three}");
         }
+    }
+
+    /// A new green for the same robot: the green's slopes and the putts are gone, as are the
+    /// model's own errors and the strike's scatter (read from putts on the other green), but
+    /// the strokes seen to leave the ball where it lay and the errors of the missed strokes as
+    /// planned (the retries' gain) go on.
+    #[test]
+    fn a_new_green_keeps_what_the_putts_showed_of_the_robot() {
+        let pose = AT_ORIGIN;
+        let mut m = GreenModel::with_prior(10.0, HILLY);
+        for r in putts_over(&hills, 0, 8) {
+            m.learn(&r, pose, None, 0.0);
+        }
+        m.note_stroke(252, 24, false);
+        let (strike, _, _) = m.strike();
+        for i in 0..4 {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            m.note_line_error(
+                3.0 * sign * strike.speed_sigma,
+                3.0 * sign * strike.direction_sigma_rad,
+            );
+            m.note_own_error(Some(0.05 * sign), 0.01 * sign);
+        }
+        let p = [300.0, 2_000.0];
+        assert!(
+            m.gradient(p)[0].hypot(m.gradient(p)[1]) > 1e-3,
+            "{:?}",
+            m.gradient(p)
+        );
+        assert!(m.own_scatter().direction_sigma_rad > 0.0);
+        let fresh = GreenModel::with_prior(10.0, HILLY);
+        let n = m.for_new_green();
+        // No putt kept: nor their strikes, which the strike's scatter is read from.
+        assert_eq!(n.putts(), 0);
+        assert_eq!(n.gradient(p), fresh.gradient(p));
+        assert_eq!(n.rolling_mm_s2(), fresh.rolling_mm_s2());
+        assert_eq!(n.own_scatter(), fresh.own_scatter());
+        assert!(n.stroke_is_dead(252, 24) && !fresh.stroke_is_dead(252, 24));
+        assert_eq!(n.line_errors, m.line_errors);
+        assert!(n.line_gain(1)[1] < 1.0, "{:?}", n.line_gain(1));
     }
 
     /// A putt that dropped on a green tilted 1 % across it: a flat model's line, rolled on
