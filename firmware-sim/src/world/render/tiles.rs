@@ -17,11 +17,14 @@
 //! A new pose then costs, per pixel, the ray's closed-form hit on the tilt plane, the hills'
 //! lift of that hit interpolated from a grid of Newton-refined samples (8 pixels apart along a
 //! row; 8 rows apart near the robot, every row far out), and one tile read of four corners. A
-//! row is drawn in three passes over arrays — hits, places in the tiles, tile reads — the first
-//! two branch-free in single precision so they vectorise, the reads independent of each other
-//! (neighbouring pixels mostly read the same tile, which is looked up once for them).
-//! The lab floor beyond the green has no hills, so its rays meet the bare tilt exactly and
-//! only its grain is read per pixel, as before.
+//! row is drawn in four passes over arrays — hits, places in the tiles, tile reads, the greys
+//! smoothed from the corners read — all but the reads branch-free in single precision so they
+//! vectorise, the reads alone and independent of each other so they overlap (neighbouring
+//! pixels mostly read the same tile, which is looked up once for them). Most of a frame's time
+//! is those reads, which far out meet tiles no row before touched. Each lift sample row takes
+//! its Newton steps one at a time across the whole row, for the same reason: the samples'
+//! reads of the hills overlap. The lab floor beyond the green has no hills, so its rays meet
+//! the bare tilt exactly and only its grain is read per pixel, as before.
 
 use std::sync::{Arc, OnceLock};
 
