@@ -24,6 +24,17 @@ fn sim_on(
     seed: u64,
     rig: &str,
 ) -> Vec<PuttRecord> {
+    sim_with(dir, name, holes, jobs, seed, &["--sim-rig", rig])
+}
+
+fn sim_with(
+    dir: &std::path::Path,
+    name: &str,
+    holes: usize,
+    jobs: usize,
+    seed: u64,
+    extra: &[&str],
+) -> Vec<PuttRecord> {
     let log = dir.join(name);
     let out = arnie()
         .args([
@@ -32,9 +43,8 @@ fn sim_on(
             &holes.to_string(),
             "--jobs",
             &jobs.to_string(),
-            "--sim-rig",
-            rig,
         ])
+        .args(extra)
         .args(["--seed", &seed.to_string(), "--log"])
         .arg(&log)
         .output()
@@ -81,6 +91,26 @@ fn same_log_whatever_the_jobs(holes: usize) {
 #[test]
 fn same_seed_same_log_whatever_the_jobs() {
     same_log_whatever_the_jobs(24);
+}
+
+/// The learned strategy's per-hole run is one robot carrying what it learned of itself from
+/// hole to hole: its holes are played in order whatever `--jobs` is (the threads plan), so the
+/// log is the same for any number of them.
+#[test]
+fn a_learned_per_hole_run_gives_the_same_log_whatever_the_jobs() {
+    let dir = tempfile::tempdir().unwrap();
+    let learned = ["--strategy", "learned"];
+    let one = sim_with(dir.path(), "l1.jsonl", 3, 1, 5, &learned);
+    let two = sim_with(dir.path(), "l2.jsonl", 3, 2, 5, &learned);
+    assert_eq!(one, two);
+    let order: Vec<u32> = one.iter().map(|r| r.hole).collect();
+    assert!(order.windows(2).all(|w| w[0] <= w[1]), "{order:?}");
+    assert_eq!(order.last(), Some(&3));
+    assert!(
+        one.iter().all(|r| r.session_id.contains("-learned-")),
+        "{}",
+        one[0].session_id
+    );
 }
 
 /// The rendered rig (firmware, wire, frames, vision) is as deterministic as the fast one: the
