@@ -406,6 +406,23 @@ fn run_config(a: &Args) -> (SimConfig, SessionConfig) {
 }
 
 #[cfg(feature = "sim")]
+/// A run's world and session settings ([`run_config`]; played out, each hole knows the green's
+/// edge) and what its planned strategies share, planning on `planner_jobs` threads.
+fn run_setup(
+    a: &Args,
+    planner_jobs: usize,
+    play_out: Option<crate::session::PlayOutConfig>,
+) -> anyhow::Result<(SimConfig, SessionConfig, Planners)> {
+    let (sim, mut cfg) = run_config(a);
+    cfg.play_out = play_out.map(|po| crate::session::PlayOutConfig {
+        green_mm: Some(sim.green_mm()),
+        ..po
+    });
+    let planners = Planners::new(Policy::from(a.strategy), &sim, &cfg, planner_jobs)?;
+    Ok((sim, cfg, planners))
+}
+
+#[cfg(feature = "sim")]
 /// Build the per-hole player for these arguments on the simulated rig: hole `i` is played as
 /// hole number i + 1 of the session, on a world built from its own seed, and its records are
 /// collected in memory so the writer can put them in hole order.
@@ -414,15 +431,10 @@ fn hole_player(
     play_out: Option<crate::session::PlayOutConfig>,
 ) -> anyhow::Result<HolePlayer> {
     let policy = Policy::from(a.strategy);
-    let (sim, mut cfg) = run_config(a);
-    cfg.play_out = play_out.map(|po| crate::session::PlayOutConfig {
-        green_mm: Some(sim.green_mm()),
-        ..po
-    });
+    let (sim, cfg, planners) = run_setup(a, 1, play_out)?;
     // Nothing stops a simulated hole half-way: a signal stops the run between holes.
     let stop = AtomicBool::new(false);
     let rig = SimRigKind::from(a.sim_rig);
-    let planners = Planners::new(policy, &sim, &cfg, 1)?;
     // The robot: its cameras mounted and calibrated once for the run, from the master seed;
     // every hole is a new green for it, on either rig.
     let cameras = crate::sim::SimCameras::new(&sim, crate::sim::rig_seed(a.seed))
@@ -480,13 +492,7 @@ fn robot_player(
     planner_jobs: usize,
     play_out: Option<crate::session::PlayOutConfig>,
 ) -> anyhow::Result<HolePlayer> {
-    let policy = Policy::from(a.strategy);
-    let (sim, mut cfg) = run_config(a);
-    cfg.play_out = play_out.map(|po| crate::session::PlayOutConfig {
-        green_mm: Some(sim.green_mm()),
-        ..po
-    });
-    let planners = Planners::new(policy, &sim, &cfg, planner_jobs)?;
+    let (sim, cfg, planners) = run_setup(a, planner_jobs, play_out)?;
     let cameras = crate::sim::SimCameras::new(&sim, crate::sim::rig_seed(a.seed))
         .context("calibrating the simulated robot's cameras")?;
     // What the robot has learned so far, and the hole it is for: a hole played out of turn
@@ -523,13 +529,7 @@ fn session_player(
     planner_jobs: usize,
     play_out: Option<crate::session::PlayOutConfig>,
 ) -> anyhow::Result<HolePlayer> {
-    let policy = Policy::from(a.strategy);
-    let (sim, mut cfg) = run_config(a);
-    cfg.play_out = play_out.map(|po| crate::session::PlayOutConfig {
-        green_mm: Some(sim.green_mm()),
-        ..po
-    });
-    let planners = Planners::new(policy, &sim, &cfg, planner_jobs)?;
+    let (sim, cfg, planners) = run_setup(a, planner_jobs, play_out)?;
     let green_model = a.green_model.clone();
     let warm = match &green_model {
         Some(p) if p.exists() => {
