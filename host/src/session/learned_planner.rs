@@ -18,8 +18,9 @@
 use crate::putt_log::{GreenPoseLog, PlannedBreak};
 use crate::session::{PlannedTry, PuttPlanner, PuttReport, PuttSituation, SessionConfig};
 use crate::strategy::green_model::seg_dist;
+use crate::strategy::green_model::SKID_MU;
 use crate::strategy::learned::{plan_learned, GreenModel, Learned, SHORT_ROLL_MM};
-use crate::strategy::planner::{GreenPose, Launch, PlannerConfig};
+use crate::strategy::planner::{flat_speed_for, GreenPose, Launch, PlannerConfig, G_MM_S2};
 
 /// The Stimp of the flat green the putter table was calibrated on (`arnie calibrate putter`
 /// putts on the simulator's flat green, Stimp 10 ft), for the table's launch relation.
@@ -35,6 +36,8 @@ pub struct LearnedPlanner<'m> {
     /// The last putt planned: its pose as struck, predicted launch speed, and the putter
     /// table's launch for its stroke.
     last: Option<(GreenPose, f64, f64)>,
+    /// The last putt's pace ([`Miss::pace`]).
+    last_pace: f64,
     /// Why the model was reset during this hole (it was of another green), for the operator.
     pub resets: Vec<String>,
     /// The hole's misses so far, as planned and as they ended.
@@ -55,6 +58,9 @@ struct Miss {
     /// Its roll as tracked, and the base's pose on the green as it was struck.
     roll: crate::putt_log::Roll,
     pose: GreenPose,
+    /// The pace it was planned at: its launch over the flat-green launch that stops the ball
+    /// at the point it aimed to hole at (the cup, less the aim-off of the misses before).
+    pace: f64,
 }
 
 /// How far beyond a miss's ball and rest its rolls are modelled, mm (a miss's model roll
@@ -79,6 +85,10 @@ impl Miss {
 const CORRECTION_REACH_MM: f64 = 300.0;
 /// A correction larger than this is not the model's error but a tracking fault, mm.
 const CORRECTION_MAX_MM: f64 = 1_500.0;
+/// A retry's paces: this many, over the miss's pace ÷ and × this (3 % apart: about the
+/// strike's own speed spread, so the planner still weighs a firmer or softer roll).
+const RETRY_PACES: usize = 5;
+const RETRY_PACE_SPAN: f64 = 1.06;
 
 impl<'m> LearnedPlanner<'m> {
     pub fn new(model: &'m mut GreenModel, pose: GreenPose, planner: PlannerConfig) -> Self {
@@ -87,6 +97,7 @@ impl<'m> LearnedPlanner<'m> {
             pose,
             planner,
             last: None,
+            last_pace: 1.0,
             resets: Vec::new(),
             misses: Vec::new(),
         }
@@ -172,6 +183,19 @@ impl LearnedPlanner<'_> {
             .physics(area, 0.0)
             .roll_rolling(b, v, [f64::INFINITY; 2])
             .rest_mm
+    }
+
+    /// The pace of the latest of the hole's misses addressed within `CORRECTION_REACH_MM` of
+    /// `ball_mm` (green frame), if any and finite.
+    fn retry_pace(&self, ball_mm: [f64; 2]) -> Option<f64> {
+        self.misses
+            .iter()
+            .rev()
+            .find(|m| {
+                (m.ball_mm[0] - ball_mm[0]).hypot(m.ball_mm[1] - ball_mm[1]) < CORRECTION_REACH_MM
+            })
+            .map(|m| m.pace)
+            .filter(|p| p.is_finite() && *p > 0.0)
     }
 
     /// What a try from `ball_mm` (green frame) aims off by, from the hole's misses addressed
@@ -284,6 +308,24 @@ impl PuttPlanner for LearnedPlanner<'_> {
         let ball = now.to_green(s.ball_address_mm);
         let shift = self.correction_mm(ball).unwrap_or([0.0; 2]);
         let target = [cup[0] - shift[0], cup[1] - shift[1]];
+        let flat = |to: [f64; 2]| {
+            flat_speed_for(
+                (to[0] - ball[0]).hypot(to[1] - ball[1]),
+                self.model.rolling_mm_s2(),
+                SKID_MU * G_MM_S2,
+            )
+        };
+        // A retry from the spot of a miss is played at the miss's pace: the line the model
+        // was shown, shifted by its error on it. At another pace the ball would take
+        // another line through the hole's slopes, one the model has not been shown.
+        let planner = match self.retry_pace(ball) {
+            Some(pace) => PlannerConfig {
+                speeds: RETRY_PACES,
+                speed_range: [pace / RETRY_PACE_SPAN, pace * RETRY_PACE_SPAN],
+                ..self.planner
+            },
+            None => self.planner,
+        };
         let p = plan_learned(
             self.model,
             now,
@@ -292,10 +334,11 @@ impl PuttPlanner for LearnedPlanner<'_> {
             &cfg.table,
             [cfg.stroke.min_pitch_steps, cfg.stroke.max_pitch_steps],
             TABLE_CALIBRATION_STIMP_FT,
-            &self.planner,
+            &planner,
         )?;
         let struck = now.turned(p.turn_rad);
         self.last = Some((struck, p.launch_mm_s, p.table_launch_mm_s));
+        self.last_pace = p.launch_mm_s / flat(target).max(f64::MIN_POSITIVE);
         let planned = planned_break(self.model, struck, s.ball_address_mm, cup, &p);
         // Where the plan would leave the ball against the real cup, the model's error on
         // this line allowed for.
@@ -395,6 +438,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
                     cup_mm: pose.to_green(cup),
                     roll: roll.clone(),
                     pose,
+                    pace: self.last_pace,
                 };
                 // What the error as planned adds to the error on the rest of the roll, as
                 // launch speed share and direction, as the model's own errors are read
@@ -513,6 +557,7 @@ mod tests {
             cup_mm: cup,
             roll: roll.clone(),
             pose: at,
+            pace: 1.0,
         };
         let mut p = LearnedPlanner::new(&mut model, at, PlannerConfig::default());
         assert_eq!(p.correction_mm([0.0; 2]), None);
@@ -670,6 +715,61 @@ mod tests {
         fn learn(&mut self, s: &PuttSituation, p: &PlannedTry, putt: &PuttReport) {
             self.inner.learn(s, p, putt);
         }
+    }
+
+    /// Records the pace of each try a learned planner plans.
+    struct Paces<'m> {
+        inner: LearnedPlanner<'m>,
+        paces: Vec<f64>,
+    }
+
+    impl PuttPlanner for Paces<'_> {
+        fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
+            let p = self.inner.plan(s, cfg)?;
+            self.paces.push(self.inner.last_pace);
+            Ok(p)
+        }
+
+        fn learn(&mut self, s: &PuttSituation, p: &PlannedTry, putt: &PuttReport) {
+            self.inner.learn(s, p, putt);
+        }
+    }
+
+    /// A retry is played at the pace of the miss before it, within the planner's narrow
+    /// range about it and the putter table's step between strokes; a first try is not held.
+    #[test]
+    fn a_retry_keeps_the_pace_of_the_miss() {
+        use crate::sim::{hole_seed, SimHole};
+        let (sim, cfg, prior, cameras, planner) = rough_learned();
+        let mut retries = 0;
+        let mut first = Vec::new();
+        for i in 0..12 {
+            let seed = hole_seed(5, i);
+            let mut h = SimHole::on_rig(&sim, &cameras, seed).unwrap();
+            let mut model = GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior);
+            let mut rec = Paces {
+                inner: LearnedPlanner::new(&mut model, h.surveyed_pose(&sim, seed), planner),
+                paces: Vec::new(),
+            };
+            play_hole(&mut h, &cfg, &mut rec);
+            first.push(rec.paces[0]);
+            for w in rec.paces.windows(2) {
+                let r = w[1] / w[0];
+                let step = 1.0 + crate::strategy::learned::STROKE_SNAP;
+                assert!(
+                    r > 1.0 / (RETRY_PACE_SPAN * step) && r < RETRY_PACE_SPAN * step,
+                    "{:?}",
+                    rec.paces
+                );
+                retries += 1;
+            }
+        }
+        assert!(retries >= 5, "{retries} retries");
+        // The first tries' paces are the planner's own choice over its whole range.
+        let (lo, hi) = first
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &p| (a.min(p), b.max(p)));
+        assert!(hi / lo > RETRY_PACE_SPAN * RETRY_PACE_SPAN, "{first:?}");
     }
 
     /// After a miss the ball is returned to address, a few millimetres from where the miss

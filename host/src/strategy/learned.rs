@@ -1788,7 +1788,7 @@ pub fn table_launch_mm_s(
 /// A stroke whose launch is this far (relative) from the pace planned is planned again at its
 /// own pace: about the strike's own speed spread (2 %, the simulated putter's contact error),
 /// beyond which the odds of the planned pace no longer tell those of the stroke.
-const STROKE_SNAP: f64 = 0.03;
+pub const STROKE_SNAP: f64 = 0.03;
 
 /// A plan on the learned model: the turn, the stroke, and what it expects.
 #[derive(Debug, Clone, PartialEq)]
