@@ -699,33 +699,27 @@ mod tests {
         assert!(pairs >= 5 && same * 3 <= pairs * 2, "{same} of {pairs}");
     }
 
-    /// Records the notes of the tries a learned planner plans.
+    /// Records the notes and paces ([`Miss::pace`]) of the tries a learned planner plans.
     struct Notes<'m> {
         inner: LearnedPlanner<'m>,
         notes: Vec<String>,
+        paces: Vec<f64>,
+    }
+
+    impl<'m> Notes<'m> {
+        fn new(inner: LearnedPlanner<'m>) -> Self {
+            Notes {
+                inner,
+                notes: Vec::new(),
+                paces: Vec::new(),
+            }
+        }
     }
 
     impl PuttPlanner for Notes<'_> {
         fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
             let p = self.inner.plan(s, cfg)?;
             self.notes.push(p.note.clone());
-            Ok(p)
-        }
-
-        fn learn(&mut self, s: &PuttSituation, p: &PlannedTry, putt: &PuttReport) {
-            self.inner.learn(s, p, putt);
-        }
-    }
-
-    /// Records the pace of each try a learned planner plans.
-    struct Paces<'m> {
-        inner: LearnedPlanner<'m>,
-        paces: Vec<f64>,
-    }
-
-    impl PuttPlanner for Paces<'_> {
-        fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
-            let p = self.inner.plan(s, cfg)?;
             self.paces.push(self.inner.last_pace);
             Ok(p)
         }
@@ -747,10 +741,8 @@ mod tests {
             let seed = hole_seed(5, i);
             let mut h = SimHole::on_rig(&sim, &cameras, seed).unwrap();
             let mut model = GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior);
-            let mut rec = Paces {
-                inner: LearnedPlanner::new(&mut model, h.surveyed_pose(&sim, seed), planner),
-                paces: Vec::new(),
-            };
+            let pose = h.surveyed_pose(&sim, seed);
+            let mut rec = Notes::new(LearnedPlanner::new(&mut model, pose, planner));
             play_hole(&mut h, &cfg, &mut rec);
             first.push(rec.paces[0]);
             for w in rec.paces.windows(2) {
@@ -783,10 +775,8 @@ mod tests {
             let seed = hole_seed(5, i);
             let mut h = SimHole::on_rig(&sim, &cameras, seed).unwrap();
             let mut model = GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior);
-            let mut rec = Notes {
-                inner: LearnedPlanner::new(&mut model, h.surveyed_pose(&sim, seed), planner),
-                notes: Vec::new(),
-            };
+            let pose = h.surveyed_pose(&sim, seed);
+            let mut rec = Notes::new(LearnedPlanner::new(&mut model, pose, planner));
             play_hole(&mut h, &cfg, &mut rec);
             if rec.notes.len() >= 2 {
                 assert!(!rec.notes[0].contains("aimed off"), "{:?}", rec.notes);
