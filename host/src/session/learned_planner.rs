@@ -605,16 +605,18 @@ mod tests {
         assert!(unseen[1] < missed[1] - 300.0, "{unseen:?} {missed:?}");
     }
 
-    /// The rough green's simulator and robot, a session of the learned strategy on it, its
-    /// green prior, and a small planner's search (these tests check what retries aim at, not
-    /// how good a plan is).
-    fn rough_learned() -> (
+    type RoughLearned = (
         crate::sim::SimConfig,
         SessionConfig,
         crate::strategy::learned::GreenPrior,
         crate::sim::SimCameras,
         PlannerConfig,
-    ) {
+    );
+
+    /// The rough green's simulator and robot, a session of the learned strategy on it, its
+    /// green prior, and a small planner's search (these tests check what retries aim at, not
+    /// how good a plan is).
+    fn rough_learned() -> RoughLearned {
         use crate::sim::{rig_seed, GreenPreset, SimCameras, SimConfig};
         let sim = SimConfig::new(GreenPreset::Rough);
         let mut cfg = SessionConfig {
@@ -729,29 +731,37 @@ mod tests {
         }
     }
 
+    /// Hole `i` of seed 5 on the rough green of [`rough_learned`], its green new to the model:
+    /// the notes and paces of its tries.
+    fn record_hole(setup: &RoughLearned, i: usize) -> (Vec<String>, Vec<f64>) {
+        use crate::sim::{hole_seed, SimHole};
+        let (sim, cfg, prior, cameras, planner) = setup;
+        let seed = hole_seed(5, i);
+        let mut h = SimHole::on_rig(sim, cameras, seed).unwrap();
+        let mut model = GreenModel::with_prior(cfg.roll.filter.stimp_ft, *prior);
+        let pose = h.surveyed_pose(sim, seed);
+        let mut rec = Notes::new(LearnedPlanner::new(&mut model, pose, *planner));
+        play_hole(&mut h, cfg, &mut rec);
+        (rec.notes, rec.paces)
+    }
+
     /// A retry is played at the pace of the miss before it, within the planner's narrow
     /// range about it and the putter table's step between strokes; a first try is not held.
     #[test]
     fn a_retry_keeps_the_pace_of_the_miss() {
-        use crate::sim::{hole_seed, SimHole};
-        let (sim, cfg, prior, cameras, planner) = rough_learned();
+        let setup = rough_learned();
         let mut retries = 0;
         let mut first = Vec::new();
         for i in 0..12 {
-            let seed = hole_seed(5, i);
-            let mut h = SimHole::on_rig(&sim, &cameras, seed).unwrap();
-            let mut model = GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior);
-            let pose = h.surveyed_pose(&sim, seed);
-            let mut rec = Notes::new(LearnedPlanner::new(&mut model, pose, planner));
-            play_hole(&mut h, &cfg, &mut rec);
-            first.push(rec.paces[0]);
-            for w in rec.paces.windows(2) {
+            let (_, paces) = record_hole(&setup, i);
+            first.push(paces[0]);
+            for w in paces.windows(2) {
                 let r = w[1] / w[0];
                 let step = 1.0 + crate::strategy::learned::STROKE_SNAP;
                 assert!(
                     r > 1.0 / (RETRY_PACE_SPAN * step) && r < RETRY_PACE_SPAN * step,
                     "{:?}",
-                    rec.paces
+                    paces
                 );
                 retries += 1;
             }
@@ -769,18 +779,12 @@ mod tests {
     /// try aims off by the model's error on the missed line.
     #[test]
     fn a_try_from_where_a_miss_was_struck_aims_off_for_it() {
-        use crate::sim::{hole_seed, SimHole};
-        let (sim, cfg, prior, cameras, planner) = rough_learned();
+        let setup = rough_learned();
         for i in 0..8 {
-            let seed = hole_seed(5, i);
-            let mut h = SimHole::on_rig(&sim, &cameras, seed).unwrap();
-            let mut model = GreenModel::with_prior(cfg.roll.filter.stimp_ft, prior);
-            let pose = h.surveyed_pose(&sim, seed);
-            let mut rec = Notes::new(LearnedPlanner::new(&mut model, pose, planner));
-            play_hole(&mut h, &cfg, &mut rec);
-            if rec.notes.len() >= 2 {
-                assert!(!rec.notes[0].contains("aimed off"), "{:?}", rec.notes);
-                assert!(rec.notes[1].contains("aimed off"), "{:?}", rec.notes);
+            let (notes, _) = record_hole(&setup, i);
+            if notes.len() >= 2 {
+                assert!(!notes[0].contains("aimed off"), "{:?}", notes);
+                assert!(notes[1].contains("aimed off"), "{:?}", notes);
                 return;
             }
         }
