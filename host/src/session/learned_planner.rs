@@ -33,15 +33,24 @@ pub struct LearnedPlanner<'m> {
     /// The base's pose on the green at the start of the hole, as surveyed.
     pub pose: GreenPose,
     pub planner: PlannerConfig,
-    /// The last putt planned: its pose as struck, predicted launch speed, and the putter
-    /// table's launch for its stroke.
-    last: Option<(GreenPose, f64, f64)>,
-    /// The last putt's pace ([`Miss::pace`]).
-    last_pace: f64,
+    /// The last putt planned.
+    last: Option<Struck>,
     /// Why the model was reset during this hole (it was of another green), for the operator.
     pub resets: Vec<String>,
     /// The hole's misses so far, as planned and as they ended.
     misses: Vec<Miss>,
+}
+
+/// A planned putt as it was struck.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Struck {
+    /// The base's pose on the green (surveyed pose and the turns since).
+    pose: GreenPose,
+    /// The launch speed the model expects of its stroke, and the putter table's, mm/s.
+    launch_mm_s: f64,
+    table_launch_mm_s: f64,
+    /// Its pace ([`Miss::pace`]).
+    pace: f64,
 }
 
 /// A missed try as it was planned and where its ball stopped, green frame.
@@ -97,7 +106,6 @@ impl<'m> LearnedPlanner<'m> {
             pose,
             planner,
             last: None,
-            last_pace: 1.0,
             resets: Vec::new(),
             misses: Vec::new(),
         }
@@ -108,7 +116,7 @@ impl LearnedPlanner<'_> {
     /// The base's pose on the green as the last planned putt was struck (surveyed pose and the
     /// turns since), and the launch speed it expected.
     pub fn stroke_pose(&self) -> Option<(GreenPose, f64)> {
-        self.last.map(|(pose, v, _)| (pose, v))
+        self.last.map(|l| (l.pose, l.launch_mm_s))
     }
 
     /// The model's errors on a miss (green frame, mm): where the ball would have stopped with
@@ -337,8 +345,12 @@ impl PuttPlanner for LearnedPlanner<'_> {
             &planner,
         )?;
         let struck = now.turned(p.turn_rad);
-        self.last = Some((struck, p.launch_mm_s, p.table_launch_mm_s));
-        self.last_pace = p.launch_mm_s / flat(target).max(f64::MIN_POSITIVE);
+        self.last = Some(Struck {
+            pose: struck,
+            launch_mm_s: p.launch_mm_s,
+            table_launch_mm_s: p.table_launch_mm_s,
+            pace: p.launch_mm_s / flat(target).max(f64::MIN_POSITIVE),
+        });
         let planned = planned_break(self.model, struck, s.ball_address_mm, cup, &p);
         // Where the plan would leave the ball against the real cup, the model's error on
         // this line allowed for.
@@ -401,19 +413,21 @@ impl PuttPlanner for LearnedPlanner<'_> {
             );
         }
         // A short roll that stopped tells its stroke's launch by how far it went.
-        if let (Some((pose, _, table_mm_s)), false, Some(rest), Some(true)) =
+        if let (Some(last), false, Some(rest), Some(true)) =
             (self.last, putt.outcome.holed(), putt.outcome.rest_mm, moved)
         {
+            let pose = last.pose;
             self.model.note_stroke_roll(
                 planned.speed,
                 planned.pitch_steps,
-                table_mm_s,
+                last.table_launch_mm_s,
                 pose.to_green(s.ball_address_mm),
                 pose.heading_rad + std::f64::consts::FRAC_PI_2,
                 pose.to_green([rest[0], rest[1]]),
             );
         }
-        if let (Some((pose, v, _)), Some(roll)) = (self.last.take(), &putt.roll) {
+        if let (Some(last), Some(roll)) = (self.last.take(), &putt.roll) {
+            let (pose, v) = (last.pose, last.launch_mm_s);
             let cup = [putt.cup_mm[0], putt.cup_mm[1]];
             match (putt.outcome.holed(), putt.outcome.rest_mm) {
                 (false, Some(rest)) => {
@@ -438,7 +452,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
                     cup_mm: pose.to_green(cup),
                     roll: roll.clone(),
                     pose,
-                    pace: self.last_pace,
+                    pace: last.pace,
                 };
                 // What the error as planned adds to the error on the rest of the roll, as
                 // launch speed share and direction, as the model's own errors are read
@@ -722,7 +736,7 @@ mod tests {
         fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
             let p = self.inner.plan(s, cfg)?;
             self.notes.push(p.note.clone());
-            self.paces.push(self.inner.last_pace);
+            self.paces.extend(self.inner.last.map(|l| l.pace));
             Ok(p)
         }
 
