@@ -193,15 +193,19 @@ impl LearnedPlanner<'_> {
             .rest_mm
     }
 
-    /// The pace of the latest of the hole's misses addressed within `CORRECTION_REACH_MM` of
-    /// `ball_mm` (green frame), if any and finite.
+    /// The hole's misses addressed within `CORRECTION_REACH_MM` of `ball_mm` (green frame),
+    /// in the order they were played: those a try from there takes its aim-off and pace from.
+    fn misses_near(&self, ball_mm: [f64; 2]) -> impl DoubleEndedIterator<Item = &Miss> {
+        self.misses.iter().filter(move |m| {
+            (m.ball_mm[0] - ball_mm[0]).hypot(m.ball_mm[1] - ball_mm[1]) < CORRECTION_REACH_MM
+        })
+    }
+
+    /// The pace of the latest of the misses near `ball_mm` ([`Self::misses_near`]), if any
+    /// and finite.
     fn retry_pace(&self, ball_mm: [f64; 2]) -> Option<f64> {
-        self.misses
-            .iter()
-            .rev()
-            .find(|m| {
-                (m.ball_mm[0] - ball_mm[0]).hypot(m.ball_mm[1] - ball_mm[1]) < CORRECTION_REACH_MM
-            })
+        self.misses_near(ball_mm)
+            .next_back()
             .map(|m| m.pace)
             .filter(|p| p.is_finite() && *p > 0.0)
     }
@@ -217,9 +221,7 @@ impl LearnedPlanner<'_> {
         let (mut rest, mut first) = ([0.0; 2], [0.0; 2]);
         let (mut n_rest, mut n_first) = (0usize, 0usize);
         let mut direction = None;
-        for m in self.misses.iter().filter(|m| {
-            (m.ball_mm[0] - ball_mm[0]).hypot(m.ball_mm[1] - ball_mm[1]) < CORRECTION_REACH_MM
-        }) {
+        for m in self.misses_near(ball_mm) {
             let (rolled_on, adds) = self.miss_errors(m);
             if let Some(r) = rolled_on {
                 rest = [rest[0] + r[0], rest[1] + r[1]];
