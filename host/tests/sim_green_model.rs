@@ -73,3 +73,81 @@ fn green_model_needs_the_learned_strategy_on_one_green() {
         assert!(!model.exists());
     }
 }
+
+/// Putt records of `log` by (hole, try), without the wall-clock time and the session id.
+fn putts_by_hole(
+    log: &std::path::Path,
+) -> std::collections::BTreeMap<(u64, u64), serde_json::Value> {
+    std::fs::read_to_string(log)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|r| r["kind"] == "putt")
+        .map(|mut r| {
+            let o = r.as_object_mut().unwrap();
+            o.remove("time_utc");
+            o.remove("session_id");
+            ((r["hole"].as_u64().unwrap(), r["try"].as_u64().unwrap()), r)
+        })
+        .collect()
+}
+
+/// A session from a later hole of a green plays the cups and spots a session from hole 1 would
+/// have played there (the seed's strategy carries nothing from hole to hole), numbered as
+/// those holes and named as a session of its own; the flag is refused where there is no
+/// green to go on with.
+#[test]
+fn a_session_from_a_later_hole_plays_that_holes_cups() {
+    let dir = tempfile::tempdir().unwrap();
+    let (whole, later) = (
+        dir.path().join("whole.jsonl"),
+        dir.path().join("later.jsonl"),
+    );
+    for (log, extra) in [
+        (&whole, &["--holes", "4"][..]),
+        (&later, &["--holes", "2", "--first-hole", "3"][..]),
+    ] {
+        let mut args = vec![
+            "sim",
+            "--one-green",
+            "--green",
+            "rough",
+            "--seed",
+            "7",
+            "--jobs",
+            "1",
+            "--log",
+            log.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let out = arnie(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    }
+    let (a, b) = (putts_by_hole(&whole), putts_by_hole(&later));
+    assert!(b.keys().all(|&(h, _)| h == 3 || h == 4) && b.contains_key(&(3, 1)));
+    for (k, r) in &b {
+        assert_eq!(Some(r), a.get(k), "hole {k:?}");
+    }
+    let session = std::fs::read_to_string(&later).unwrap();
+    assert!(session.contains("\"sim-seed7-arnie-rough-one-green-from3\""));
+    for (args, says) in [
+        (&["--first-hole", "2"][..], "--first-hole needs --one-green"),
+        (
+            &["--one-green", "--first-hole", "0"][..],
+            "--first-hole counts from 1",
+        ),
+        (
+            &["--one-green", "--first-hole", "1000000"][..],
+            "more than 1000000",
+        ),
+    ] {
+        let log = dir.path().join("refused.jsonl");
+        let mut all = vec!["sim", "--holes", "2", "--log", log.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let out = arnie(&all);
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(says), "{stderr}");
+        assert!(!log.exists());
+    }
+}

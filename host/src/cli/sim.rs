@@ -82,6 +82,11 @@ pub struct Args {
     /// there at the end of the session.
     #[arg(long, value_name = "FILE")]
     pub green_model: Option<PathBuf>,
+    /// With `--one-green`: start the session at this hole of its green (the cups and spots a
+    /// session from hole 1 would have played from there on), as a later session on the same
+    /// practice green would, e.g. warm from `--green-model`.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub first_hole: usize,
 }
 
 #[cfg(feature = "sim")]
@@ -94,13 +99,19 @@ pub fn default_log_path(a: &Args) -> PathBuf {
 /// Session id of a run: a function of its parameters only, so J=1 and J=2 logs compare equal.
 pub fn session_id(a: &Args) -> String {
     format!(
-        "sim-seed{}-{}-{}{}{}{}",
+        "sim-seed{}-{}-{}{}{}{}{}",
         a.seed,
         Policy::from(a.strategy).name(),
         GreenPreset::from(a.green).name(),
         if a.one_green { "-one-green" } else { "" },
         rig_suffix(a),
-        if a.play_out { "-play-out" } else { "" }
+        if a.play_out { "-play-out" } else { "" },
+        // A later session on the same green is a session of its own.
+        if a.first_hole > 1 {
+            format!("-from{}", a.first_hole)
+        } else {
+            String::new()
+        }
     )
 }
 
@@ -161,6 +172,25 @@ pub fn run(a: Args) -> JobResult {
     if a.sessions > 1 && !a.one_green {
         return Err(Failure::Config(anyhow!(
             "--sessions needs --one-green (per-hole greens are already independent holes)"
+        )));
+    }
+    if a.first_hole == 0 {
+        return Err(Failure::Config(anyhow!("--first-hole counts from 1")));
+    }
+    if a.first_hole > 1 && !a.one_green {
+        return Err(Failure::Config(anyhow!(
+            "--first-hole needs --one-green (per-hole greens are each a hole of their own)"
+        )));
+    }
+    let last_hole = a.first_hole.saturating_add(a.holes - 1);
+    if last_hole > crate::putt_log::bounds::MAX_HOLES as usize {
+        return Err(Failure::Config(anyhow!(
+            "--first-hole {} with --holes {} ends at hole {}, more than {} (a putt log refuses \
+             more holes per session)",
+            a.first_hole,
+            a.holes,
+            last_hole,
+            crate::putt_log::bounds::MAX_HOLES
         )));
     }
     if a.one_green && SimRigKind::from(a.sim_rig) != SimRigKind::Fast {
@@ -547,7 +577,7 @@ fn session_player(
         }
         _ => None,
     };
-    let holes = a.holes;
+    let holes = a.first_hole - 1..a.first_hole - 1 + a.holes;
     let ids: Vec<String> = (0..a.sessions)
         .map(|k| one_green_session_id(a, k))
         .collect();
@@ -562,7 +592,7 @@ fn session_player(
         if let Some(m) = &warm {
             session.model = m.clone();
         }
-        for i in 0..holes {
+        for i in holes.clone() {
             if super::output::interrupted() {
                 break;
             }
