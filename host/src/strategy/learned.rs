@@ -144,14 +144,24 @@ const PRIOR_FRICTION: f64 = 0.02;
 const PRIOR_DIRECTION_SIGMA_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
 const PRIOR_SPEED_SIGMA: f64 = 0.03;
 const PRIOR_PUTTS: f64 = 3.0;
-/// Putts of a loaded model's probation. Over them the windows' normalised squared residuals
-/// are summed; a loaded model is judged to be of another green when the sum passes the χ²
-/// quantile at p = 0.001 for as many residuals (at least six, or all its putts gave).
+/// Putts of a loaded model's probation. Each of their windows is set against what the model
+/// predicts of it: its χ², its two rows' squared residuals over their variance and the
+/// model's, counted up to [`PROBATION_WINDOW_CAP`]. A loaded model is judged to be of another
+/// green when the sum passes the χ² quantile at p = 0.001 for as many residuals (at least
+/// six, or all its putts gave).
 pub const PROBATION_PUTTS: usize = 2;
 /// One-sided standard normal quantile of the probation's test: p = 0.001.
 const PROBATION_Z: f64 = 3.09;
 /// Fewest window residuals the probation decides on before its last putt.
 const PROBATION_MIN_ROWS: usize = 6;
+/// The most one window adds to the probation's sum: χ² of two degrees of freedom at
+/// p = 0.01 (−2·ln 0.01). A window of the model's own green passes it only where the
+/// tracking erred or the ball crossed a hill the model had not seen, a few windows of a putt
+/// at most; uncapped, two such windows of one putt (χ² 30–90 each) outweighed the four that
+/// bore the model out and threw away a model of the same green. Another green's windows are
+/// off, most of them, and it takes three capped windows in six, or four in twelve, alongside
+/// windows as the model predicts them, to pass the quantile.
+const PROBATION_WINDOW_CAP: f64 = 9.21;
 
 /// The `z`-quantile of χ² with `n` degrees of freedom, by the Wilson–Hilferty cube-root
 /// normal approximation (Wilson & Hilferty 1931; within about 1 % of the exact quantile from
@@ -552,10 +562,13 @@ pub struct GreenModel {
     pub seen: Vec<PuttSeen>,
     /// Windows fitted.
     pub samples: usize,
-    /// Putts still on probation, and their normalised squared residuals and count.
+    /// Putts still on probation, and their windows' normalised squared residuals (each window
+    /// capped at [`PROBATION_WINDOW_CAP`]) and count.
     probation: usize,
     probation_chi2: f64,
     probation_n: usize,
+    /// The same sum with no window capped, for the operator's message.
+    probation_raw: f64,
     /// The putts of this session (since the model was made or loaded).
     session_from: usize,
     /// Messages for the operator not yet shown (a reset).
@@ -658,6 +671,7 @@ impl GreenModel {
             probation: 0,
             probation_chi2: 0.0,
             probation_n: 0,
+            probation_raw: 0.0,
             session_from: 0,
             notices: Vec::new(),
             short_strokes: Vec::new(),
@@ -960,14 +974,22 @@ impl GreenModel {
             self.probation -= 1;
             for w in &ws {
                 let (rows, z, var) = self.window_rows(w);
+                let mut chi2 = 0.0;
                 for (row, zz) in rows.iter().zip(z) {
                     let (mean, pvar) = self.predict_row(&f, row);
-                    self.probation_chi2 += (zz - mean).powi(2) / (var + pvar);
+                    chi2 += (zz - mean).powi(2) / (var + pvar);
                     self.probation_n += 1;
                 }
+                self.probation_raw += chi2;
+                // NaN counts as the cap.
+                self.probation_chi2 += if chi2 <= PROBATION_WINDOW_CAP {
+                    chi2
+                } else {
+                    PROBATION_WINDOW_CAP
+                };
             }
             self.factor = Some(f);
-            let mean = self.probation_chi2 / self.probation_n.max(1) as f64;
+            let mean = self.probation_raw / self.probation_n.max(1) as f64;
             let beyond = self.probation_chi2 > chi2_quantile(self.probation_n, PROBATION_Z);
             // Judged on six rows at least, or on all the probation's putts gave: a putt over
             // hills may give a single window, and two such putts disagreeing by far more than
@@ -1114,6 +1136,7 @@ impl GreenModel {
             self.probation = PROBATION_PUTTS;
             self.probation_chi2 = 0.0;
             self.probation_n = 0;
+            self.probation_raw = 0.0;
         }
     }
 
@@ -2398,6 +2421,53 @@ pub(crate) mod tests {
             "{got:?}"
         );
         assert_eq!(moved.putts(), PROBATION_PUTTS);
+    }
+
+    /// A loaded model of the same green whose first putt on probation has a faulty stretch
+    /// (its points shifted 30 mm, a mismatched stereo pairing): the windows over the stretch
+    /// bend far beyond the model, the putt's others bear it out, and the model is kept. A
+    /// green of the same tilt and as hilly, its hills elsewhere, is still found out by putts
+    /// with the same fault.
+    #[test]
+    fn a_faulty_stretch_on_probation_does_not_reset_a_model_of_the_same_green() {
+        let pose = AT_ORIGIN;
+        let prior = HILLY;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("green.json");
+        let mut m = GreenModel::with_prior(10.0, prior);
+        for r in putts_over(&hills, 0, 16) {
+            m.learn(&r, pose, None, 0.0);
+        }
+        m.save(&path).unwrap();
+        let faulty = |r: &Roll| {
+            let mut bad = r.clone();
+            let t0 = bad.raw[bad.raw.len() / 3].t_s;
+            for p in bad.raw.iter_mut().filter(|p| (p.t_s - t0).abs() < 0.15) {
+                p.x_mm += 30.0;
+            }
+            bad
+        };
+        let mut same = GreenModel::load(&path, 10.0, prior).unwrap();
+        let got: Vec<Learned> = putts_over(&hills, 16, PROBATION_PUTTS + 1)
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let r = if i == 0 { faulty(r) } else { r.clone() };
+                same.learn(&r, pose, None, 0.0)
+            })
+            .collect();
+        assert!(got.iter().all(|r| *r == Learned::Added), "{got:?}");
+        assert_eq!(same.putts(), 16 + PROBATION_PUTTS + 1);
+        let other = |p: [f64; 2]| hills_shifted(p, [400.0, -300.0]);
+        let mut moved = GreenModel::load(&path, 10.0, prior).unwrap();
+        let got: Vec<Learned> = putts_over(&other, 16, PROBATION_PUTTS)
+            .iter()
+            .map(|r| moved.learn(&faulty(r), pose, None, 0.0))
+            .collect();
+        assert!(
+            got.iter().any(|r| matches!(r, Learned::Reset(_))),
+            "{got:?}"
+        );
     }
 
     /// A stretch of a roll's points shifted across the cameras' line of sight (a mismatched
