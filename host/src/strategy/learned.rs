@@ -2391,17 +2391,34 @@ pub(crate) mod tests {
             .collect()
     }
 
+    /// A model of the hills learned from 16 putts, saved in `dir`: its file.
+    fn saved_hilly_model(dir: &std::path::Path) -> std::path::PathBuf {
+        let path = dir.join("green.json");
+        let mut m = GreenModel::with_prior(10.0, HILLY);
+        for r in putts_over(&hills, 0, 16) {
+            m.learn(&r, AT_ORIGIN, None, 0.0);
+        }
+        m.save(&path).unwrap();
+        path
+    }
+
+    /// `r` with a stretch of its points a third of the way in (0.3 s) shifted 30 mm across
+    /// the cameras' line of sight: a mismatched stereo pairing.
+    fn with_faulty_stretch(r: &Roll) -> Roll {
+        let mut bad = r.clone();
+        let t0 = bad.raw[bad.raw.len() / 3].t_s;
+        for p in bad.raw.iter_mut().filter(|p| (p.t_s - t0).abs() < 0.15) {
+            p.x_mm += 30.0;
+        }
+        bad
+    }
+
     #[test]
     fn a_model_of_another_hilly_green_as_rough_is_reset() {
         let pose = AT_ORIGIN;
         let prior = HILLY;
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("green.json");
-        let mut m = GreenModel::with_prior(10.0, prior);
-        for r in putts_over(&hills, 0, 16) {
-            m.learn(&r, pose, None, 0.0);
-        }
-        m.save(&path).unwrap();
+        let path = saved_hilly_model(dir.path());
         // The same green: kept through its probation.
         let mut same = GreenModel::load(&path, 10.0, prior).unwrap();
         let got: Vec<Learned> = putts_over(&hills, 16, PROBATION_PUTTS + 1)
@@ -2433,20 +2450,8 @@ pub(crate) mod tests {
         let pose = AT_ORIGIN;
         let prior = HILLY;
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("green.json");
-        let mut m = GreenModel::with_prior(10.0, prior);
-        for r in putts_over(&hills, 0, 16) {
-            m.learn(&r, pose, None, 0.0);
-        }
-        m.save(&path).unwrap();
-        let faulty = |r: &Roll| {
-            let mut bad = r.clone();
-            let t0 = bad.raw[bad.raw.len() / 3].t_s;
-            for p in bad.raw.iter_mut().filter(|p| (p.t_s - t0).abs() < 0.15) {
-                p.x_mm += 30.0;
-            }
-            bad
-        };
+        let path = saved_hilly_model(dir.path());
+        let faulty = with_faulty_stretch;
         let mut same = GreenModel::load(&path, 10.0, prior).unwrap();
         let got: Vec<Learned> = putts_over(&hills, 16, PROBATION_PUTTS + 1)
             .iter()
@@ -2485,11 +2490,7 @@ pub(crate) mod tests {
             faulty.learn(r, pose, None, 0.0);
         }
         assert_eq!(faulty.rejected, clean.rejected);
-        let mut bad = putts[12].clone();
-        let t0 = bad.raw[bad.raw.len() / 3].t_s;
-        for p in bad.raw.iter_mut().filter(|p| (p.t_s - t0).abs() < 0.15) {
-            p.x_mm += 30.0;
-        }
+        let bad = with_faulty_stretch(&putts[12]);
         clean.learn(&putts[12], pose, None, 0.0);
         faulty.learn(&bad, pose, None, 0.0);
         let refused = &faulty.seen.last().unwrap().rejected;
