@@ -146,7 +146,7 @@ const PRIOR_SPEED_SIGMA: f64 = 0.03;
 const PRIOR_PUTTS: f64 = 3.0;
 /// Putts of a loaded model's probation. Each of their windows is set against what the model
 /// predicts of it: its χ², its two rows' squared residuals over their variance and the
-/// model's, counted up to [`PROBATION_WINDOW_CAP`]. A loaded model is judged to be of another
+/// model's, counted up to `PROBATION_WINDOW_CAP`. A loaded model is judged to be of another
 /// green when the sum passes the χ² quantile at p = 0.001 for as many residuals (at least
 /// six, or all its putts gave).
 pub const PROBATION_PUTTS: usize = 2;
