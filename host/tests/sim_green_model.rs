@@ -1,5 +1,7 @@
 //! `arnie sim --green-model`: a model file that cannot be used is refused before the first hole,
 //! with the file named and left as it was, and the flag is refused where a model has no green.
+//! `--first-hole` (`arnie sim` and `arnie play`): a session from a later hole plays that hole's
+//! cups, and the flag is refused where there are no seeded holes to go on with.
 #![allow(clippy::unwrap_used)]
 #![cfg(feature = "sim")]
 
@@ -143,6 +145,60 @@ fn a_session_from_a_later_hole_plays_that_holes_cups() {
     ] {
         let log = dir.path().join("refused.jsonl");
         let mut all = vec!["sim", "--holes", "2", "--log", log.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let out = arnie(&all);
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(says), "{stderr}");
+        assert!(!log.exists());
+    }
+}
+
+/// `arnie play` from a later hole plays the holes a session from hole 1 would have played
+/// there, per-hole greens and one green alike; on a rig, whose holes are where the operator
+/// sets the cup, the flag is refused.
+#[test]
+fn arnie_play_from_a_later_hole_plays_that_holes_cups() {
+    let dir = tempfile::tempdir().unwrap();
+    for layout in [&[][..], &["--one-green", "--green", "rough"][..]] {
+        let (whole, later) = (
+            dir.path().join("whole.jsonl"),
+            dir.path().join("later.jsonl"),
+        );
+        for (log, extra) in [
+            (&whole, &["--holes", "4"][..]),
+            (&later, &["--holes", "2", "--first-hole", "3"][..]),
+        ] {
+            let _ = std::fs::remove_file(log);
+            let mut args = vec![
+                "play",
+                "--sim-rig",
+                "fast",
+                "--seed",
+                "3",
+                "--log",
+                log.to_str().unwrap(),
+            ];
+            args.extend_from_slice(layout);
+            args.extend_from_slice(extra);
+            let out = arnie(&args);
+            assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        }
+        let (a, b) = (putts_by_hole(&whole), putts_by_hole(&later));
+        assert!(b.contains_key(&(3, 1)) && b.keys().all(|&(h, _)| h == 3 || h == 4));
+        for (k, r) in &b {
+            assert_eq!(Some(r), a.get(k), "{layout:?} hole {k:?}");
+        }
+    }
+    let log = dir.path().join("refused.jsonl");
+    for (args, says) in [
+        (
+            &["--rig", "no-such-rig.toml", "--first-hole", "2"][..],
+            "--first-hole picks among the simulated rig's seeded holes",
+        ),
+        (&["--first-hole", "0"][..], "--first-hole counts from 1"),
+    ] {
+        let mut all = vec!["play", "--log", log.to_str().unwrap()];
         all.extend_from_slice(args);
         let out = arnie(&all);
         let stderr = text(&out.stderr);

@@ -28,6 +28,12 @@ pub struct Args {
     /// Number of holes.
     #[arg(long, default_value_t = 5)]
     pub holes: u32,
+    /// Start at hole N of the simulated session (the green, cup and spot each hole from N on
+    /// has in a session from hole 1), numbered from N: the next day's holes on one green
+    /// (`--one-green`, warm from `--green-model`), or the rest of a session cut short.
+    /// Simulated rigs only.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub first_hole: u32,
     /// Seed of the simulated session (cup places, green, strike errors, noise).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -289,6 +295,26 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
             crate::putt_log::bounds::MAX_HOLES
         )));
     }
+    if a.first_hole == 0 {
+        return Err(Failure::Config(anyhow!("--first-hole counts from 1")));
+    }
+    if a.first_hole > 1 && a.rig.is_some() {
+        return Err(Failure::Config(anyhow!(
+            "--first-hole picks among the simulated rig's seeded holes; on a rig the holes \
+             are where the operator sets the cup"
+        )));
+    }
+    let last_hole = a.first_hole.saturating_add(a.holes - 1);
+    if last_hole > crate::putt_log::bounds::MAX_HOLES {
+        return Err(Failure::Config(anyhow!(
+            "--first-hole {} with --holes {} ends at hole {}, more than {} (a putt log refuses \
+             more holes per session)",
+            a.first_hole,
+            a.holes,
+            last_hole,
+            crate::putt_log::bounds::MAX_HOLES
+        )));
+    }
     let table = match &a.table {
         Some(p) => PutterTable::load(p)
             .with_context(|| format!("--table {}", p.display()))
@@ -332,6 +358,12 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
         cfg.stroke.hit_hard_below_in = t;
     }
     Ok(cfg)
+}
+
+/// The numbers of the holes a simulated session plays (`--first-hole` on, `--holes` of them;
+/// checked to stay within a putt log's holes before a session starts).
+fn hole_numbers(a: &Args) -> std::ops::RangeInclusive<u32> {
+    a.first_hole..=a.first_hole.saturating_add(a.holes.saturating_sub(1))
 }
 
 /// Refuse the one-green, green-model and base-pose flags where they mean nothing.
@@ -540,7 +572,7 @@ fn check_outputs(a: &Args) -> Result<(), Failure> {
         let dirs: Vec<PathBuf> = if a.rig.is_some() {
             vec![dir.clone()]
         } else {
-            (1..=a.holes)
+            hole_numbers(a)
                 .map(|h| dir.join(format!("hole-{h:03}")))
                 .collect()
         };
@@ -707,7 +739,7 @@ fn play_simulated(
     ))
     .map_err(|e| Failure::Job(output::write_failed(e)))?;
     let mut played = Played::default();
-    for hole in 1..=a.holes {
+    for hole in hole_numbers(a) {
         if stop.load(Ordering::SeqCst) {
             break;
         }
