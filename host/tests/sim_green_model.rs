@@ -94,57 +94,36 @@ fn putts_by_hole(
         .collect()
 }
 
-/// A session from a later hole of a green plays the cups and spots a session from hole 1 would
-/// have played there (the seed's strategy carries nothing from hole to hole), numbered as
-/// those holes and named as a session of its own; the flag is refused where there is no
-/// green to go on with.
-#[test]
-fn a_session_from_a_later_hole_plays_that_holes_cups() {
-    let dir = tempfile::tempdir().unwrap();
-    let (whole, later) = (
-        dir.path().join("whole.jsonl"),
-        dir.path().join("later.jsonl"),
-    );
+/// Runs `base` with `--holes 4`, and again with `--holes 2 --first-hole 3`, each with its own log
+/// in `dir`: holes 3 and 4 of the second are, record for record, those of the first. The
+/// second run's log.
+fn later_holes_are_the_same(dir: &std::path::Path, base: &[&str]) -> std::path::PathBuf {
+    let (whole, later) = (dir.join("whole.jsonl"), dir.join("later.jsonl"));
     for (log, extra) in [
         (&whole, &["--holes", "4"][..]),
         (&later, &["--holes", "2", "--first-hole", "3"][..]),
     ] {
-        let mut args = vec![
-            "sim",
-            "--one-green",
-            "--green",
-            "rough",
-            "--seed",
-            "7",
-            "--jobs",
-            "1",
-            "--log",
-            log.to_str().unwrap(),
-        ];
+        let _ = std::fs::remove_file(log);
+        let mut args = base.to_vec();
+        args.extend_from_slice(&["--log", log.to_str().unwrap()]);
         args.extend_from_slice(extra);
         let out = arnie(&args);
         assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     }
     let (a, b) = (putts_by_hole(&whole), putts_by_hole(&later));
-    assert!(b.keys().all(|&(h, _)| h == 3 || h == 4) && b.contains_key(&(3, 1)));
+    assert!(b.contains_key(&(3, 1)) && b.keys().all(|&(h, _)| h == 3 || h == 4));
     for (k, r) in &b {
-        assert_eq!(Some(r), a.get(k), "hole {k:?}");
+        assert_eq!(Some(r), a.get(k), "{base:?} hole {k:?}");
     }
-    let session = std::fs::read_to_string(&later).unwrap();
-    assert!(session.contains("\"sim-seed7-arnie-rough-one-green-from3\""));
-    for (args, says) in [
-        (&["--first-hole", "2"][..], "--first-hole needs --one-green"),
-        (
-            &["--one-green", "--first-hole", "0"][..],
-            "--first-hole counts from 1",
-        ),
-        (
-            &["--one-green", "--first-hole", "1000000"][..],
-            "more than 1000000",
-        ),
-    ] {
-        let log = dir.path().join("refused.jsonl");
-        let mut all = vec!["sim", "--holes", "2", "--log", log.to_str().unwrap()];
+    later
+}
+
+/// `base` with each of `cases`' flags is refused with exit 2, its words on stderr, and no log.
+fn refused(dir: &std::path::Path, base: &[&str], cases: &[(&[&str], &str)]) {
+    let log = dir.join("refused.jsonl");
+    for (args, says) in cases {
+        let mut all = base.to_vec();
+        all.extend_from_slice(&["--log", log.to_str().unwrap()]);
         all.extend_from_slice(args);
         let out = arnie(&all);
         let stderr = text(&out.stderr);
@@ -154,56 +133,67 @@ fn a_session_from_a_later_hole_plays_that_holes_cups() {
     }
 }
 
+/// A session from a later hole of a green plays the cups and spots a session from hole 1 would
+/// have played there (the seed's strategy carries nothing from hole to hole), numbered as
+/// those holes and named as a session of its own; the flag is refused where there is no
+/// green to go on with.
+#[test]
+fn a_session_from_a_later_hole_plays_that_holes_cups() {
+    let dir = tempfile::tempdir().unwrap();
+    let one_green = [
+        "sim",
+        "--one-green",
+        "--green",
+        "rough",
+        "--seed",
+        "7",
+        "--jobs",
+        "1",
+    ];
+    let later = later_holes_are_the_same(dir.path(), &one_green);
+    let session = std::fs::read_to_string(later).unwrap();
+    assert!(session.contains("\"sim-seed7-arnie-rough-one-green-from3\""));
+    refused(
+        dir.path(),
+        &["sim", "--holes", "2"],
+        &[
+            (&["--first-hole", "2"], "--first-hole needs --one-green"),
+            (
+                &["--one-green", "--first-hole", "0"],
+                "--first-hole counts from 1",
+            ),
+            (
+                &["--one-green", "--first-hole", "1000000"],
+                "more than 1000000",
+            ),
+        ],
+    );
+}
+
 /// `arnie play` from a later hole plays the holes a session from hole 1 would have played
 /// there, per-hole greens and one green alike; on a rig, whose holes are where the operator
 /// sets the cup, the flag is refused.
 #[test]
 fn arnie_play_from_a_later_hole_plays_that_holes_cups() {
     let dir = tempfile::tempdir().unwrap();
-    for layout in [&[][..], &["--one-green", "--green", "rough"][..]] {
-        let (whole, later) = (
-            dir.path().join("whole.jsonl"),
-            dir.path().join("later.jsonl"),
-        );
-        for (log, extra) in [
-            (&whole, &["--holes", "4"][..]),
-            (&later, &["--holes", "2", "--first-hole", "3"][..]),
-        ] {
-            let _ = std::fs::remove_file(log);
-            let mut args = vec![
-                "play",
-                "--sim-rig",
-                "fast",
-                "--seed",
-                "3",
-                "--log",
-                log.to_str().unwrap(),
-            ];
-            args.extend_from_slice(layout);
-            args.extend_from_slice(extra);
-            let out = arnie(&args);
-            assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-        }
-        let (a, b) = (putts_by_hole(&whole), putts_by_hole(&later));
-        assert!(b.contains_key(&(3, 1)) && b.keys().all(|&(h, _)| h == 3 || h == 4));
-        for (k, r) in &b {
-            assert_eq!(Some(r), a.get(k), "{layout:?} hole {k:?}");
-        }
-    }
-    let log = dir.path().join("refused.jsonl");
-    for (args, says) in [
-        (
-            &["--rig", "no-such-rig.toml", "--first-hole", "2"][..],
-            "--first-hole picks among the simulated rig's seeded holes",
-        ),
-        (&["--first-hole", "0"][..], "--first-hole counts from 1"),
-    ] {
-        let mut all = vec!["play", "--log", log.to_str().unwrap()];
-        all.extend_from_slice(args);
-        let out = arnie(&all);
-        let stderr = text(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(stderr.contains(says), "{stderr}");
-        assert!(!log.exists());
-    }
+    let fast = ["play", "--sim-rig", "fast", "--seed", "3"];
+    later_holes_are_the_same(dir.path(), &fast);
+    let mut one_green = fast.to_vec();
+    one_green.extend_from_slice(&["--one-green", "--green", "rough"]);
+    later_holes_are_the_same(dir.path(), &one_green);
+    refused(
+        dir.path(),
+        &["play"],
+        &[
+            (
+                &["--rig", "no-such-rig.toml", "--first-hole", "2"],
+                "--first-hole picks among the simulated rig's seeded holes",
+            ),
+            (&["--first-hole", "0"], "--first-hole counts from 1"),
+            (
+                &["--first-hole", "999999", "--holes", "5"],
+                "more than 1000000",
+            ),
+        ],
+    );
 }

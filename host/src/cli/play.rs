@@ -141,6 +141,23 @@ pub(crate) fn parse_base_pose(text: &str) -> Result<GreenPose, Failure> {
     })
 }
 
+/// Refuse a `--first-hole` of 0, or one whose `holes` (at least 1) end beyond the holes a putt
+/// log takes.
+pub(crate) fn first_hole_flag(first: u64, holes: u64) -> Result<(), Failure> {
+    if first == 0 {
+        return Err(Failure::Config(anyhow!("--first-hole counts from 1")));
+    }
+    let last = first.saturating_add(holes.saturating_sub(1));
+    let most = u64::from(crate::putt_log::bounds::MAX_HOLES);
+    if last > most {
+        return Err(Failure::Config(anyhow!(
+            "--first-hole {first} with --holes {holes} ends at hole {last}, more than {most} (a \
+             putt log refuses more holes per session)"
+        )));
+    }
+    Ok(())
+}
+
 /// The play-out settings `--play-out` and `--max-strokes` ask for (`None`: ball-return mode).
 pub(crate) fn play_out_flags(
     play_out: bool,
@@ -295,24 +312,11 @@ pub(crate) fn session_config(a: &Args, session_id: String) -> Result<SessionConf
             crate::putt_log::bounds::MAX_HOLES
         )));
     }
-    if a.first_hole == 0 {
-        return Err(Failure::Config(anyhow!("--first-hole counts from 1")));
-    }
+    first_hole_flag(a.first_hole.into(), a.holes.into())?;
     if a.first_hole > 1 && a.rig.is_some() {
         return Err(Failure::Config(anyhow!(
             "--first-hole picks among the simulated rig's seeded holes; on a rig the holes \
              are where the operator sets the cup"
-        )));
-    }
-    let last_hole = a.first_hole.saturating_add(a.holes - 1);
-    if last_hole > crate::putt_log::bounds::MAX_HOLES {
-        return Err(Failure::Config(anyhow!(
-            "--first-hole {} with --holes {} ends at hole {}, more than {} (a putt log refuses \
-             more holes per session)",
-            a.first_hole,
-            a.holes,
-            last_hole,
-            crate::putt_log::bounds::MAX_HOLES
         )));
     }
     let table = match &a.table {

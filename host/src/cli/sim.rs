@@ -174,23 +174,10 @@ pub fn run(a: Args) -> JobResult {
             "--sessions needs --one-green (per-hole greens are already independent holes)"
         )));
     }
-    if a.first_hole == 0 {
-        return Err(Failure::Config(anyhow!("--first-hole counts from 1")));
-    }
+    super::play::first_hole_flag(a.first_hole as u64, a.holes as u64)?;
     if a.first_hole > 1 && !a.one_green {
         return Err(Failure::Config(anyhow!(
             "--first-hole needs --one-green (per-hole greens are each a hole of their own)"
-        )));
-    }
-    let last_hole = a.first_hole.saturating_add(a.holes - 1);
-    if last_hole > crate::putt_log::bounds::MAX_HOLES as usize {
-        return Err(Failure::Config(anyhow!(
-            "--first-hole {} with --holes {} ends at hole {}, more than {} (a putt log refuses \
-             more holes per session)",
-            a.first_hole,
-            a.holes,
-            last_hole,
-            crate::putt_log::bounds::MAX_HOLES
         )));
     }
     if a.one_green && SimRigKind::from(a.sim_rig) != SimRigKind::Fast {
