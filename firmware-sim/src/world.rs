@@ -172,7 +172,25 @@ pub struct World {
     trace: BallTrace,
     tracing: bool,
     launch_us: u64,
+    /// Exposures a camera asked for and the scene each one took, in the order asked
+    /// ([`World::expose_at`]).
+    exposures: Vec<Exposure>,
+    next_exposure: u64,
 }
+
+/// One camera exposure asked of the world: its ticket, its time, and the scene once the
+/// world's clock has reached it.
+#[derive(Debug, Clone)]
+struct Exposure {
+    ticket: u64,
+    t_us: u64,
+    scene: Option<render::Scene>,
+}
+
+/// The most exposures the world keeps waiting at once: two per camera for a handful of
+/// clients. One asked for and never collected (its client gone) is dropped, oldest first,
+/// beyond it.
+const MAX_EXPOSURES: usize = 64;
 
 impl World {
     pub fn new(cfg: WorldConfig) -> Result<World, WorldError> {
@@ -253,6 +271,8 @@ impl World {
             trace: BallTrace::default(),
             tracing: false,
             launch_us: 0,
+            exposures: Vec::new(),
+            next_exposure: 0,
             cfg,
         })
     }
@@ -318,6 +338,59 @@ impl World {
             }
         }
         self.now_us = t_us;
+        self.take_due_exposures();
+    }
+
+    /// Ask for the scene at world time `t_us`, as a camera's shutter would take it: the world
+    /// as it is at the end of the first advance that reaches `t_us` (within one of the
+    /// caller's steps of it), however long after that the scene is collected. A thread that
+    /// renders frames beside the loop that advances the world so shows each frame's scene at
+    /// its own time, not at whenever the thread was next scheduled. Collect it with
+    /// [`World::take_exposure`].
+    pub fn expose_at(&mut self, t_us: u64) -> u64 {
+        let ticket = self.next_exposure;
+        self.next_exposure += 1;
+        if self.exposures.len() >= MAX_EXPOSURES {
+            self.exposures.remove(0);
+        }
+        self.exposures.push(Exposure {
+            ticket,
+            t_us,
+            scene: None,
+        });
+        self.take_due_exposures();
+        ticket
+    }
+
+    /// The scene of exposure `ticket` and its time, once the world has reached that time (the
+    /// exposure is then forgotten); `None` before, or for a ticket it does not hold.
+    pub fn take_exposure(&mut self, ticket: u64) -> Option<(render::Scene, u64)> {
+        let i = self
+            .exposures
+            .iter()
+            .position(|e| e.ticket == ticket && e.scene.is_some())?;
+        let e = self.exposures.remove(i);
+        e.scene.map(|s| (s, e.t_us))
+    }
+
+    /// Whether the world still holds exposure `ticket` (taken or waiting).
+    pub fn holds_exposure(&self, ticket: u64) -> bool {
+        self.exposures.iter().any(|e| e.ticket == ticket)
+    }
+
+    fn take_due_exposures(&mut self) {
+        if self
+            .exposures
+            .iter()
+            .any(|e| e.scene.is_none() && e.t_us <= self.now_us)
+        {
+            let scene = render::Scene::of(self);
+            for e in &mut self.exposures {
+                if e.scene.is_none() && e.t_us <= self.now_us {
+                    e.scene = Some(scene.clone());
+                }
+            }
+        }
     }
 
     /// Advance virtual time by `dt_us`.

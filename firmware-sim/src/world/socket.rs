@@ -20,7 +20,7 @@ use std::time::Duration;
 use protocol::camera_socket::{self as wire, FrameFields, ReplyKind, Request, FRAME_HEADER_LEN};
 
 use super::camera::Side;
-use super::render::{Frame, Renderer, Scene};
+use super::render::{Frame, Renderer};
 use super::World;
 
 /// Something that can produce a camera's next frame after a given world time, waiting for the
@@ -71,20 +71,27 @@ impl FrameSource for SharedWorldCameras {
     }
 
     fn frame_after(&self, side: Side, after_us: u64) -> Result<Frame, String> {
-        let mut target = None;
+        // The scene is taken by the loop that advances the world, at the tick that reaches
+        // the frame's time: a thread scheduled late (a loaded host) still draws the world as it
+        // was at the frame's time, not as it is when the thread runs.
+        let ticket = {
+            let mut w = self.world.lock().unwrap_or_else(PoisonError::into_inner);
+            let t = w
+                .config()
+                .cameras
+                .frame_time_after(side, after_us.max(w.now_us()));
+            w.expose_at(t)
+        };
         loop {
-            let scene = {
-                let w = self.world.lock().unwrap_or_else(PoisonError::into_inner);
-                let t = *target.get_or_insert_with(|| {
-                    w.config()
-                        .cameras
-                        .frame_time_after(side, after_us.max(w.now_us()))
-                });
-                // The loop advances the world in small increments; the frame shows the world
-                // at most one increment after its nominal time.
-                (w.now_us() >= t).then(|| (Scene::of(&w), t))
+            let taken = {
+                let mut w = self.world.lock().unwrap_or_else(PoisonError::into_inner);
+                match w.take_exposure(ticket) {
+                    Some(taken) => Some(taken),
+                    None if w.holds_exposure(ticket) => None,
+                    None => return Err("the world dropped this frame's exposure".into()),
+                }
             };
-            if let Some((scene, t)) = scene {
+            if let Some((scene, t)) = taken {
                 // Drawn without holding the world: the firmware keeps running meanwhile.
                 let mut r = self.renderer.lock().unwrap_or_else(PoisonError::into_inner);
                 return Ok(r.render_scene(&scene, side, t));
@@ -271,5 +278,60 @@ mod tests {
         let err = CameraServer::bind(&path, source).err().unwrap();
         assert!(err.to_string().contains("not a socket"), "{err}");
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "keep me");
+    }
+
+    /// A frame asked for while the loop that advances the world runs on in a burst (the
+    /// camera's thread not scheduled meanwhile) shows the ball where it was at the frame's
+    /// time: pixel for pixel the frame of a twin world stopped at that time.
+    #[test]
+    fn a_frame_shows_the_world_at_its_time_however_late_its_thread_runs() {
+        let mut w = World::new(WorldConfig::default()).unwrap();
+        // Three metres out in front of the robot (its +Y), in both cameras' view, rolling
+        // away.
+        let at = w.robot_to_world([0.0, 3_000.0, 0.0]);
+        let on = w.robot_to_world([0.0, 4_000.0, 0.0]);
+        w.place_ball(at[0], at[1]).unwrap();
+        w.roll_ball(1_500.0, (on[1] - at[1]).atan2(on[0] - at[0]));
+        let twin = w.clone();
+        let shared = Arc::new(Mutex::new(w));
+        let cams = Arc::new(SharedWorldCameras::new(shared.clone()));
+        let asking = {
+            let cams = cams.clone();
+            std::thread::spawn(move || cams.frame_after(Side::Left, 0))
+        };
+        while !shared.lock().unwrap().holds_exposure(0) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        {
+            // 300 ms of 1 ms ticks under one hold of the lock: the ball rolls ~40 cm on.
+            let mut w = shared.lock().unwrap();
+            for _ in 0..300 {
+                w.advance_by(1_000);
+            }
+        }
+        let frame = asking.join().unwrap().unwrap();
+        let mut twin = twin;
+        while twin.now_us() < frame.t_us {
+            twin.advance_by(1_000);
+        }
+        let late = shared.lock().unwrap().now_us();
+        assert!(late >= frame.t_us + 250_000, "{late} {}", frame.t_us);
+        let mut r = Renderer::new(&twin);
+        let expected = r.render_stamped(&twin, Side::Left, frame.t_us);
+        assert!(
+            expected.pixels == frame.pixels,
+            "the frame is not its time's"
+        );
+        let world = shared.lock().unwrap();
+        let (a, b) = (
+            twin.ball_world_mm().unwrap(),
+            world.ball_world_mm().unwrap(),
+        );
+        assert!(
+            (a[0] - b[0]).hypot(a[1] - b[1]) > 200.0,
+            "the ball did not roll on in the burst: {a:?} {b:?}"
+        );
+        let now = Renderer::new(&twin).render_stamped(&world, Side::Left, frame.t_us);
+        assert!(now.pixels != frame.pixels, "the ball is not in the frame");
     }
 }
