@@ -373,9 +373,11 @@ fn a_thin_cup_cut_by_a_shadow_edge_is_found_whole() {
     assert!(e < 2.0, "error {e:.2} px: {cup:?}");
 }
 
-/// A cup partly in a shadow shows only its sunlit part, narrower than the calibration's
-/// expected size at its row: the calibrated finder takes it by its own evidence, as the finder
-/// without a calibration does, and a calibration never finds fewer cups than none.
+/// A cup partly in a shadow, 1.3 px tall 6 m from a 0.30 m mount, with a sunlit part as pale as
+/// 0.7 of its green: the calibrated finder takes the part it can see, narrower than expected
+/// at its row but as wide as a thin cup keeps, and the finder without a calibration finds it
+/// too (a calibration never finds fewer cups than none). The centroid lies about a pixel from
+/// the whole cup's (the frame set judges a cup found within 3 px).
 #[test]
 fn a_cup_half_in_shadow_is_found_with_the_calibration_too() {
     let cam = PinholeCamera::new(640, 480, MOUNTS[1]);
@@ -384,24 +386,34 @@ fn a_cup_half_in_shadow_is_found_with_the_calibration_too() {
         .unwrap()
         .render(true);
     let (ti, tj, _) = r.truth.unwrap();
-    let search = calibrated(&cam).search(&r.grey);
-    // The expected sizes alone refuse it as too narrow.
-    assert!(
-        search.rejected.iter().any(|rej| matches!(
-            rej.reason,
-            host::vision::Rejection::Width { width_px, expected_px }
-                if (width_px as f64) < 0.8 * expected_px
-                    && (rej.region.i0 as f64) < ti
-                    && (rej.region.i1 as f64) > ti
-        )),
-        "{:?}",
-        search.rejected
-    );
-    let cup = search.cup.expect("the cup, found from any mount");
-    // The centroid is the sunlit part's, about a pixel from the whole cup's (the frame set
-    // judges a cup found within 3 px).
+    let cup = calibrated(&cam).find(&r.grey).expect("the cup");
     let e = (cup.centroid_i - ti).hypot(cup.centroid_j - tj);
     assert!(e < 1.5, "{e:.3} px from the truth: {cup:?}");
-    let without = CupFinder::any_mount().find(&r.grey).unwrap();
-    assert_eq!(without.centroid_i, cup.centroid_i);
+    let without = CupFinder::any_mount()
+        .find(&r.grey)
+        .expect("the cup from any mount");
+    let e0 = (without.centroid_i - ti).hypot(without.centroid_j - tj);
+    assert!(e0 < 1.5, "{e0:.3} px from the truth: {without:?}");
+}
+
+/// A cup 2 px tall 8 m from a 0.40 m mount rolled 4°, crossed by a steep shadow edge: its
+/// sunlit part lies on the row above its shaded part. One level keeps only the shaded part
+/// (5 px from the whole cup's centroid); the column-by-column cut, which may use the row on
+/// either side of that part's, takes it whole, with and without a calibration.
+#[test]
+fn a_cup_whose_sunlit_part_is_a_row_above_its_shaded_part_is_found_whole() {
+    let cam = PinholeCamera::new(1280, 720, MOUNTS[2]);
+    let r = scene(cam, Light::MORNING, 648, Some(8000.0), set_extras(true))
+        .unwrap()
+        .render(true);
+    let (ti, tj, _) = r.truth.unwrap();
+    for (what, finder) in [
+        ("without", CupFinder::any_mount()),
+        ("with", calibrated(&cam)),
+    ] {
+        let cup = finder.find(&r.grey).expect(what);
+        assert!(cup.bbox.height() >= 2, "{what}: {cup:?}");
+        let e = (cup.centroid_i - ti).hypot(cup.centroid_j - tj);
+        assert!(e < 0.5, "{what}: {e:.2} px from the truth: {cup:?}");
+    }
 }

@@ -904,10 +904,12 @@ impl CupFinder {
         split.share = 0.5 * (f64::from(m) / g_core + 1.0);
         let level = Level::Split(&split);
         // The cup is as tall in the sun as in the shade: the new cut stays within the first
-        // cut's rows and the one either side, or it has run off along the shadow's edge.
+        // cut's rows and the one either side, or it has run off along the shadow's edge. (A
+        // blob that reaches a window's border row is too large for it: the window's borders
+        // are the rows the green was read on, one beyond those the cut may use.)
         let window = Rect {
-            j0: ja as u32 + 1,
-            j1: jb as u32,
+            j0: ja as u32,
+            j1: jb as u32 + 1,
             ..window
         };
         let (contour, bbox) = trace_blob(frame, window, level, (mi, mj)).ok()?;
