@@ -417,3 +417,28 @@ fn a_cup_whose_sunlit_part_is_a_row_above_its_shaded_part_is_found_whole() {
         assert!(e < 0.5, "{what}: {e:.2} px from the truth: {cup:?}");
     }
 }
+
+/// A cup 1.2 px tall 5 m from a 0.30 m mount in overcast light, beside a shadow's edge: under
+/// the level the expected sizes cut it at, it merges with the shade into a blob four rows tall,
+/// refused as too tall. The pass as from any mount cuts the cup out of that blob, and the
+/// calibrated finder takes it: a refusal of a blob taller than the cup is not the cup's.
+#[test]
+fn a_cup_merged_into_a_taller_blob_under_the_sized_level_is_found_with_the_calibration() {
+    let cam = PinholeCamera::new(640, 480, MOUNTS[1]);
+    let r = scene(cam, Light::OVERCAST, 475, Some(5000.0), set_extras(true))
+        .unwrap()
+        .render(false);
+    let (ti, tj, _) = r.truth.unwrap();
+    let search = calibrated(&cam).search(&r.grey);
+    let cup = search.cup.clone().expect("the cup");
+    assert!(
+        search.rejected.iter().any(|rej| matches!(
+            rej.reason,
+            host::vision::Rejection::Height { height_px, .. } if height_px > cup.bbox.height()
+        ) && rej.region.contains(ti as u32, tj as u32)),
+        "{:?}",
+        search.rejected
+    );
+    let e = (cup.centroid_i - ti).hypot(cup.centroid_j - tj);
+    assert!(e < 1.0, "{e:.2} px from the truth: {cup:?}");
+}

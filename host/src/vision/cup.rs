@@ -26,8 +26,10 @@
 //!    aspect of a 108 mm circle seen from *some* mount of the [`MountPrior`].
 //! 5. Every blob that passes is a candidate cup; the most cup-like (darkest, most solid) wins.
 //!    With expected sizes and none passing, the frame is searched again as from any mount, and
-//!    the cup found so is taken where the expected sizes refused that blob only as too narrow
-//!    (a cup partly in a shadow shows only its sunlit part).
+//!    the cup found so is taken where the expected sizes refused the blobs that held its centre
+//!    only for their size: as too narrow (a cup partly in a shadow shows only its sunlit part),
+//!    or as too wide or too tall where the cup found is smaller than that blob and within the
+//!    expected size (the cup merged with shade under the sized pass's level).
 //! 6. The centroid is grey-weighted over the region and a 1-pixel rim, against the green on the
 //!    same row either side of it (which follows a shadow edge across the cup): anti-aliased rim
 //!    pixels count by how dark they are, which makes it sub-pixel even for a cup a pixel tall.
@@ -523,10 +525,14 @@ impl CupFinder {
     /// The best cup, with the rejected blobs and candidates on the way.
     ///
     /// With expected sizes, a frame where no blob fits them is searched again as from any
-    /// mount. A cup found so is taken if the expected sizes refused that blob only as too
-    /// narrow: a cup partly in a shadow shows only its sunlit part, narrower than the whole
-    /// cup the sizes expect, but by its own evidence still a cup. A blob they refused for
-    /// anything else (too wide, too tall, too pale for its size) stays refused.
+    /// mount. A cup found so is taken if the expected sizes refused the blobs that held its
+    /// centre only for their size: as too narrow (a cup partly in a shadow shows only its
+    /// sunlit part, narrower than the whole cup the sizes expect, but by its own evidence still
+    /// a cup), or as too wide or too tall where the cup found is narrower or shorter than the
+    /// refused blob and within the expected size (under the sized pass's level the cup merged
+    /// with shade beside it, which the pass from any mount cut it out of). A blob refused for
+    /// anything else (too pale for its size, ragged, in no place a cup is expected), or as too
+    /// large when the cup found is as large, stays refused.
     pub fn search(&self, frame: &GreyFrame) -> CupSearch {
         let mut out = self.search_sized(frame);
         let Some(any) = self.any_mount.as_deref().filter(|_| out.cup.is_none()) else {
@@ -535,17 +541,37 @@ impl CupFinder {
         let alt = any.search_sized(frame);
         out.candidates += alt.candidates;
         if let Some(cup) = alt.cup {
+            let cfg = &self.config;
+            let (ci, cj) = (cup.centroid_i.round(), cup.centroid_j.round());
+            let (cw, ch) = (f64::from(cup.bbox.width()), f64::from(cup.bbox.height()));
+            // The refusals of blobs that held the cup's centre: the cup itself, or a blob the
+            // cup was merged into under the sized pass's level.
             let mut refused = out
                 .rejected
                 .iter()
-                .filter(|r| r.region.overlaps(&cup.bbox))
+                .filter(|r| ci >= 0.0 && cj >= 0.0 && r.region.contains(ci as u32, cj as u32))
                 .peekable();
-            let only_narrow = refused.peek().is_some()
-                && refused.all(|r| {
-                    matches!(r.reason, Rejection::Width { width_px, expected_px }
-                        if f64::from(width_px) < expected_px)
+            let only_size = refused.peek().is_some()
+                && refused.all(|r| match r.reason {
+                    // The sunlit part of a cup partly in a shadow.
+                    Rejection::Width {
+                        width_px,
+                        expected_px,
+                    } if f64::from(width_px) < expected_px => true,
+                    // A blob wider or taller than a cup, which the pass from any mount cut
+                    // the cup out of: the cup itself is narrower (shorter) than that blob and
+                    // within the expected size.
+                    Rejection::Width {
+                        width_px,
+                        expected_px,
+                    } => cw < f64::from(width_px) && cw <= cfg.width_range.1 * expected_px + 1.0,
+                    Rejection::Height {
+                        height_px,
+                        expected_px,
+                    } => ch < f64::from(height_px) && ch <= cfg.height_range.1 * expected_px + 1.5,
+                    _ => false,
                 });
-            if only_narrow {
+            if only_size {
                 out.accepted += 1;
                 out.cup = Some(cup);
             }
