@@ -373,6 +373,29 @@ fn a_thin_cup_cut_by_a_shadow_edge_is_found_whole() {
     assert!(e < 2.0, "error {e:.2} px: {cup:?}");
 }
 
+/// A frame of the set with a shadow's edge across the green and a cup `d_mm` away: its
+/// camera, the frame, and the true centroid.
+fn shadowed(
+    (w, h): (u32, u32),
+    mount: usize,
+    light: Light,
+    seed: u64,
+    d_mm: f64,
+    colour: bool,
+) -> (PinholeCamera, host::capture::GreyFrame, (f64, f64)) {
+    let cam = PinholeCamera::new(w, h, MOUNTS[mount]);
+    let r = scene(cam, light, seed, Some(d_mm), set_extras(true))
+        .unwrap()
+        .render(colour);
+    let (ti, tj, _) = r.truth.unwrap();
+    (cam, r.grey, (ti, tj))
+}
+
+/// How far a cup's centroid is from the truth, px.
+fn off(cup: &host::vision::CupDetection, (ti, tj): (f64, f64)) -> f64 {
+    (cup.centroid_i - ti).hypot(cup.centroid_j - tj)
+}
+
 /// A cup partly in a shadow, 1.3 px tall 6 m from a 0.30 m mount, with a sunlit part as pale as
 /// 0.7 of its green: the calibrated finder takes the part it can see, narrower than expected
 /// at its row but as wide as a thin cup keeps, and the finder without a calibration finds it
@@ -380,20 +403,13 @@ fn a_thin_cup_cut_by_a_shadow_edge_is_found_whole() {
 /// the whole cup's (the frame set judges a cup found within 3 px).
 #[test]
 fn a_cup_half_in_shadow_is_found_with_the_calibration_too() {
-    let cam = PinholeCamera::new(640, 480, MOUNTS[1]);
-    let extras = set_extras(true);
-    let r = scene(cam, Light::OVERCAST, 485, Some(6000.0), extras)
-        .unwrap()
-        .render(true);
-    let (ti, tj, _) = r.truth.unwrap();
-    let cup = calibrated(&cam).find(&r.grey).expect("the cup");
-    let e = (cup.centroid_i - ti).hypot(cup.centroid_j - tj);
-    assert!(e < 1.5, "{e:.3} px from the truth: {cup:?}");
+    let (cam, grey, truth) = shadowed((640, 480), 1, Light::OVERCAST, 485, 6000.0, true);
+    let cup = calibrated(&cam).find(&grey).expect("the cup");
+    assert!(off(&cup, truth) < 1.5, "{cup:?}");
     let without = CupFinder::any_mount()
-        .find(&r.grey)
+        .find(&grey)
         .expect("the cup from any mount");
-    let e0 = (without.centroid_i - ti).hypot(without.centroid_j - tj);
-    assert!(e0 < 1.5, "{e0:.3} px from the truth: {without:?}");
+    assert!(off(&without, truth) < 1.5, "{without:?}");
 }
 
 /// A cup 2 px tall 8 m from a 0.40 m mount rolled 4°, crossed by a steep shadow edge: its
@@ -402,19 +418,14 @@ fn a_cup_half_in_shadow_is_found_with_the_calibration_too() {
 /// either side of that part's, takes it whole, with and without a calibration.
 #[test]
 fn a_cup_whose_sunlit_part_is_a_row_above_its_shaded_part_is_found_whole() {
-    let cam = PinholeCamera::new(1280, 720, MOUNTS[2]);
-    let r = scene(cam, Light::MORNING, 648, Some(8000.0), set_extras(true))
-        .unwrap()
-        .render(true);
-    let (ti, tj, _) = r.truth.unwrap();
+    let (cam, grey, truth) = shadowed((1280, 720), 2, Light::MORNING, 648, 8000.0, true);
     for (what, finder) in [
         ("without", CupFinder::any_mount()),
         ("with", calibrated(&cam)),
     ] {
-        let cup = finder.find(&r.grey).expect(what);
+        let cup = finder.find(&grey).expect(what);
         assert!(cup.bbox.height() >= 2, "{what}: {cup:?}");
-        let e = (cup.centroid_i - ti).hypot(cup.centroid_j - tj);
-        assert!(e < 0.5, "{what}: {e:.2} px from the truth: {cup:?}");
+        assert!(off(&cup, truth) < 0.5, "{what}: {cup:?}");
     }
 }
 
@@ -424,12 +435,9 @@ fn a_cup_whose_sunlit_part_is_a_row_above_its_shaded_part_is_found_whole() {
 /// calibrated finder takes it: a refusal of a blob taller than the cup is not the cup's.
 #[test]
 fn a_cup_merged_into_a_taller_blob_under_the_sized_level_is_found_with_the_calibration() {
-    let cam = PinholeCamera::new(640, 480, MOUNTS[1]);
-    let r = scene(cam, Light::OVERCAST, 475, Some(5000.0), set_extras(true))
-        .unwrap()
-        .render(false);
-    let (ti, tj, _) = r.truth.unwrap();
-    let search = calibrated(&cam).search(&r.grey);
+    let (cam, grey, truth) = shadowed((640, 480), 1, Light::OVERCAST, 475, 5000.0, false);
+    let (ti, tj) = truth;
+    let search = calibrated(&cam).search(&grey);
     let cup = search.cup.clone().expect("the cup");
     assert!(
         search.rejected.iter().any(|rej| matches!(
@@ -439,6 +447,5 @@ fn a_cup_merged_into_a_taller_blob_under_the_sized_level_is_found_with_the_calib
         "{:?}",
         search.rejected
     );
-    let e = (cup.centroid_i - ti).hypot(cup.centroid_j - tj);
-    assert!(e < 1.0, "{e:.2} px from the truth: {cup:?}");
+    assert!(off(&cup, truth) < 1.0, "{cup:?}");
 }
