@@ -144,6 +144,17 @@ impl CupFinderConfig {
             self.width_range.0
         }
     }
+
+    /// The widest blob accepted for a cup expected `width_px` wide, px.
+    fn max_width_px(&self, width_px: f64) -> f64 {
+        self.width_range.1 * width_px + 1.0
+    }
+
+    /// The tallest blob accepted for a cup expected `height_px` tall, px (a pixel and a half
+    /// more for far cups whose height the threshold cannot resolve).
+    fn max_height_px(&self, height_px: f64) -> f64 {
+        self.height_range.1 * height_px + 1.5
+    }
 }
 
 /// A found cup. Pixel centres are at integer coordinates; i is the column, j the row.
@@ -504,9 +515,9 @@ impl CupFinder {
                         table.row_extent(j).map(|e| RowBounds {
                             min_width_px: cfg.min_width_factor(e.min_height_px, true)
                                 * e.min_width_px,
-                            max_width_px: cfg.width_range.1 * e.max_width_px + 1.0,
+                            max_width_px: cfg.max_width_px(e.max_width_px),
                             min_height_px: (cfg.height_range.0 * e.min_height_px - 1.5).max(0.5),
-                            max_height_px: cfg.height_range.1 * e.max_height_px + 1.5,
+                            max_height_px: cfg.max_height_px(e.max_height_px),
                         })
                     })
                     .collect();
@@ -564,11 +575,11 @@ impl CupFinder {
                     Rejection::Width {
                         width_px,
                         expected_px,
-                    } => cw < f64::from(width_px) && cw <= cfg.width_range.1 * expected_px + 1.0,
+                    } => cw < f64::from(width_px) && cw <= cfg.max_width_px(expected_px),
                     Rejection::Height {
                         height_px,
                         expected_px,
-                    } => ch < f64::from(height_px) && ch <= cfg.height_range.1 * expected_px + 1.5,
+                    } => ch < f64::from(height_px) && ch <= cfg.max_height_px(expected_px),
                     _ => false,
                 });
             if only_size {
@@ -1123,7 +1134,7 @@ impl CupFinder {
                     }));
                 }
                 if (bw as f64) < cfg.min_width_factor(exp.height_px, level_green) * exp.width_px
-                    || (bw as f64) > cfg.width_range.1 * exp.width_px + 1.0
+                    || (bw as f64) > cfg.max_width_px(exp.width_px)
                 {
                     return Err(reject(Rejection::Width {
                         width_px: bw,
@@ -1131,7 +1142,7 @@ impl CupFinder {
                     }));
                 }
                 if (bh as f64) < cfg.height_range.0 * exp.height_px - 1.5
-                    || (bh as f64) > cfg.height_range.1 * exp.height_px + 1.5
+                    || (bh as f64) > cfg.max_height_px(exp.height_px)
                 {
                     return Err(reject(Rejection::Height {
                         height_px: bh,
