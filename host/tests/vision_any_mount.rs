@@ -449,3 +449,33 @@ fn a_cup_merged_into_a_taller_blob_under_the_sized_level_is_found_with_the_calib
     );
     assert!(off(&cup, truth) < 1.0, "{cup:?}");
 }
+
+/// A cup 0.8 px tall 6 m from a 0.30 m mount in morning light, on the very row a shadow's
+/// edge runs along: its row is half-lit, twice as bright as the shade under it, so one level
+/// read from the shade, or cut column by column, keeps only the core's third of its width.
+/// Cut against its own row's green it is found whole, with and without a calibration.
+#[test]
+fn a_thin_cup_on_the_row_a_shadow_runs_along_is_found_whole() {
+    let (cam, grey, truth) = shadowed((640, 480), 1, Light::MORNING, 341, 6000.0, true);
+    for (what, finder) in [
+        ("without", CupFinder::any_mount()),
+        ("with", calibrated(&cam)),
+    ] {
+        let cup = finder.find(&grey).expect(what);
+        assert!(cup.bbox.width() >= 12, "{what}: {cup:?}");
+        assert!(off(&cup, truth) < 1.0, "{what}: {cup:?}");
+    }
+}
+
+/// A cup 0.8 px tall 6 m from a 0.30 m mount in overcast light, an oblique shadow's edge
+/// through its middle: under one level it merges with the shade into a blob four rows tall,
+/// refused as too tall, and the look along its core's row took the light for level (the green
+/// either side within 15 %). The two ends of its window differ more, and the column-by-column
+/// cut across the edge takes it.
+#[test]
+fn a_thin_cup_an_edge_crosses_where_its_row_looks_level_is_found_with_the_calibration() {
+    let (cam, grey, truth) = shadowed((640, 480), 1, Light::OVERCAST, 476, 6000.0, false);
+    let cup = calibrated(&cam).find(&grey).expect("the cup");
+    assert!(cup.bbox.height() <= 3, "{cup:?}");
+    assert!(off(&cup, truth) < 1.5, "{cup:?}");
+}

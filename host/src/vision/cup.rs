@@ -307,14 +307,16 @@ impl Default for CupFinder {
     }
 }
 
-/// The threshold a blob is cut at: one level, or one per column (beside a shadow edge, half-way
-/// between the core's darkness and the green in each column).
+/// The threshold a blob is cut at: one level, or one per pixel (beside a shadow edge, half-way
+/// between the core's darkness and the green in each column, or on each row).
 #[derive(Debug, Clone, Copy)]
 enum Level<'a> {
     Flat(u8),
     /// Half-way between the core's share of its green and each pixel's own green, across a
     /// shadow's edge.
     Split(&'a ShadowSplit),
+    /// The same against each row's own green, read either side of the blob.
+    Rows(&'a RowGreen),
 }
 
 impl Level<'_> {
@@ -323,16 +325,133 @@ impl Level<'_> {
         match *self {
             Level::Flat(l) => l,
             Level::Split(s) => (s.share * s.green(i, j)).clamp(0.0, 254.0) as u8,
+            Level::Rows(r) => (r.share * r.green(i, j)).clamp(0.0, 254.0) as u8,
         }
     }
 
-    /// The green a pixel's level was cut from, if cut pixel by pixel.
+    /// The green a pixel is weighed against, if not the row's green either side of the blob
+    /// (which [`weighted_centroid`] reads itself).
     #[inline]
     fn green(&self, i: i32, j: i32) -> Option<f64> {
         match *self {
-            Level::Flat(_) => None,
+            Level::Flat(_) | Level::Rows(_) => None,
             Level::Split(s) => Some(s.green(i, j)),
         }
+    }
+}
+
+/// The green of each row around a thin blob, read at the two ends of its window (the mean of
+/// [`ROW_GREEN_RUN`] pixels) and taken as straight between them. A cup under a few pixels tall
+/// lies on a row or two, and the green of its own rows is what darkens under it, whatever the
+/// light does above and below: a shadow's edge along the cup's row leaves that row half-lit,
+/// brighter than the shade under it and dimmer than the sun above.
+#[derive(Debug)]
+struct RowGreen {
+    i0: i32,
+    i1: i32,
+    j0: i32,
+    ends: Vec<(f64, f64)>,
+    /// The core's darkness as a share of its row's green, half-way to the green: the cut.
+    share: f64,
+    /// The green at the core, and the core's row.
+    core_green: f64,
+    core_row: i32,
+    /// The window's left and right ends differ: a shadow's edge crosses the rows.
+    across: bool,
+}
+
+/// Pixels averaged at each end of a row for [`RowGreen`]: σ = 6 noise becomes 2.7.
+const ROW_GREEN_RUN: i32 = 5;
+
+impl RowGreen {
+    /// The rows of a thin blob's first cut `first` and two either side, across `window`; None
+    /// at the frame's top or bottom, or where the light is level.
+    fn around(
+        frame: &GreyFrame,
+        window: Rect,
+        first: Rect,
+        (mi, mj, m, _): (u32, u32, u8, f64),
+    ) -> Option<Self> {
+        let (ja, jb) = (first.j0 as i32 - 2, first.j1 as i32 + 1);
+        if ja < 0 || jb >= frame.height() as i32 {
+            return None;
+        }
+        RowGreen::new(
+            frame,
+            (window.i0 as i32, window.i1 as i32),
+            (ja, jb),
+            (mi as i32, mj as i32, m),
+        )
+    }
+
+    /// Rows `ja..=jb` between columns `i0` and `i1 - 1`, the blob's core at `(mi, mj)` of grey `m`.
+    fn new(
+        frame: &GreyFrame,
+        (i0, i1): (i32, i32),
+        (ja, jb): (i32, i32),
+        (mi, mj, m): (i32, i32, u8),
+    ) -> Option<Self> {
+        if i1 - i0 < 2 * ROW_GREEN_RUN + 1 {
+            return None;
+        }
+        let ends = (ja..=jb)
+            .map(|j| {
+                let line = frame.row(j as u32);
+                let run = |a: i32| {
+                    let s: u32 = line[a as usize..(a + ROW_GREEN_RUN) as usize]
+                        .iter()
+                        .map(|&p| u32::from(p))
+                        .sum();
+                    f64::from(s) / f64::from(ROW_GREEN_RUN)
+                };
+                (run(i0), run(i1 - ROW_GREEN_RUN))
+            })
+            .collect::<Vec<(f64, f64)>>();
+        // Under level light the one level has cut the blob as well as this would. Level: the
+        // left ends and the right ends, and the top two rows' ends and the bottom two rows',
+        // each as bright as the other within [`LEVEL_GREEN`] (means over many pixels, so that
+        // noise does not pass for a shadow).
+        let mean = |v: &mut dyn Iterator<Item = f64>| {
+            let (s, n) = v.fold((0.0, 0.0), |(s, n), x| (s + x, n + 1.0));
+            s / f64::max(n, 1.0)
+        };
+        let both = |e: &(f64, f64)| 0.5 * (e.0 + e.1);
+        let left = mean(&mut ends.iter().map(|e| e.0));
+        let right = mean(&mut ends.iter().map(|e| e.1));
+        let top = mean(&mut ends.iter().take(2).map(both));
+        let bottom = mean(&mut ends.iter().rev().take(2).map(both));
+        let level = |a: f64, b: f64| a.min(b) >= LEVEL_GREEN * a.max(b);
+        if level(left, right) && level(top, bottom) {
+            return None;
+        }
+        let mut rows = RowGreen {
+            i0,
+            i1,
+            j0: ja,
+            ends,
+            share: 0.5,
+            core_green: 0.0,
+            core_row: mj,
+            across: !level(left, right),
+        };
+        rows.core_green = rows.green(mi, mj);
+        if rows.core_green <= f64::from(m) {
+            return None;
+        }
+        rows.share = 0.5 * (f64::from(m) / rows.core_green + 1.0);
+        Some(rows)
+    }
+
+    fn green(&self, i: i32, j: i32) -> f64 {
+        let k = (j - self.j0).clamp(0, self.ends.len() as i32 - 1).max(0) as usize;
+        let Some(&(l, r)) = self.ends.get(k) else {
+            return 0.0;
+        };
+        // The runs' centres.
+        let half = f64::from(ROW_GREEN_RUN - 1) / 2.0;
+        let (a, b) = (f64::from(self.i0) + half, f64::from(self.i1 - 1) - half);
+        let t = ((f64::from(i) - a) / (b - a).max(1.0)).clamp(0.0, 1.0);
+        l + t * (r - l)
     }
 }
 
@@ -835,6 +954,7 @@ impl CupFinder {
         let mut last_region = near;
         // The region of the first cut traced (the widest), kept if the blob fails.
         let mut first_cut = None;
+        let mut second_tried = false;
         let outcome = 'cuts: {
             for _ in 0..4 {
                 match trace_blob(frame, window, Level::Flat(level), (mi, mj)) {
@@ -853,15 +973,42 @@ impl CupFinder {
                             first_cut = row_spans(&contour);
                         }
                         if thin_by_shadow {
+                            let core = (mi, mj, m, mean3);
                             if let Some(c) =
-                                self.across_shadow(frame, plan, window, bbox, (mi, mj, m, mean3))
+                                self.across_shadow(frame, plan, window, bbox, core, true)
                             {
                                 break 'cuts Ok(c);
                             }
                         }
+                        let cut = bbox;
                         let (contour, bbox, lvl) = self.refine(frame, contour, bbox, level, m, bg);
                         let lvl = Level::Flat(lvl);
-                        match self.measure(frame, plan, &contour, bbox, lvl, (mean3, level_green)) {
+                        let mut measured =
+                            self.measure(frame, plan, &contour, bbox, lvl, (mean3, level_green));
+                        // A thin blob refused under one level may be a cup in uneven light that
+                        // the look along its core's row took for level: cut across the shadow's
+                        // edge column by column where the two ends of the window differ, and
+                        // against each row's own green where the rows above and below do (an
+                        // edge along the cup's rows).
+                        if measured.is_err() && !second_tried && cut.height() <= SHADOW_CUT_ROWS {
+                            second_tried = true;
+                            let core = (mi, mj, m, mean3);
+                            let second = match RowGreen::around(frame, window, cut, core) {
+                                Some(rows) if rows.across => (!thin_by_shadow)
+                                    .then(|| {
+                                        self.across_shadow(frame, plan, window, cut, core, false)
+                                    })
+                                    .flatten(),
+                                Some(rows) => {
+                                    self.across_rows(frame, plan, window, cut, &rows, core)
+                                }
+                                None => None,
+                            };
+                            if let Some(c) = second {
+                                measured = Ok(c);
+                            }
+                        }
+                        match measured {
                             Ok(c) => break 'cuts Ok(c),
                             // Merged with something darker than the green around it (a shadow, a
                             // leaf at its rim): try nearer the core.
@@ -912,8 +1059,9 @@ impl CupFinder {
     /// cup a few pixels tall: on the sunlit side its partly covered pixels mix the hole with a
     /// green twice as bright or more and stay above it. The green of a column is the dimmer of the
     /// three-pixel means two rows above and below the first cut (so a column the shadow's edge
-    /// crosses counts as shaded). Kept only when it is wider
-    /// than the first cut and passes as a cup (at the full width expected, if sizes are).
+    /// crosses counts as shaded). Kept when it passes as a cup (at the full width expected, if
+    /// sizes are) and, with `widen`, is wider than the first cut (a first cut that passed as a
+    /// cup is kept over one no wider).
     fn across_shadow(
         &self,
         frame: &GreyFrame,
@@ -921,6 +1069,7 @@ impl CupFinder {
         window: Rect,
         first: Rect,
         (mi, mj, m, core): (u32, u32, u8, f64),
+        widen: bool,
     ) -> Option<Candidate> {
         let (w, h) = (frame.width() as i32, frame.height() as i32);
         let (ja, jb) = (first.j0 as i32 - 2, first.j1 as i32 + 1);
@@ -950,7 +1099,7 @@ impl CupFinder {
             ..window
         };
         let (contour, bbox) = trace_blob(frame, window, level, (mi, mj)).ok()?;
-        if bbox.width() <= first.width() {
+        if widen && bbox.width() <= first.width() {
             return None;
         }
         // Cut on both sides of the edge, a thin cup keeps the middle of its width as on level
@@ -958,6 +1107,32 @@ impl CupFinder {
         // cup's allowance does not apply.
         let whole = split.edge.is_some();
         self.measure(frame, plan, &contour, bbox, level, (core, whole))
+            .ok()
+    }
+
+    /// A thin blob cut again half-way between the core's darkness and the green of each row
+    /// (`rows`, read for the rows of the first cut and two either side), within the first
+    /// cut's rows and one either side. Kept when it passes as a cup.
+    fn across_rows(
+        &self,
+        frame: &GreyFrame,
+        plan: &RowPlan,
+        window: Rect,
+        first: Rect,
+        rows: &RowGreen,
+        (mi, mj, _, core): (u32, u32, u8, f64),
+    ) -> Option<Candidate> {
+        let (ja, jb) = (first.j0 as i32 - 2, first.j1 as i32 + 1);
+        let level = Level::Rows(rows);
+        // As across a shadow's edge: a blob on the window's border rows or columns has run off
+        // beyond the rows and columns the green was read for.
+        let window = Rect {
+            j0: ja as u32,
+            j1: jb as u32 + 1,
+            ..window
+        };
+        let (contour, bbox) = trace_blob(frame, window, level, (mi, mj)).ok()?;
+        self.measure(frame, plan, &contour, bbox, level, (core, true))
             .ok()
     }
 
@@ -1046,7 +1221,7 @@ impl CupFinder {
             let line = &px[j * w + a as usize..=j * w + b as usize];
             match level {
                 Level::Flat(l) => dark += line.iter().filter(|&&p| p <= l).count() as u32,
-                Level::Split(_) => {
+                Level::Split(_) | Level::Rows(_) => {
                     for (t, &p) in line.iter().enumerate() {
                         if p <= level.at(a as i32 + t as i32, j as i32) {
                             dark += 1;
@@ -1089,10 +1264,16 @@ impl CupFinder {
                 return Err(reject(Rejection::Ragged { perimeter_ratio }));
             }
         }
-        let Some(cent) = weighted_centroid(frame, sj0, &spans, level) else {
+        let core_row = match level {
+            Level::Rows(r) => Some(r.core_row),
+            _ => None,
+        };
+        let Some(cent) = weighted_centroid(frame, sj0, &spans, level, core_row) else {
             return Err(reject(Rejection::NotDarkLocally));
         };
-        let dark_ratio = core / cent.green.max(1.0);
+        // Cut row by row, the core is weighed against the green beside the blob on its own row.
+        let green = cent.core_row_green.unwrap_or(cent.green);
+        let dark_ratio = core / green.max(1.0);
         let max_ratio = if minor >= THIN_CUP_PX {
             cfg.max_dark_ratio.0
         } else {
@@ -1313,7 +1494,7 @@ fn trace_blob(
     // One level is a constant the trace's every look compiles down to.
     match level {
         Level::Flat(l) => trace_blob_at(frame, win, move |_, _| l, start),
-        Level::Split(_) => trace_blob_at(frame, win, |i, j| level.at(i, j), start),
+        Level::Split(_) | Level::Rows(_) => trace_blob_at(frame, win, |i, j| level.at(i, j), start),
     }
 }
 
@@ -1444,6 +1625,8 @@ struct Centroid {
     i: f64,
     j: f64,
     green: f64,
+    /// The green either side of the blob on the core's row, when asked for and found.
+    core_row_green: Option<f64>,
 }
 
 /// Grey-weighted centroid over the region dilated by `RIM` and by the blob's fringe, weighting
@@ -1468,6 +1651,7 @@ fn weighted_centroid(
     sj0: i32,
     spans: &[(i32, i32)],
     level: Level<'_>,
+    core_row: Option<i32>,
 ) -> Option<Centroid> {
     let (w, h) = (frame.width() as i32, frame.height() as i32);
     let px = frame.pixels();
@@ -1536,6 +1720,7 @@ fn weighted_centroid(
     let mut weights: Vec<f64> = Vec::new();
     let (mut sw, mut si, mut sj) = (0f64, 0f64, 0f64);
     let (mut gsum, mut gn) = (0f64, 0f64);
+    let mut core_row_green = None;
     for k in -RIM..n + RIM {
         let j = sj0 + k;
         if j < 0 || j >= h {
@@ -1569,6 +1754,9 @@ fn weighted_centroid(
         };
         gsum += gl + gr;
         gn += 2.0;
+        if core_row == Some(j) {
+            core_row_green = Some(0.5 * (gl + gr));
+        }
         let span = f64::from((b - a).max(1));
         let (i0, i1) = (a.max(0), b.min(w - 1));
         if i0 > i1 {
@@ -1615,6 +1803,7 @@ fn weighted_centroid(
         i: si / sw,
         j: sj / sw,
         green: gsum / gn,
+        core_row_green,
     })
 }
 
