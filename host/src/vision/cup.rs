@@ -14,7 +14,12 @@
 //!    core. The blob's own window then gives the seed's optimal threshold (so the histogram
 //!    really is bimodal), kept when it outlines the same blob. A thin blob whose green is much
 //!    brighter on one side than the other (a shadow edge crossing the cup) is cut again with
-//!    a level per column, half-way between the core and that column's green.
+//!    a level per column, half-way between the core and that column's green. A thin blob
+//!    refused under one level is cut again once more where the light around it is uneven, as
+//!    the means at the two ends of its window and on the rows above and below it tell: column
+//!    by column where the ends differ (an edge across the rows), or against each row's own
+//!    green where the rows above and below differ (an edge along the cup's rows, which leaves
+//!    the cup's row half-lit).
 //! 4. The blob must look like a hole in the green: dark against the green right around it,
 //!    solid, an ellipse (not a box), its major axis near horizontal unless it is nearly round,
 //!    a smooth border; and of a size a cup can have there: with expected sizes (the nominal
