@@ -349,7 +349,9 @@ fn any_mount_full_set_with_table() {
             miss6
         );
     }
-    for (k, what) in [(0, "without"), (1, "with")] {
+    // With the calibration first: a failure without one does not hide how the calibrated
+    // finder did.
+    for (k, what) in [(1, "with"), (0, "without")] {
         let outs: Vec<Outcome> = both.iter().map(|b| b[k].clone()).collect();
         check(&outs, what);
     }
