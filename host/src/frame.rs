@@ -298,7 +298,7 @@ impl GreyFrame {
             D::ImageRgba8(c) => c
                 .into_raw()
                 .chunks_exact(4)
-                .map(|p| luma601(p[0].into(), p[1].into(), p[2].into(), 255.0))
+                .map(|p| luma601_8(p[0], p[1], p[2]))
                 .collect(),
             D::ImageRgb16(c) => c
                 .into_raw()
@@ -328,7 +328,7 @@ impl GreyFrame {
         }
         let px = rgb
             .chunks_exact(3)
-            .map(|p| luma601(p[0].into(), p[1].into(), p[2].into(), 255.0))
+            .map(|p| luma601_8(p[0], p[1], p[2]))
             .collect();
         Self::from_pixels(width, height, px)
     }
@@ -367,10 +367,37 @@ fn luma601(r: f64, g: f64, b: f64, max: f64) -> u8 {
     y.round().clamp(0.0, 255.0) as u8
 }
 
+/// [`luma601`] of 8-bit (r, g, b), the same byte for every input, in integers: Y = N / 1000
+/// with N = 299 R + 587 G + 114 B, rounded. Only at a half (N ≡ 500 mod 1000) do the
+/// floating-point weights, a little off their decimals, decide which way it goes, and those
+/// inputs take [`luma601`] itself. A frame converts several times faster so.
+#[inline]
+fn luma601_8(r: u8, g: u8, b: u8) -> u8 {
+    let n = 299 * u32::from(r) + 587 * u32::from(g) + 114 * u32::from(b);
+    if n % 1000 == 500 {
+        luma601(r.into(), g.into(), b.into(), 255.0)
+    } else {
+        ((n + 500) / 1000) as u8
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    /// The integer luma of 8-bit colour is the floating-point one, for all 2²⁴ colours.
+    #[test]
+    fn the_integer_luma_is_the_floating_point_one_for_every_colour() {
+        for r in 0..=255u8 {
+            for g in 0..=255u8 {
+                for b in 0..=255u8 {
+                    let want = luma601(r.into(), g.into(), b.into(), 255.0);
+                    assert_eq!(luma601_8(r, g, b), want, "({r}, {g}, {b})");
+                }
+            }
+        }
+    }
 
     /// Folded 32 at a time, min, max and or give what a byte-by-byte fold gives, for every
     /// length around the chunk size and with the extreme byte anywhere.
