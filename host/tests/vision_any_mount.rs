@@ -393,6 +393,18 @@ fn shadowed(
     (cam, r.grey, (ti, tj))
 }
 
+/// The cup each finder finds in `grey`, without and with `cam` as the calibration, with which.
+fn found_both(
+    cam: &PinholeCamera,
+    grey: &host::capture::GreyFrame,
+) -> [(&'static str, host::vision::CupDetection); 2] {
+    [
+        ("without", CupFinder::any_mount()),
+        ("with", calibrated(cam)),
+    ]
+    .map(|(what, finder)| (what, finder.find(grey).expect(what)))
+}
+
 /// How far a cup's centroid is from the truth, px.
 fn off(cup: &host::vision::CupDetection, (ti, tj): (f64, f64)) -> f64 {
     (cup.centroid_i - ti).hypot(cup.centroid_j - tj)
@@ -421,11 +433,7 @@ fn a_cup_half_in_shadow_is_found_with_the_calibration_too() {
 #[test]
 fn a_cup_whose_sunlit_part_is_a_row_above_its_shaded_part_is_found_whole() {
     let (cam, grey, truth) = shadowed((1280, 720), 2, Light::MORNING, 648, 8000.0, true);
-    for (what, finder) in [
-        ("without", CupFinder::any_mount()),
-        ("with", calibrated(&cam)),
-    ] {
-        let cup = finder.find(&grey).expect(what);
+    for (what, cup) in found_both(&cam, &grey) {
         assert!(cup.bbox.height() >= 2, "{what}: {cup:?}");
         assert!(off(&cup, truth) < 0.5, "{what}: {cup:?}");
     }
@@ -459,11 +467,7 @@ fn a_cup_merged_into_a_taller_blob_under_the_sized_level_is_found_with_the_calib
 #[test]
 fn a_thin_cup_on_the_row_a_shadow_runs_along_is_found_whole() {
     let (cam, grey, truth) = shadowed((640, 480), 1, Light::MORNING, 341, 6000.0, true);
-    for (what, finder) in [
-        ("without", CupFinder::any_mount()),
-        ("with", calibrated(&cam)),
-    ] {
-        let cup = finder.find(&grey).expect(what);
+    for (what, cup) in found_both(&cam, &grey) {
         assert!(cup.bbox.width() >= 12, "{what}: {cup:?}");
         assert!(off(&cup, truth) < 1.0, "{what}: {cup:?}");
     }
