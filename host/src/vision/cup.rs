@@ -358,11 +358,27 @@ struct RowGreen {
     ends: Vec<(f64, f64)>,
     /// The core's darkness as a share of its row's green, half-way to the green: the cut.
     share: f64,
-    /// The green at the core, and the core's row.
-    core_green: f64,
+    /// The core's row.
     core_row: i32,
     /// The window's left and right ends differ: a shadow's edge crosses the rows.
     across: bool,
+}
+
+/// The rows a thin blob's second cut reads its green on, two either side of its first cut
+/// `first`, and the window it is traced in: those rows across `window`, so that the cut may
+/// use the first cut's rows and one either side (a blob that reaches the window's border rows
+/// has run off along a shadow's edge: it is too large). None at the frame's top or bottom.
+fn second_cut_rows(first: Rect, window: Rect, height: u32) -> Option<((i32, i32), Rect)> {
+    let (ja, jb) = (first.j0 as i32 - 2, first.j1 as i32 + 1);
+    if ja < 0 || jb >= height as i32 {
+        return None;
+    }
+    let traced = Rect {
+        j0: ja as u32,
+        j1: jb as u32 + 1,
+        ..window
+    };
+    Some(((ja, jb), traced))
 }
 
 /// Pixels averaged at each end of a row for [`RowGreen`]: σ = 6 noise becomes 2.7.
@@ -377,10 +393,7 @@ impl RowGreen {
         first: Rect,
         (mi, mj, m, _): (u32, u32, u8, f64),
     ) -> Option<Self> {
-        let (ja, jb) = (first.j0 as i32 - 2, first.j1 as i32 + 1);
-        if ja < 0 || jb >= frame.height() as i32 {
-            return None;
-        }
+        let ((ja, jb), _) = second_cut_rows(first, window, frame.height())?;
         RowGreen::new(
             frame,
             (window.i0 as i32, window.i1 as i32),
@@ -435,15 +448,14 @@ impl RowGreen {
             j0: ja,
             ends,
             share: 0.5,
-            core_green: 0.0,
             core_row: mj,
             across: !level(left, right),
         };
-        rows.core_green = rows.green(mi, mj);
-        if rows.core_green <= f64::from(m) {
+        let core_green = rows.green(mi, mj);
+        if core_green <= f64::from(m) {
             return None;
         }
-        rows.share = 0.5 * (f64::from(m) / rows.core_green + 1.0);
+        rows.share = 0.5 * (f64::from(m) / core_green + 1.0);
         Some(rows)
     }
 
@@ -1076,9 +1088,8 @@ impl CupFinder {
         (mi, mj, m, core): (u32, u32, u8, f64),
         widen: bool,
     ) -> Option<Candidate> {
-        let (w, h) = (frame.width() as i32, frame.height() as i32);
-        let (ja, jb) = (first.j0 as i32 - 2, first.j1 as i32 + 1);
-        if ja < 0 || jb >= h || w < 3 {
+        let ((ja, jb), traced) = second_cut_rows(first, window, frame.height())?;
+        if frame.width() < 3 {
             return None;
         }
         let mut split = ShadowSplit::new(
@@ -1095,15 +1106,8 @@ impl CupFinder {
         split.share = 0.5 * (f64::from(m) / g_core + 1.0);
         let level = Level::Split(&split);
         // The cup is as tall in the sun as in the shade: the new cut stays within the first
-        // cut's rows and the one either side, or it has run off along the shadow's edge. (A
-        // blob that reaches a window's border row is too large for it: the window's borders
-        // are the rows the green was read on, one beyond those the cut may use.)
-        let window = Rect {
-            j0: ja as u32,
-            j1: jb as u32 + 1,
-            ..window
-        };
-        let (contour, bbox) = trace_blob(frame, window, level, (mi, mj)).ok()?;
+        // cut's rows and the one either side, or it has run off along the shadow's edge.
+        let (contour, bbox) = trace_blob(frame, traced, level, (mi, mj)).ok()?;
         if widen && bbox.width() <= first.width() {
             return None;
         }
@@ -1127,16 +1131,11 @@ impl CupFinder {
         rows: &RowGreen,
         (mi, mj, _, core): (u32, u32, u8, f64),
     ) -> Option<Candidate> {
-        let (ja, jb) = (first.j0 as i32 - 2, first.j1 as i32 + 1);
+        let (_, traced) = second_cut_rows(first, window, frame.height())?;
         let level = Level::Rows(rows);
         // As across a shadow's edge: a blob on the window's border rows or columns has run off
         // beyond the rows and columns the green was read for.
-        let window = Rect {
-            j0: ja as u32,
-            j1: jb as u32 + 1,
-            ..window
-        };
-        let (contour, bbox) = trace_blob(frame, window, level, (mi, mj)).ok()?;
+        let (contour, bbox) = trace_blob(frame, traced, level, (mi, mj)).ok()?;
         self.measure(frame, plan, &contour, bbox, level, (core, true))
             .ok()
     }
