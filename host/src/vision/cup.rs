@@ -429,15 +429,15 @@ impl RowGreen {
         // left ends and the right ends, and the top two rows' ends and the bottom two rows',
         // each as bright as the other within [`LEVEL_GREEN`] (means over many pixels, so that
         // noise does not pass for a shadow).
-        let mean = |v: &mut dyn Iterator<Item = f64>| {
+        fn mean(v: impl Iterator<Item = f64>) -> f64 {
             let (s, n) = v.fold((0.0, 0.0), |(s, n), x| (s + x, n + 1.0));
             s / f64::max(n, 1.0)
-        };
+        }
         let both = |e: &(f64, f64)| 0.5 * (e.0 + e.1);
-        let left = mean(&mut ends.iter().map(|e| e.0));
-        let right = mean(&mut ends.iter().map(|e| e.1));
-        let top = mean(&mut ends.iter().take(2).map(both));
-        let bottom = mean(&mut ends.iter().rev().take(2).map(both));
+        let left = mean(ends.iter().map(|e| e.0));
+        let right = mean(ends.iter().map(|e| e.1));
+        let top = mean(ends.iter().take(2).map(both));
+        let bottom = mean(ends.iter().rev().take(2).map(both));
         let level = |a: f64, b: f64| a.min(b) >= LEVEL_GREEN * a.max(b);
         if level(left, right) && level(top, bottom) {
             return None;
@@ -972,6 +972,8 @@ impl CupFinder {
         // The region of the first cut traced (the widest), kept if the blob fails.
         let mut first_cut = None;
         let mut second_tried = false;
+        // The core, as the cuts after the first take it.
+        let core = (mi, mj, m, mean3);
         let outcome = 'cuts: {
             for _ in 0..4 {
                 match trace_blob(frame, window, Level::Flat(level), (mi, mj)) {
@@ -990,7 +992,6 @@ impl CupFinder {
                             first_cut = row_spans(&contour);
                         }
                         if thin_by_shadow {
-                            let core = (mi, mj, m, mean3);
                             if let Some(c) =
                                 self.across_shadow(frame, plan, window, bbox, core, true)
                             {
@@ -1009,7 +1010,6 @@ impl CupFinder {
                         // edge along the cup's rows).
                         if measured.is_err() && !second_tried && cut.height() <= SHADOW_CUT_ROWS {
                             second_tried = true;
-                            let core = (mi, mj, m, mean3);
                             let second = match RowGreen::around(frame, window, cut, core) {
                                 Some(rows) if rows.across => (!thin_by_shadow)
                                     .then(|| {
