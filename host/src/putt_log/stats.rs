@@ -151,6 +151,76 @@ pub struct PredictionRow {
     pub p90_error_mm: Option<f64>,
     /// Share of putts whose holed / not-holed call (chance ≥ 0.5) was right.
     pub holed_call_right: Option<f64>,
+    /// Mean square of the stated chance of holing less the outcome (1 dropped, 0 not): the
+    /// Brier score (Brier 1950), 0 for calls always sure and right, 0.25 for a chance of one
+    /// half every time. Unlike the share of calls right it rewards a chance that says how sure
+    /// it is, and it is lowest for chances that come true as often as they say.
+    pub brier: Option<f64>,
+    /// The stated chances in [`CHANCE_BINS`] bins of equal width, against the share of their
+    /// putts that dropped: a chance that says what it means drops as often as it states.
+    pub calibration: Vec<ChanceBin>,
+}
+
+/// Bins of the stated chance of holing in [`PredictionRow::calibration`].
+pub const CHANCE_BINS: usize = 5;
+
+/// The putts whose stated chance of holing lay in `[from, to)` (the last bin holds 1 too).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChanceBin {
+    pub from: f64,
+    pub to: f64,
+    pub putts: usize,
+    /// Mean stated chance of the bin's putts.
+    pub mean_stated: Option<f64>,
+    /// Share of the bin's putts that dropped.
+    pub dropped: Option<f64>,
+}
+
+/// The stated chances of one time after launch and their outcomes, summed in the order added
+/// (so that [`super::summary::StatsStream`] and [`compute`] agree to the bit).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct ChanceCounts {
+    squares: f64,
+    putts: usize,
+    bins: [(usize, usize, f64); CHANCE_BINS],
+}
+
+impl ChanceCounts {
+    /// One prediction: its stated chance (clamped to 0–1; a chance that is not a number
+    /// is left out) and whether the putt dropped.
+    pub(crate) fn add(&mut self, p_holed: f64, dropped: bool) {
+        if p_holed.is_nan() {
+            return;
+        }
+        let p = p_holed.clamp(0.0, 1.0);
+        let outcome = if dropped { 1.0 } else { 0.0 };
+        self.squares += (p - outcome) * (p - outcome);
+        self.putts += 1;
+        let k = ((p * CHANCE_BINS as f64) as usize).min(CHANCE_BINS - 1);
+        let b = &mut self.bins[k];
+        b.0 += 1;
+        b.1 += usize::from(dropped);
+        b.2 += p;
+    }
+
+    pub(crate) fn brier(&self) -> Option<f64> {
+        (self.putts > 0).then(|| self.squares / self.putts as f64)
+    }
+
+    pub(crate) fn bins(&self) -> Vec<ChanceBin> {
+        let n_bins = CHANCE_BINS as f64;
+        self.bins
+            .iter()
+            .enumerate()
+            .map(|(k, &(n, dropped, sum))| ChanceBin {
+                from: k as f64 / n_bins,
+                to: (k + 1) as f64 / n_bins,
+                putts: n,
+                mean_stated: (n > 0).then(|| sum / n as f64),
+                dropped: (n > 0).then(|| dropped as f64 / n as f64),
+            })
+            .collect()
+    }
 }
 
 pub(crate) fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
@@ -158,28 +228,35 @@ pub(crate) fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
 }
 
 fn prediction_rows(holes: &[Hole]) -> Vec<PredictionRow> {
-    let preds: Vec<&super::record::PredictionLog> = holes
+    // Each prediction with whether its putt dropped.
+    let preds: Vec<(&super::record::PredictionLog, bool)> = holes
         .iter()
         .flat_map(|h| h.putts.iter())
-        .filter_map(|p| p.roll.as_ref())
-        .flat_map(|r| r.predictions.iter())
+        .filter_map(|p| p.roll.as_ref().map(|r| (r, p.holed)))
+        .flat_map(|(r, holed)| r.predictions.iter().map(move |q| (q, holed)))
         .collect();
-    let mut times: Vec<f64> = preds.iter().map(|p| p.after_s).collect();
+    let mut times: Vec<f64> = preds.iter().map(|p| p.0.after_s).collect();
     times.sort_by(f64::total_cmp);
     times.dedup();
     times
         .into_iter()
         .map(|t| {
-            let at: Vec<_> = preds.iter().filter(|p| p.after_s == t).collect();
-            let mut e: Vec<f64> = at.iter().filter_map(|p| p.error_mm).collect();
+            let at: Vec<_> = preds.iter().filter(|p| p.0.after_s == t).collect();
+            let mut e: Vec<f64> = at.iter().filter_map(|p| p.0.error_mm).collect();
             e.sort_by(f64::total_cmp);
-            let right = at.iter().filter(|p| p.holed_call_right).count();
+            let right = at.iter().filter(|p| p.0.holed_call_right).count();
+            let mut chances = ChanceCounts::default();
+            for (p, holed) in &at {
+                chances.add(p.p_holed, *holed);
+            }
             PredictionRow {
                 after_s: t,
                 putts: at.len(),
                 median_error_mm: quantile(&e, 0.5),
                 p90_error_mm: quantile(&e, 0.9),
                 holed_call_right: (!at.is_empty()).then(|| right as f64 / at.len() as f64),
+                brier: chances.brier(),
+                calibration: chances.bins(),
             }
         })
         .collect()
@@ -363,6 +440,30 @@ impl StatsTable {
                 "(rest-point prediction of continuously captured putts, against where the ball \
                  stopped)"
             );
+            let _ = writeln!(s);
+            let _ = write!(s, "{:<14}", "after launch");
+            let width = 100 / CHANCE_BINS;
+            for k in 0..CHANCE_BINS {
+                let _ = write!(s, " {:>12}", format!("{}-{} %", k * width, (k + 1) * width));
+            }
+            let _ = writeln!(s, " {:>7}", "Brier");
+            for p in &self.predictions {
+                let _ = write!(s, "{:<14}", format!("{} s", p.after_s));
+                for b in &p.calibration {
+                    let cell = match b.dropped {
+                        Some(d) => format!("{:.0}% ({})", d * 100.0, b.putts),
+                        None => "-".into(),
+                    };
+                    let _ = write!(s, " {cell:>12}");
+                }
+                let b = p.brier.map_or_else(|| "-".into(), |b| format!("{b:.3}"));
+                let _ = writeln!(s, " {b:>7}");
+            }
+            let _ = writeln!(
+                s,
+                "(the stated chance of holing, by its bin, against the share of those putts that \
+                 dropped, and how many;\n Brier: mean square of the chance less the outcome)"
+            );
         }
         s.push_str(&self.golf.to_text());
         s
@@ -442,6 +543,43 @@ mod tests {
             Err(BandsError::Overlap(_, _))
         ));
         assert_eq!(parse_bands(" , "), Err(BandsError::Empty));
+    }
+
+    #[test]
+    fn stated_chances_are_binned_against_what_dropped_and_scored() {
+        let mut c = ChanceCounts::default();
+        // (stated chance, dropped)
+        let calls = [
+            (0.05, false),
+            (0.1, true),
+            (0.3, false),
+            (0.5, true),
+            (0.55, false),
+            (0.9, true),
+            (1.0, true),
+            // Out of range and not a number: clamped, and left out.
+            (1.2, true),
+            (-0.1, false),
+            (f64::NAN, true),
+        ];
+        for (p, d) in calls {
+            c.add(p, d);
+        }
+        let bins = c.bins();
+        assert_eq!(bins.len(), CHANCE_BINS);
+        let counts: Vec<usize> = bins.iter().map(|b| b.putts).collect();
+        // 0–0.2: 0.05, 0.1, −0.1 (as 0); 0.2–0.4: 0.3; 0.4–0.6: 0.5, 0.55; 0.8–1: 0.9, 1, 1.2.
+        assert_eq!(counts, [3, 1, 2, 0, 3]);
+        assert_eq!(bins[0].dropped, Some(1.0 / 3.0));
+        assert_eq!(bins[2].dropped, Some(0.5));
+        assert_eq!(bins[3].dropped, None);
+        assert_eq!(bins[4].dropped, Some(1.0));
+        assert!((bins[2].mean_stated.unwrap() - 0.525).abs() < 1e-12);
+        assert_eq!((bins[3].from, bins[3].to, bins[4].to), (0.6, 0.8, 1.0));
+        // Brier: the squares 0.0025, 0.81, 0.09, 0.25, 0.3025, 0.01, 0, 0, 0 over 9.
+        let want = (0.0025 + 0.81 + 0.09 + 0.25 + 0.3025 + 0.01) / 9.0;
+        assert!((c.brier().unwrap() - want).abs() < 1e-12, "{:?}", c.brier());
+        assert_eq!(ChanceCounts::default().brier(), None);
     }
 
     #[test]

@@ -10,7 +10,9 @@ use super::holes::{group_holes, Hole, HoleOutcome};
 use super::reader::{LoadedLog, LoggedRecord};
 use super::record::PuttRecord;
 use super::scoring::GolfStream;
-use super::stats::{self, Band, BandRow, PredictionRow, StatsTable, TryRow, TRIES_SHOWN};
+use super::stats::{
+    self, Band, BandRow, ChanceCounts, PredictionRow, StatsTable, TryRow, TRIES_SHOWN,
+};
 
 /// One row's counts ([`BandRow`] before its shares).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -73,6 +75,7 @@ struct PredictionCounts {
     putts: usize,
     right: usize,
     errors_mm: Vec<f64>,
+    chances: ChanceCounts,
 }
 
 /// The table's counts so far.
@@ -158,9 +161,9 @@ impl StatsStream {
         let predictions = h
             .putts
             .iter()
-            .filter_map(|p| p.roll.as_ref())
-            .flat_map(|r| r.predictions.iter());
-        for p in predictions {
+            .filter_map(|p| p.roll.as_ref().map(|r| (r, p.holed)))
+            .flat_map(|(r, holed)| r.predictions.iter().map(move |q| (q, holed)));
+        for (p, holed) in predictions {
             let i = match self
                 .predictions
                 .binary_search_by(|c| c.after_s.total_cmp(&p.after_s))
@@ -181,6 +184,7 @@ impl StatsStream {
             c.putts += 1;
             c.right += usize::from(p.holed_call_right);
             c.errors_mm.extend(p.error_mm);
+            c.chances.add(p.p_holed, holed);
         }
     }
 
@@ -212,6 +216,8 @@ impl StatsStream {
                     median_error_mm: stats::quantile(&e, 0.5),
                     p90_error_mm: stats::quantile(&e, 0.9),
                     holed_call_right: (c.putts > 0).then(|| c.right as f64 / c.putts as f64),
+                    brier: c.chances.brier(),
+                    calibration: c.chances.bins(),
                 }
             })
             .collect();
@@ -295,6 +301,12 @@ mod tests {
             assert_eq!(whole.holes_seen, 12);
             assert!(whole.putts > 12, "{whole:?}");
             assert!(!whole.predictions.is_empty(), "{whole:?}");
+            // Every prediction is in one bin of its time's calibration, and scored.
+            for p in &whole.predictions {
+                let binned: usize = p.calibration.iter().map(|b| b.putts).sum();
+                assert_eq!(binned, p.putts, "{p:?}");
+                assert!(p.brier.is_some_and(|b| (0.0..=1.0).contains(&b)), "{p:?}");
+            }
             assert!(whole.by_try.len() >= 2, "{whole:?}");
         }
     }
