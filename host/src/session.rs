@@ -268,6 +268,10 @@ pub struct PlannedTry {
     pub note: String,
     /// The line and pace as the log keeps them.
     pub planned: Option<crate::putt_log::PlannedBreak>,
+    /// The slopes the planner knows on the green ahead, as their pull in the frame of the
+    /// base at the stroke: the rolling ball's prediction rolls on them
+    /// ([`crate::tracking::filter::predict_on`]).
+    pub green_ahead: Option<std::sync::Arc<crate::tracking::filter::PullMap>>,
 }
 
 /// Plans every try of a hole (the oracle and learned strategies) in place of the seed's
@@ -598,7 +602,8 @@ fn play_tries(
         let (track, roll) = match cfg.capture {
             CaptureMode::Snaps8 => (track_snaps(run, &plan, observer)?, None),
             CaptureMode::Continuous => {
-                let roll = track_roll(run, &plan, observer, try_number, &geometry)?;
+                let ahead = planned.as_ref().and_then(|t| t.green_ahead.clone());
+                let roll = track_roll(run, &plan, observer, try_number, &geometry, ahead)?;
                 (roll.track.clone(), Some(roll))
             }
         };
@@ -779,6 +784,7 @@ fn track_roll(
     observer: &mut dyn SessionObserver,
     try_number: u32,
     geometry: &HoleGeometry,
+    green_ahead: Option<std::sync::Arc<crate::tracking::filter::PullMap>>,
 ) -> Result<RollTrack, HoleEnd> {
     let mut tracker = RollTracker::new(
         run.cfg.roll.clone(),
@@ -788,7 +794,8 @@ fn track_roll(
             cup_radius_mm: geometry.capture_radius_mm,
             cup_cov_mm2: geometry.cup_cov_mm2,
         },
-    );
+    )
+    .with_green_ahead(green_ahead);
     let stereo = run.rig.stereo;
     let hole = run.hole;
     let mut first: Option<f64> = None;

@@ -304,6 +304,66 @@ pub fn planned_break(
     }
 }
 
+/// Spacing of the map of the model's pull a putt's prediction rolls on, mm: the planner's
+/// own grid ([`GreenModel::physics`]).
+const AHEAD_SPACING_MM: f64 = 50.0;
+/// How far the map reaches beyond the ball and the cup, mm: a miss's roll past the cup, and
+/// the break either side.
+const AHEAD_MARGIN_MM: f64 = 1_500.0;
+/// Points along the line to the cup at which the model's uncertainty is read, less one.
+const AHEAD_SIGMA_POINTS: usize = 8;
+
+/// The model's slopes between `ball` and `cup` (green frame) and around them, as their pull
+/// in the frame of the base at the stroke (`struck`): what the rolling ball's prediction
+/// rolls on. `None` for a model that has learned no putt (it knows no slope).
+fn green_ahead(
+    model: &GreenModel,
+    struck: GreenPose,
+    ball: [f64; 2],
+    cup: [f64; 2],
+) -> Option<crate::tracking::filter::PullMap> {
+    if model.putts() == 0 {
+        return None;
+    }
+    let (b, c) = (struck.to_base(ball), struck.to_base(cup));
+    let lo = [
+        b[0].min(c[0]) - AHEAD_MARGIN_MM,
+        b[1].min(c[1]) - AHEAD_MARGIN_MM,
+    ];
+    let hi = [
+        b[0].max(c[0]) + AHEAD_MARGIN_MM,
+        b[1].max(c[1]) + AHEAD_MARGIN_MM,
+    ];
+    let nodes = |a: f64, z: f64| ((z - a) / AHEAD_SPACING_MM).ceil() as usize + 1;
+    let k = crate::tracking::filter::ROLLING_SHARE * crate::tracking::filter::G_MM_S2;
+    let origin = struck.to_base([0.0, 0.0]);
+    // The map's error: the model's posterior spread of the grade along the line to the cup.
+    let along: Vec<f64> = (0..=AHEAD_SIGMA_POINTS)
+        .filter_map(|i| {
+            let f = i as f64 / AHEAD_SIGMA_POINTS as f64;
+            model.gradient_sigma([
+                ball[0] + f * (cup[0] - ball[0]),
+                ball[1] + f * (cup[1] - ball[1]),
+            ])
+        })
+        .collect();
+    let sigma = (along.iter().map(|s| s * s).sum::<f64>() / along.len().max(1) as f64).sqrt();
+    let mut map = crate::tracking::filter::PullMap::sample(
+        lo,
+        AHEAD_SPACING_MM,
+        nodes(lo[0], hi[0]),
+        nodes(lo[1], hi[1]),
+        |q| {
+            // The pull is 5/7·g down the slope, turned from the green's frame into the base's.
+            let g = model.gradient(struck.to_green(q));
+            let down = struck.to_base([-k * g[0], -k * g[1]]);
+            [down[0] - origin[0], down[1] - origin[1]]
+        },
+    )?;
+    map.sigma_mm_s2 = k * sigma;
+    Some(map)
+}
+
 impl PuttPlanner for LearnedPlanner<'_> {
     fn plan(&mut self, s: &PuttSituation, cfg: &SessionConfig) -> Result<PlannedTry, String> {
         // Where the base stands now on the green: its pose in the hole frame from the pose
@@ -394,6 +454,7 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 corrected
             ),
             planned: Some(planned),
+            green_ahead: green_ahead(self.model, struck, ball, cup).map(std::sync::Arc::new),
         })
     }
 
@@ -482,6 +543,79 @@ impl PuttPlanner for LearnedPlanner<'_> {
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn a_putts_prediction_rolls_on_the_models_pull_in_the_frame_of_the_stroke() {
+        use crate::strategy::learned::tests::rolled_on_plane;
+        use crate::tracking::filter::{G_MM_S2, ROLLING_SHARE};
+        let (ball, cup) = ([300.0, 200.0], [900.0, 4_000.0]);
+        let struck = GreenPose {
+            x_mm: 400.0,
+            y_mm: -300.0,
+            heading_rad: 0.4,
+        };
+        // A model that has learned nothing knows no slope.
+        let mut model = GreenModel::new(10.0);
+        assert!(green_ahead(&model, struck, ball, cup).is_none());
+        // Putts on a plane falling 1 % towards +x, from points around the area.
+        let g = [-0.01, 0.0];
+        let a = crate::strategy::planner::rolling_resistance_mm_s2(10.0);
+        let origin = GreenPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        };
+        for i in 0..8 {
+            let dir = (i as f64 * 137.5f64).to_radians();
+            let start = [-2_000.0 * dir.cos(), 1_500.0 - 2_000.0 * dir.sin()];
+            let mut roll = rolled_on_plane(g, a, 1_750.0, dir);
+            for s in &mut roll.path {
+                s.x_mm += start[0];
+                s.y_mm += start[1];
+            }
+            model.learn(&roll, origin, None, 0.0);
+        }
+        let map = green_ahead(&model, struck, ball, cup).unwrap();
+        // Ball and cup are on it, with the margin beyond.
+        for p in [ball, cup] {
+            let q = struck.to_base(p);
+            assert!(
+                map.at([q[0], q[1] + AHEAD_MARGIN_MM - 60.0]).is_some(),
+                "{p:?}"
+            );
+        }
+        // At its nodes it is the model's pull, 5/7·g down the slope, in the base's frame.
+        let k = ROLLING_SHARE * G_MM_S2;
+        let (s, c) = struck.heading_rad.sin_cos();
+        for (i, j) in [(0, 0), (7, 30), (map.nx - 1, map.ny - 1)] {
+            let q = [
+                map.origin_mm[0] + i as f64 * map.spacing_mm,
+                map.origin_mm[1] + j as f64 * map.spacing_mm,
+            ];
+            let gr = model.gradient(struck.to_green(q));
+            let down = [-k * gr[0], -k * gr[1]];
+            let want = [c * down[0] + s * down[1], -s * down[0] + c * down[1]];
+            let got = map.at(q).unwrap();
+            assert!(
+                (got[0] - want[0]).abs() < 1e-9 && (got[1] - want[1]).abs() < 1e-9,
+                "node {i}, {j}: {got:?} against {want:?}"
+            );
+        }
+        // The plane's pull is 70 mm/s² towards the green's +x, which the base faces 0.4 rad
+        // to the left of: in its frame, towards −y as much as +x.
+        let mid = map.at(struck.to_base([600.0, 2_000.0])).unwrap();
+        let want = [k * 0.01 * c, -k * 0.01 * s];
+        assert!(
+            (mid[0] - want[0]).hypot(mid[1] - want[1]) < 0.2 * k * 0.01,
+            "{mid:?} against {want:?}"
+        );
+        // And it says how sure the model is: some error, less than a green's whole slope.
+        assert!(
+            map.sigma_mm_s2 > 0.0 && map.sigma_mm_s2 < k * 0.05,
+            "{}",
+            map.sigma_mm_s2
+        );
+    }
 
     #[test]
     fn the_planned_break_is_the_aim_off_the_line_and_where_the_ball_would_die() {

@@ -895,8 +895,11 @@ pub(super) fn play_strokes(
         let stroke_pose = pose;
         let tracked = match cfg.capture {
             CaptureMode::Snaps8 => track_snaps(run, &plan, observer).map(|t| (t, None)),
-            CaptureMode::Continuous => track_roll(run, &plan, observer, stroke, &geometry)
-                .map(|roll| (roll.track.clone(), Some(roll))),
+            CaptureMode::Continuous => {
+                let ahead = planned.as_ref().and_then(|(_, t)| t.green_ahead.clone());
+                track_roll(run, &plan, observer, stroke, &geometry, ahead)
+                    .map(|roll| (roll.track.clone(), Some(roll)))
+            }
         };
         // The arm back at the putter-set pose before the base moves again.
         if let Some(steps) = arm_moved {

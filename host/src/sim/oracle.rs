@@ -272,6 +272,7 @@ impl OracleDecision {
                 if plan.nominal.holed { "(holed)" } else { "from the cup" },
             ),
             planned: None,
+            green_ahead: None,
         }
     }
 }

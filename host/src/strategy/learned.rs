@@ -751,6 +751,24 @@ impl GreenModel {
         })
     }
 
+    /// The posterior 1 σ of the modelled grade per axis (RMS of the two) at `p`, green frame;
+    /// `None` before the model is fitted.
+    pub fn gradient_sigma(&self, p: [f64; 2]) -> Option<f64> {
+        let f = self.factor.as_ref()?;
+        let mut b = Vec::new();
+        self.basis(p, &mut b);
+        let row = |axis: usize| -> Vec<(usize, f64)> {
+            b.iter()
+                .map(|(i, d)| (*i, d[axis]))
+                .filter(|(_, v)| *v != 0.0)
+                .collect()
+        };
+        let (_, vx) = self.predict_row(f, &row(0));
+        let (_, vy) = self.predict_row(f, &row(1));
+        let v = 0.5 * (vx + vy);
+        (v.is_finite() && v >= 0.0).then(|| v.sqrt())
+    }
+
     /// The rolling resistance the model believes, mm/s².
     pub fn rolling_mm_s2(&self) -> f64 {
         let a = rolling_resistance_mm_s2(self.stimp_ft) + self.weights[2] * ROLL_SHARE * G_MM_S2;

@@ -1238,15 +1238,10 @@ impl GreenAhead {
         }
     }
 
-    /// The undulation pull `s` mm further along for a ball that feels `now` here; `xi` is the
-    /// unknown part in standard deviations, `share` the fraction of the field's variance that
-    /// survives averaging over the remaining path.
-    fn undulation(&self, now: [f64; 2], s: f64, xi: [f64; 2], share: f64) -> [f64; 2] {
-        self.undulation_correlated(now, (-s / self.length_mm).exp(), xi, share)
-    }
-
-    /// [`GreenAhead::undulation`] where the correlation with the pull felt now is `rho`,
-    /// e^(−s/ℓ).
+    /// The undulation pull further along for a ball that feels `now` here, where the
+    /// correlation with it is `rho` (e^(−s/ℓ) for a point `s` mm on); `xi` is the unknown part
+    /// in standard deviations, `share` the fraction of the field's variance that survives
+    /// averaging over the remaining path.
     #[inline(always)]
     fn undulation_correlated(&self, now: [f64; 2], rho: f64, xi: [f64; 2], share: f64) -> [f64; 2] {
         if xi == [0.0, 0.0] {
@@ -1321,9 +1316,11 @@ struct RolledOut {
 
 /// `unseen`: the unknown part of the undulations ahead in standard deviations, and the share
 /// of their variance that survives averaging over the remaining path.
+#[allow(clippy::too_many_arguments)]
 fn roll_ahead(
     x: &State,
     ahead: &GreenAhead,
+    map: Option<&PullMap>,
     unseen: ([f64; 2], f64),
     gate: Option<&Gate>,
     cup: &CupModel,
@@ -1335,7 +1332,15 @@ fn roll_ahead(
     x[U] = x[U].max(0.0);
     x[M] = x[M].max(1.0);
     x[AR] = x[AR].max(1.0);
-    let now = [x[WX], x[WY]];
+    // Without a map the tilt is held and the undulation felt now fades along the path. With
+    // one, the map's pull is taken where the ball is, and what the filter feels here beyond
+    // the map's (its error here) fades as the undulation would.
+    let felt = [x[SX] + x[WX], x[SY] + x[WY]];
+    let mapped = map.and_then(|m| m.at([x[PX], x[PY]]).map(|here| (m, here)));
+    let now = match mapped {
+        Some((_, here)) => [felt[0] - here[0], felt[1] - here[1]],
+        None => [x[WX], x[WY]],
+    };
     let mut s = 0.0;
     let mut t = 0.0;
     let mut crossed: Option<(f64, f64)> = None;
@@ -1365,6 +1370,13 @@ fn roll_ahead(
         // at the step's middle it is integrated to second order in the step.
         let rho_mid = rho * exp_neg(0.5 * speed * h * inv_ell);
         let w = ahead.undulation_correlated(now, rho_mid, xi, share);
+        if let Some((m, here)) = mapped {
+            // The map's pull half way along the step (off the map, where it was last read).
+            let mid = [x[PX] + 0.5 * x[VX] * h, x[PY] + 0.5 * x[VY] * h];
+            let p = m.at(mid).unwrap_or(here);
+            x[SX] = p[0];
+            x[SY] = p[1];
+        }
         x[WX] = w[0];
         x[WY] = w[1];
         if at_rest(&x) {
@@ -1435,23 +1447,131 @@ fn roll_ahead(
 /// A model ball scored at the gate as if the cup were not there (the capture region is
 /// stated for that roll), and stopped where it would stop if it missed: a ball over the hole
 /// too fast to drop is rolled again from the start, losing its speed at the lip.
+#[allow(clippy::too_many_arguments)]
 fn roll_scored(
     x: &State,
     ahead: &GreenAhead,
+    map: Option<&PullMap>,
     xi: [f64; 2],
     share: f64,
     gate: Option<&Gate>,
     cup: &CupModel,
     cfg: &PredictConfig,
 ) -> RolledOut {
-    let absent = roll_ahead(x, ahead, (xi, share), gate, cup, cfg, false);
+    let absent = roll_ahead(x, ahead, map, (xi, share), gate, cup, cfg, false);
     if !absent.lipped {
         return absent;
     }
-    let lipped = roll_ahead(x, ahead, (xi, share), None, cup, cfg, true);
+    let lipped = roll_ahead(x, ahead, map, (xi, share), None, cup, cfg, true);
     RolledOut {
         rest: lipped.rest,
         ..absent
+    }
+}
+
+/// The mean pull a ball with state `x` feels at `at` once it has rolled `s` mm: the tilt and
+/// the undulation felt now, faded over `s`; or, on a `map` that holds both points, the map's
+/// pull at `at` and the filter's pull now beyond the map's, faded.
+fn pull_ahead(
+    x: &State,
+    ahead: &GreenAhead,
+    map: Option<&PullMap>,
+    at: [f64; 2],
+    s: f64,
+) -> [f64; 2] {
+    let fade = (-s.max(0.0) / ahead.length_mm).exp();
+    match map.and_then(|m| Some((m.at([x[PX], x[PY]])?, m.at(at)?))) {
+        Some((here, there)) => {
+            let felt = pull(x);
+            [
+                there[0] + (felt[0] - here[0]) * fade,
+                there[1] + (felt[1] - here[1]) * fade,
+            ]
+        }
+        None => [x[SX] + x[WX] * fade, x[SY] + x[WY] * fade],
+    }
+}
+
+/// The slope's pull over part of a green on a square grid, in the frame of the filter's
+/// points (the robot's at the stroke), from a green model or a survey: 5/7·g times the grade
+/// downhill (the pull the filter's tilt and undulation states hold, [`BallFilter::slope_grade`]).
+/// Bilinear between nodes; nothing off the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PullMap {
+    /// The node (0, 0), mm.
+    pub origin_mm: [f64; 2],
+    pub spacing_mm: f64,
+    pub nx: usize,
+    pub ny: usize,
+    /// Pull at node (i, j) at index j·nx + i, mm/s².
+    pub pull_mm_s2: Vec<[f64; 2]>,
+    /// 1 σ per axis of the map's error ahead, mm/s²: the unknown part of the pull a model
+    /// ball on it feels ([`predict_on`]).
+    pub sigma_mm_s2: f64,
+}
+
+impl PullMap {
+    /// The grid of `nx` × `ny` nodes from `origin_mm`, `spacing_mm` apart, with the pull at
+    /// each from `pull_at` (node (i, j) at index j·nx + i) and no error (set
+    /// [`PullMap::sigma_mm_s2`] for the map's). `None` for an empty or too small
+    /// grid, a spacing that is not a positive finite number, or a pull that is not finite.
+    pub fn sample(
+        origin_mm: [f64; 2],
+        spacing_mm: f64,
+        nx: usize,
+        ny: usize,
+        mut pull_at: impl FnMut([f64; 2]) -> [f64; 2],
+    ) -> Option<Self> {
+        if nx < 2 || ny < 2 || !(spacing_mm > 0.0 && spacing_mm.is_finite()) {
+            return None;
+        }
+        if !(origin_mm[0].is_finite() && origin_mm[1].is_finite()) {
+            return None;
+        }
+        let mut pull_mm_s2 = Vec::with_capacity(nx * ny);
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = pull_at([
+                    origin_mm[0] + i as f64 * spacing_mm,
+                    origin_mm[1] + j as f64 * spacing_mm,
+                ]);
+                if !(p[0].is_finite() && p[1].is_finite()) {
+                    return None;
+                }
+                pull_mm_s2.push(p);
+            }
+        }
+        Some(PullMap {
+            origin_mm,
+            spacing_mm,
+            nx,
+            ny,
+            pull_mm_s2,
+            sigma_mm_s2: 0.0,
+        })
+    }
+
+    /// The pull at `p`, bilinear between the grid's nodes; `None` off the grid.
+    pub fn at(&self, p: [f64; 2]) -> Option<[f64; 2]> {
+        let u = (p[0] - self.origin_mm[0]) / self.spacing_mm;
+        let v = (p[1] - self.origin_mm[1]) / self.spacing_mm;
+        let (mx, my) = ((self.nx - 1) as f64, (self.ny - 1) as f64);
+        if !(u >= 0.0 && v >= 0.0 && u <= mx && v <= my) {
+            return None;
+        }
+        let (i, j) = ((u as usize).min(self.nx - 2), (v as usize).min(self.ny - 2));
+        let (fu, fv) = (u - i as f64, v - j as f64);
+        let node = |i: usize, j: usize| self.pull_mm_s2.get(j * self.nx + i).copied();
+        let (a, b, c, d) = (
+            node(i, j)?,
+            node(i + 1, j)?,
+            node(i, j + 1)?,
+            node(i + 1, j + 1)?,
+        );
+        let mix = |k: usize| {
+            (a[k] * (1.0 - fu) + b[k] * fu) * (1.0 - fv) + (c[k] * (1.0 - fu) + d[k] * fu) * fv
+        };
+        Some([mix(0), mix(1)])
     }
 }
 
@@ -1476,6 +1596,33 @@ pub fn predict(
     cup: &CupModel,
     cfg: &PredictConfig,
 ) -> RestPrediction {
+    predict_on(est, ahead, None, cup, cfg)
+}
+
+/// [`predict`] on a green whose slopes ahead are known from elsewhere as a map of their pull
+/// (a green model learned from earlier putts): each model ball feels the map's pull where it
+/// is, and the filter's pull here beyond the map's (the map's error here, or the filter's)
+/// fades along the path as the undulations' would, with the undulations' unknown part ahead
+/// as before. Off the map, or without one, it is [`predict`].
+pub fn predict_on(
+    est: &Estimate,
+    ahead: &GreenAhead,
+    map: Option<&PullMap>,
+    cup: &CupModel,
+    cfg: &PredictConfig,
+) -> RestPrediction {
+    // On a map that holds the ball, the unknown part of the pull ahead is the map's error.
+    let on_map;
+    let ahead = match map.filter(|m| m.at([est.x[PX], est.x[PY]]).is_some()) {
+        Some(m) => {
+            on_map = GreenAhead {
+                undulation_sigma_mm_s2: m.sigma_mm_s2.max(0.0),
+                ..*ahead
+            };
+            &on_map
+        }
+        None => ahead,
+    };
     const NS: usize = SIGMA_STATES.len();
     const NA: usize = NS + 2;
     let sub = SMatrix::<f64, NS, NS>::from_fn(|i, j| est.p[(SIGMA_STATES[i], SIGMA_STATES[j])]);
@@ -1487,13 +1634,22 @@ pub fn predict(
     let wi = 0.5 / (n + kappa);
 
     // The mean ball first: where it goes sets the gate and the averaging of the undulations.
-    let mean = roll_ahead(&est.x, ahead, ([0.0, 0.0], 1.0), None, cup, cfg, false);
+    let mean = roll_ahead(&est.x, ahead, map, ([0.0, 0.0], 1.0), None, cup, cfg, false);
     let share = mean_variance_factor(mean.length_mm, ahead.length_mm);
     let gate = mean.closest.map(|(u, _)| Gate {
         centre: cup.centre_mm,
         u,
     });
-    let mean = roll_scored(&est.x, ahead, [0.0, 0.0], share, gate.as_ref(), cup, cfg);
+    let mean = roll_scored(
+        &est.x,
+        ahead,
+        map,
+        [0.0, 0.0],
+        share,
+        gate.as_ref(),
+        cup,
+        cfg,
+    );
     let mut outs: Vec<(f64, RolledOut)> = Vec::with_capacity(2 * NA + 1);
     outs.push((w0, mean));
     for k in 0..NA {
@@ -1509,7 +1665,7 @@ pub fn predict(
             }
             outs.push((
                 wi,
-                roll_scored(&x, ahead, xi, share, gate.as_ref(), cup, cfg),
+                roll_scored(&x, ahead, map, xi, share, gate.as_ref(), cup, cfg),
             ));
         }
     }
@@ -1530,8 +1686,7 @@ pub fn predict(
     let p_holed = match (&gate, mean.closest) {
         (Some(_), Some((u, _))) if outs.iter().all(|(_, o)| o.at_gate.is_some()) => {
             // The deceleration beyond the cup: rolling resistance less the pull along the line.
-            let w = ahead.undulation([est.x[WX], est.x[WY]], mean.length_mm, [0.0, 0.0], share);
-            let pull = [est.x[SX] + w[0], est.x[SY] + w[1]];
+            let pull = pull_ahead(&est.x, ahead, map, cup.centre_mm, mean.length_mm);
             let a_dec = (est.x[AR] - pull[0] * u[0] - pull[1] * u[1])
                 .max(0.2 * est.x[AR])
                 .max(1.0);

@@ -10,11 +10,12 @@
 //! the pair) a ball slowing at 2.5 m/s² leaves a linear interpolation less than 0.1 mm out.
 
 use super::filter::{
-    predict, BallFilter, CupModel, Estimate, FilterConfig, Launch, Measurement, PredictConfig,
-    RestPrediction, Update,
+    predict_on, BallFilter, CupModel, Estimate, FilterConfig, Launch, Measurement, PredictConfig,
+    PullMap, RestPrediction, Update,
 };
 use super::{BallTrack, PathPoint, Pixel, Sighting, SnapSeries, TrackingError};
 use crate::capture::{RollEnd, Side};
+use std::sync::Arc;
 
 /// One frame of continuous capture, as the tracker takes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -220,6 +221,8 @@ pub struct RollTracker {
     points: Vec<(Measurement, Update)>,
     predictions: Vec<RestPrediction>,
     call: Option<(f64, Call)>,
+    /// The green ahead's pull, where known ([`RollTracker::with_green_ahead`]).
+    green_ahead: Option<Arc<PullMap>>,
 }
 
 /// The tracked roll.
@@ -271,7 +274,15 @@ impl RollTracker {
             points: Vec::new(),
             predictions: Vec::new(),
             call: None,
+            green_ahead: None,
         }
+    }
+
+    /// Predict on a green whose slopes ahead are known (a green model learned from earlier
+    /// putts), as a map of their pull in this putt's frame ([`predict_on`]).
+    pub fn with_green_ahead(mut self, map: Option<Arc<PullMap>>) -> Self {
+        self.green_ahead = map;
+        self
     }
 
     /// The filter so far.
@@ -321,9 +332,10 @@ impl RollTracker {
             return None;
         }
         let est = *self.filter.current()?;
-        let pred = predict(
+        let pred = predict_on(
             &est,
             &self.filter.ahead(),
+            self.green_ahead.as_deref(),
             &cup_model(&self.hole),
             &self.cfg.predict,
         );
@@ -405,7 +417,13 @@ impl RollTracker {
             if predictions.iter().any(|p| p.t_s == est.t_s) {
                 continue;
             }
-            predictions.push(predict(est, &ahead, &cup, &self.cfg.predict));
+            predictions.push(predict_on(
+                est,
+                &ahead,
+                self.green_ahead.as_deref(),
+                &cup,
+                &self.cfg.predict,
+            ));
         }
         predictions.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
         let mut kept: Vec<PathPoint> = Vec::new();

@@ -745,3 +745,112 @@ fn the_roll_outs_steps_barely_move_the_prediction() {
         chance[n * 9 / 10]
     );
 }
+
+#[test]
+fn a_pull_map_is_bilinear_between_its_nodes_and_holds_nothing_off_them() {
+    // A pull that is linear in x and y is read back exactly anywhere on the grid.
+    let field = |p: [f64; 2]| [0.02 * p[0] - 0.01 * p[1] + 3.0, -0.005 * p[0] + 7.0];
+    let m = PullMap::sample([-500.0, 200.0], 50.0, 21, 31, field).unwrap();
+    for p in [
+        [-500.0, 200.0],
+        [-123.4, 987.6],
+        [500.0, 1700.0],
+        [0.0, 1_000.0],
+    ] {
+        let (got, want) = (m.at(p).unwrap(), field(p));
+        assert!(
+            (got[0] - want[0]).abs() < 1e-9 && (got[1] - want[1]).abs() < 1e-9,
+            "at {p:?}: {got:?} against {want:?}"
+        );
+    }
+    for p in [
+        [-500.1, 500.0],
+        [0.0, 1_700.1],
+        [f64::NAN, 500.0],
+        [0.0, f64::INFINITY],
+    ] {
+        assert_eq!(m.at(p), None, "at {p:?}");
+    }
+    assert!(PullMap::sample([0.0, 0.0], 50.0, 1, 5, field).is_none());
+    assert!(PullMap::sample([0.0, 0.0], 0.0, 5, 5, field).is_none());
+    assert!(PullMap::sample([0.0, f64::NAN], 50.0, 5, 5, field).is_none());
+    assert!(PullMap::sample([0.0, 0.0], 50.0, 5, 5, |_| [f64::NAN, 0.0]).is_none());
+}
+
+#[test]
+fn a_map_of_the_green_ahead_predicts_the_break_the_filter_has_not_felt() {
+    // Rolling up the y axis at 1.6 m/s on the flat; from 1 m on, a 2 % side slope pulls it
+    // towards +x, rising to its full grade over half a metre.
+    let k = ROLLING_SHARE * G_MM_S2;
+    let side = |p: [f64; 2]| {
+        let s = ((p[1] - 1_000.0) / 500.0).clamp(0.0, 1.0);
+        [k * 0.02 * s * s * (3.0 - 2.0 * s), 0.0]
+    };
+    let ar = stimp_deceleration_mm_s2(10.0);
+    // The truth, integrated finely: rolling resistance along the motion and the pull.
+    let (mut p, mut v) = ([0.0f64, 0.0], [0.0f64, 1_600.0]);
+    let dt = 1e-4;
+    loop {
+        let sp = v[0].hypot(v[1]);
+        if sp < 1.0 {
+            break;
+        }
+        let g = side(p);
+        let a = [-ar * v[0] / sp + g[0], -ar * v[1] / sp + g[1]];
+        p = [
+            p[0] + v[0] * dt + 0.5 * a[0] * dt * dt,
+            p[1] + v[1] * dt + 0.5 * a[1] * dt * dt,
+        ];
+        v = [v[0] + a[0] * dt, v[1] + a[1] * dt];
+    }
+    let truth = p;
+    let mut x = State::zeros();
+    x[VY] = 1_600.0;
+    x[M] = 0.25 * G_MM_S2;
+    x[AR] = ar;
+    let est = Estimate {
+        t_s: 1.0,
+        x,
+        p: Cov::identity() * 1e-6,
+    };
+    let cfg = FilterConfig {
+        undulation_sigma_mm_s2: 1e-3,
+        ..FilterConfig::default()
+    };
+    let ahead = GreenAhead::unseen(&cfg);
+    let map = PullMap::sample([-1_000.0, -500.0], 25.0, 81, 241, side).unwrap();
+    let blind = predict(&est, &ahead, &far_cup(), &PredictConfig::default());
+    let seeing = predict_on(
+        &est,
+        &ahead,
+        Some(&map),
+        &far_cup(),
+        &PredictConfig::default(),
+    );
+    let off = |r: [f64; 2]| (r[0] - truth[0]).hypot(r[1] - truth[1]);
+    // The break is some 15 cm; the filter alone, feeling none, rolls straight.
+    assert!(truth[0] > 120.0, "{truth:?}");
+    assert!(
+        off(blind.rest_mm) > 120.0,
+        "{:?} against {truth:?}",
+        blind.rest_mm
+    );
+    assert!(
+        off(seeing.rest_mm) < 10.0,
+        "{:?} against {truth:?}",
+        seeing.rest_mm
+    );
+    // A map with no error and a sure state leave the spread as small as the filter's alone.
+    let spread = |r: &RestPrediction| r.radius95_mm();
+    assert!(spread(&seeing) < 10.0, "{}", spread(&seeing));
+    // Off the map the prediction is the filter's own.
+    let elsewhere = PullMap::sample([5_000.0, 5_000.0], 25.0, 3, 3, side).unwrap();
+    let off_map = predict_on(
+        &est,
+        &ahead,
+        Some(&elsewhere),
+        &far_cup(),
+        &PredictConfig::default(),
+    );
+    assert_eq!(off_map, blind);
+}
