@@ -1494,7 +1494,7 @@ fn pull_ahead(
 
 /// The slope's pull over part of a green on a square grid, in the frame of the filter's
 /// points (the robot's at the stroke), from a green model or a survey: 5/7·g times the grade
-/// downhill (the pull the filter's tilt and undulation states hold, [`BallFilter::slope_grade`]).
+/// downhill (the pull the filter's tilt and undulation states hold, [`Estimate::slope_grade`]).
 /// Bilinear between nodes; nothing off the grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PullMap {
