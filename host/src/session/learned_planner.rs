@@ -546,7 +546,7 @@ mod tests {
 
     #[test]
     fn a_putts_prediction_rolls_on_the_models_pull_in_the_frame_of_the_stroke() {
-        use crate::strategy::learned::tests::rolled_on_plane;
+        use crate::strategy::learned::tests::learn_plane;
         use crate::tracking::filter::{G_MM_S2, ROLLING_SHARE};
         let (ball, cup) = ([300.0, 200.0], [900.0, 4_000.0]);
         let struck = GreenPose {
@@ -558,23 +558,7 @@ mod tests {
         let mut model = GreenModel::new(10.0);
         assert!(green_ahead(&model, struck, ball, cup).is_none());
         // Putts on a plane falling 1 % towards +x, from points around the area.
-        let g = [-0.01, 0.0];
-        let a = crate::strategy::planner::rolling_resistance_mm_s2(10.0);
-        let origin = GreenPose {
-            x_mm: 0.0,
-            y_mm: 0.0,
-            heading_rad: 0.0,
-        };
-        for i in 0..8 {
-            let dir = (i as f64 * 137.5f64).to_radians();
-            let start = [-2_000.0 * dir.cos(), 1_500.0 - 2_000.0 * dir.sin()];
-            let mut roll = rolled_on_plane(g, a, 1_750.0, dir);
-            for s in &mut roll.path {
-                s.x_mm += start[0];
-                s.y_mm += start[1];
-            }
-            model.learn(&roll, origin, None, 0.0);
-        }
+        learn_plane(&mut model, [-0.01, 0.0], 8);
         let map = green_ahead(&model, struck, ball, cup).unwrap();
         // Ball and cup are on it, with the margin beyond.
         for p in [ball, cup] {

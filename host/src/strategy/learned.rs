@@ -2648,7 +2648,7 @@ pub(crate) mod tests {
     }
 
     /// `putts` putts rolled on the plane `g`, learned into `m`; the results of learning.
-    fn learn_plane(m: &mut GreenModel, g: [f64; 2], putts: usize) -> Vec<Learned> {
+    pub(crate) fn learn_plane(m: &mut GreenModel, g: [f64; 2], putts: usize) -> Vec<Learned> {
         let a = rolling_resistance_mm_s2(10.0);
         let pose = AT_ORIGIN;
         (0..putts)
