@@ -1551,8 +1551,12 @@ impl PullMap {
         })
     }
 
-    /// The pull at `p`, bilinear between the grid's nodes; `None` off the grid.
+    /// The pull at `p`, bilinear between the grid's nodes; `None` off the grid (and on a grid
+    /// of fewer than two nodes a side, or with fewer pulls than nodes).
     pub fn at(&self, p: [f64; 2]) -> Option<[f64; 2]> {
+        if self.nx < 2 || self.ny < 2 {
+            return None;
+        }
         let u = (p[0] - self.origin_mm[0]) / self.spacing_mm;
         let v = (p[1] - self.origin_mm[1]) / self.spacing_mm;
         let (mx, my) = ((self.nx - 1) as f64, (self.ny - 1) as f64);

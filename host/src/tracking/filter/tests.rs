@@ -771,6 +771,14 @@ fn a_pull_map_is_bilinear_between_its_nodes_and_holds_nothing_off_them() {
     ] {
         assert_eq!(m.at(p), None, "at {p:?}");
     }
+    // A grid built by hand that is too small, or short of pulls, holds nothing.
+    let one = PullMap { nx: 1, ..m.clone() };
+    assert_eq!(one.at([-500.0, 200.0]), None);
+    let short = PullMap {
+        pull_mm_s2: m.pull_mm_s2[..10].to_vec(),
+        ..m.clone()
+    };
+    assert_eq!(short.at([0.0, 1_000.0]), None);
     assert!(PullMap::sample([0.0, 0.0], 50.0, 1, 5, field).is_none());
     assert!(PullMap::sample([0.0, 0.0], 0.0, 5, 5, field).is_none());
     assert!(PullMap::sample([0.0, f64::NAN], 50.0, 5, 5, field).is_none());
