@@ -15,12 +15,14 @@
 //! closes on the cup from try to try, as feedback does, without chasing the strike's scatter
 //! where the model is right.
 
+use crate::capture::CaptureMode;
 use crate::putt_log::{GreenPoseLog, PlannedBreak};
 use crate::session::{PlannedTry, PuttPlanner, PuttReport, PuttSituation, SessionConfig};
 use crate::strategy::green_model::seg_dist;
 use crate::strategy::green_model::SKID_MU;
 use crate::strategy::learned::{plan_learned, GreenModel, Learned, SHORT_ROLL_MM};
 use crate::strategy::planner::{flat_speed_for, GreenPose, Launch, PlannerConfig, G_MM_S2};
+use crate::strategy::rotate_frame;
 
 /// The Stimp of the flat green the putter table was calibrated on (`arnie calibrate putter`
 /// putts on the simulator's flat green, Stimp 10 ft), for the table's launch relation.
@@ -336,7 +338,6 @@ fn green_ahead(
     ];
     let nodes = |a: f64, z: f64| ((z - a) / AHEAD_SPACING_MM).ceil() as usize + 1;
     let k = crate::tracking::filter::ROLLING_SHARE * crate::tracking::filter::G_MM_S2;
-    let origin = struck.to_base([0.0, 0.0]);
     // The map's error: the model's posterior spread of the grade along the line to the cup.
     let along: Vec<f64> = (0..=AHEAD_SIGMA_POINTS)
         .filter_map(|i| {
@@ -356,8 +357,8 @@ fn green_ahead(
         |q| {
             // The pull is 5/7·g down the slope, turned from the green's frame into the base's.
             let g = model.gradient(struck.to_green(q));
-            let down = struck.to_base([-k * g[0], -k * g[1]]);
-            [down[0] - origin[0], down[1] - origin[1]]
+            let down = rotate_frame([-k * g[0], -k * g[1], 0.0], struck.heading_rad);
+            [down[0], down[1]]
         },
     )?;
     map.sigma_mm_s2 = k * sigma;
@@ -454,7 +455,11 @@ impl PuttPlanner for LearnedPlanner<'_> {
                 corrected
             ),
             planned: Some(planned),
-            green_ahead: green_ahead(self.model, struck, ball, cup).map(std::sync::Arc::new),
+            // Only a continuously captured roll is predicted as it rolls.
+            green_ahead: (cfg.capture == CaptureMode::Continuous)
+                .then(|| green_ahead(self.model, struck, ball, cup))
+                .flatten()
+                .map(std::sync::Arc::new),
         })
     }
 
